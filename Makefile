@@ -1,0 +1,38 @@
+# carmkin: `make repro` runs the main job, `make test` runs the tests. Both set up .venv first.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(CURDIR)/$(VENV)/bin
+STAMP := $(VENV)/.installed
+export PATH := $(BIN):$(PATH)
+export MPLBACKEND := Agg
+
+.PHONY: setup repro test smoke bench ui clean-smoke
+
+# Re-installs only when the lock file or the project metadata changed.
+$(STAMP): requirements.lock pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+repro: setup  ## the main job: every stage on the paper profile (params.yaml)
+	carmkin params --check
+	dvc repro
+
+test: setup  ## the whole test suite (includes smoke-profile pipelines in temporary copies)
+	python -m pytest
+
+smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
+	carmkin sandbox build/smoke profile=smoke
+	cd build/smoke && dvc repro
+
+bench: setup  ## dataset-generation benchmark (paper sizes)
+	python -m carmkin.bench.generate
+
+ui: setup  ## MLflow UI on the project's store, http://127.0.0.1:5000
+	mlflow ui --backend-store-uri sqlite:///mlflow.db --host 127.0.0.1 --port 5000
+
+clean-smoke:
+	rm -rf build/smoke

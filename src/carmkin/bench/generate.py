@@ -1,0 +1,72 @@
+"""Benchmark of dataset generation: throughput of each step and the wall time of whole datasets.
+
+    python -m carmkin.bench.generate                  # paper profile: all five datasets
+    python -m carmkin.bench.generate --profile smoke  # seconds
+
+Prints FK, collision (contact test and clearance) and IK-labelling throughput on
+9-DoF configurations, then generates every dataset of the profile in memory (nothing
+is written) exactly as the `generate` stage does, and prints the wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from carmkin.collision import CollisionChecker
+from carmkin.config import compose, validate
+from carmkin.dataset import generate
+from carmkin.redundancy import RedundancyResolver
+from carmkin.robot import CarmTable
+from carmkin.stages import generate_settings
+
+
+def _rate(n: int, fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return n / (time.perf_counter() - start)
+
+
+def step_rates(params: dict, n: int, seed: int = 0) -> dict[str, float]:
+    """Samples per second of FK, contact test, clearance and IK labelling (one process, 9-DoF)."""
+    robot = CarmTable(9)
+    checker = CollisionChecker(robot)
+    resolver = RedundancyResolver(robot, params["robot"]["ik"]["preferred"], params["robot"]["ik"]["weights"])
+    q = robot.sample_uniform(np.random.default_rng(seed), n)
+    free = q[~np.array([checker.collides(qi) for qi in q])]
+    return {
+        "fk": _rate(n, lambda: robot.fk(q)),
+        "collision test": _rate(n, lambda: [checker.collides(qi) for qi in q]),
+        "clearance (free samples)": _rate(len(free), lambda: [checker.closest_pair(qi) for qi in free]),
+        "IK labelling (free samples)": _rate(len(free), lambda: resolver.resolve(free)),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--profile", default="paper", help="profile of conf/profile to time (default: paper)")
+    parser.add_argument("--steps", type=int, default=20000, help="configurations for the per-step rates")
+    parser.add_argument("--workers", type=int, default=None, help="processes (default: generate.workers)")
+    args = parser.parse_args()
+    params = compose([f"profile={args.profile}"])
+    validate(params)
+    print(f"machine: {os.cpu_count()} CPUs; profile {args.profile}")
+    for step, rate in step_rates(params, args.steps).items():
+        print(f"  {step:<30} {rate:>12,.0f} samples/s  ({1e6 / rate:7.1f} us each, one process)")
+    total_start = time.perf_counter()
+    for dof in params["dofs"]:
+        settings = generate_settings(params, dof)
+        if args.workers:
+            settings = type(settings)(**{**settings.__dict__, "workers": args.workers})
+        result = generate(settings)
+        n = len(result.frame)
+        print(f"  {dof}-DoF: {settings.n_free:>7,} free of {n:>7,} drawn in {result.duration_s:6.1f} s "
+              f"({n / result.duration_s:,.0f} samples/s, {settings.workers} workers)")
+    print(f"all datasets of profile {args.profile}: {time.perf_counter() - total_start:.1f} s wall time")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,49 @@
+"""Shared fixtures: robots per DoF, the project root, and the smoke pipeline in a sandbox copy."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from carmkin.robot import CarmTable
+
+ROOT = Path(__file__).resolve().parents[1]
+IK_PREFERRED = {"CL": 0.0, "CV": 0.23, "CH": 0.075, "TV": 0.18, "TL": 0.35, "TT": 0.0}
+IK_WEIGHTS = {"CL": 1.0, "CV": 1.0, "CH": 1.0, "TV": 10.0, "TL": 10.0, "TT": 10.0}
+
+
+@pytest.fixture(scope="session")
+def robots() -> dict[int, CarmTable]:
+    return {dof: CarmTable(dof) for dof in (5, 6, 7, 8, 9)}
+
+
+def tool_env() -> dict[str, str]:
+    """Environment for subprocesses: this interpreter's bin folder first on PATH, no outside MLflow URI."""
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    env.pop("MLFLOW_TRACKING_URI", None)
+    env["MPLBACKEND"] = "Agg"
+    return env
+
+
+def run_tool(args: list[str], cwd: Path, timeout: float = 600) -> subprocess.CompletedProcess:
+    """Run a command, failing the test with its output if it exits non-zero."""
+    proc = subprocess.run(args, cwd=cwd, env=tool_env(), capture_output=True, text=True, timeout=timeout)
+    if proc.returncode != 0:
+        pytest.fail(f"{' '.join(args)} exited {proc.returncode}\nstdout:\n{proc.stdout[-4000:]}\n"
+                    f"stderr:\n{proc.stderr[-4000:]}")
+    return proc
+
+
+@pytest.fixture(scope="session")
+def smoke_project(tmp_path_factory) -> Path:
+    """A sandbox copy of the project on the smoke profile after a real `dvc repro`."""
+    from carmkin.sandbox import make_sandbox
+
+    dest = make_sandbox(tmp_path_factory.mktemp("smoke") / "project", ["profile=smoke"], root=ROOT)
+    run_tool(["dvc", "repro"], cwd=dest)
+    return dest

@@ -1,0 +1,80 @@
+"""One source of truth: conf/ composed by Hydra is params.yaml, and bad values are refused by key."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+
+from carmkin.config import compose, get, load_params, validate
+from carmkin.errors import ConfigError, UnknownChoiceError
+from tests.conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def composed() -> dict:
+    return compose(conf_dir=ROOT / "conf")
+
+
+def test_params_yaml_is_the_composition_of_conf(composed):
+    assert yaml.safe_load((ROOT / "params.yaml").read_text()) == composed
+    assert composed["profile"]["name"] == "paper"
+    assert composed["generate"]["n_free"] == {"dof5": 7209, "dof6": 20000, "dof7": 41173, "dof8": 96257,
+                                              "dof9": 131229}
+
+
+def test_smoke_profile_overrides_a_few_keys(composed):
+    smoke = compose(["profile=smoke"], conf_dir=ROOT / "conf")
+    validate(smoke)
+    assert smoke["profile"]["name"] == "smoke"
+    assert all(n <= 500 for n in smoke["generate"]["n_free"].values())
+    assert smoke["robot"] == composed["robot"] and smoke["tracking"] == composed["tracking"]
+
+
+def test_every_param_key_in_dvc_yaml_exists(composed):
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    for name, stage in stages.items():
+        for dof in composed["dofs"]:
+            for key in stage["do"]["params"]:
+                get(composed, key.replace("${item}", str(dof)))  # raises ConfigError if absent
+
+
+def _broken(composed, key, value):
+    params = copy.deepcopy(composed)
+    node = params
+    *parents, last = key.split(".")
+    for part in parents:
+        node = node[part]
+    node[last] = value
+    return params
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("dofs", [5, 10], "each DoF one of"),
+    ("dofs", [], "non-empty list"),
+    ("generate.n_free.dof5", 0, "integer >= 1"),
+    ("generate.n_free.dof9", -5, "integer >= 1"),
+    ("generate.batch_size", 2.5, "integer >= 1"),
+    ("split.fractions", {"train": 0.7, "val": 0.2, "test": 0.2}, "sum to 1"),
+    ("split.fractions", {"train": 0.7, "test": 0.3}, "exactly the keys"),
+    ("split.domain.test_fraction", 1.5, "strictly between 0 and 1"),
+    ("robot.near_margin_mm", -1, ">= 0"),
+    ("robot.ik.weights.TV", 0, "> 0"),
+    ("robot.ik.preferred.TL", 2.0, r"within \[0, 0.7\] m"),
+    ("tracking.uri", "", "non-empty string"),
+])
+def test_bad_values_are_refused_naming_the_key(composed, key, value, message):
+    with pytest.raises(ConfigError, match=message) as info:
+        validate(_broken(composed, key, value))
+    assert key.split(".")[0] in str(info.value)
+
+
+def test_unknown_joint_in_ik_settings_lists_the_choices(composed):
+    with pytest.raises(UnknownChoiceError, match="valid choices: CL, CV, CH, TV, TL, TT"):
+        validate(_broken(composed, "robot.ik.weights.CW", 1.0))
+
+
+def test_load_params_reports_a_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match="carmkin params"):
+        load_params(tmp_path / "params.yaml")
