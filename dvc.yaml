@@ -12,6 +12,8 @@ stages:
         - src/carmkin/robot.py
         - src/carmkin/collision.py
         - src/carmkin/redundancy.py
+        - src/carmkin/files.py
+        - src/carmkin/plots.py
         - src/carmkin/data/carm_table.urdf
       params:
         - generate.seed
@@ -34,6 +36,9 @@ stages:
         - pipelines/split.py
         - src/carmkin/stages.py
         - src/carmkin/splits.py
+        - src/carmkin/dataset.py
+        - src/carmkin/files.py
+        - src/carmkin/plots.py
         - data/raw/dof${item}
       params:
         - split

@@ -14,13 +14,13 @@ import pandas as pd  # noqa: E402
 
 from carmkin.files import write_atomic  # noqa: E402
 
-LABEL_COLOURS = {"free": "tab:green", "near": "tab:orange", "colliding": "tab:red"}
+LABEL_COLOURS = {"colliding": "tab:red", "near": "tab:orange", "free": "tab:green"}  # drawn in this order
 SUBSET_COLOURS = {"train": "tab:blue", "val": "tab:orange", "test": "tab:green"}
 PLANES = (("tx", "ty"), ("tx", "tz"), ("ty", "tz"))
 
 
 def scatter_groups(samples: pd.DataFrame, groups: np.ndarray, colours: dict[str, str], title: str,
-                   path: str | Path, planes: Sequence[tuple[str, str]] = PLANES, max_points: int = 20000) -> Path:
+                   path: str | Path, planes: Sequence[tuple[str, str]] = PLANES, max_points: int = 8000) -> Path:
     """End-effector positions (table-top frame, mm) in each plane, coloured by group; PNG written atomically."""
     step = max(1, len(samples) // max_points)
     shown, shown_groups = samples.iloc[::step], np.asarray(groups)[::step]
@@ -29,7 +29,7 @@ def scatter_groups(samples: pd.DataFrame, groups: np.ndarray, colours: dict[str,
         for name, colour in colours.items():
             part = shown[shown_groups == name]
             count = int(np.sum(np.asarray(groups) == name))
-            ax.scatter(part[a] * 1000, part[b] * 1000, s=2, alpha=0.4, c=colour, label=f"{name} ({count})",
+            ax.scatter(part[a] * 1000, part[b] * 1000, s=1.5, alpha=0.5, c=colour, label=f"{name} ({count})",
                        rasterized=True)
         ax.set_xlabel(f"{a} (mm)")
         ax.set_ylabel(f"{b} (mm)")

@@ -11,6 +11,7 @@ is written) exactly as the `generate` stage does, and prints the wall time.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 
@@ -60,7 +61,7 @@ def main() -> None:
     for dof in params["dofs"]:
         settings = generate_settings(params, dof)
         if args.workers:
-            settings = type(settings)(**{**settings.__dict__, "workers": args.workers})
+            settings = dataclasses.replace(settings, workers=args.workers)
         result = generate(settings)
         n = len(result.frame)
         print(f"  {dof}-DoF: {settings.n_free:>7,} free of {n:>7,} drawn in {result.duration_s:6.1f} s "
