@@ -49,9 +49,66 @@ stages:
         - reports/figures/split_dof${item}.png:
             cache: false
 
+  train:
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/train.py --dof ${item}
+      deps:
+        - pipelines/train.py
+        - src/carmkin/stages.py
+        - src/carmkin/encoding.py
+        - src/carmkin/models.py
+        - src/carmkin/tuning.py
+        - data/raw/dof${item}
+        - data/splits/dof${item}
+      params:
+        - model
+        - train
+        - tuning.n_trials
+        - tuning.mlp_max_epochs
+        - tuning.timeout_s
+      outs:
+        - models/dof${item}
+
+  evaluate:
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/evaluate.py --dof ${item}
+      deps:
+        - pipelines/evaluate.py
+        - src/carmkin/stages.py
+        - src/carmkin/evaluation.py
+        - src/carmkin/encoding.py
+        - data/raw/dof${item}
+        - data/splits/dof${item}
+        - models/dof${item}
+      params:
+        - evaluate
+      outs:
+        - reports/results/dof${item}.csv:
+            cache: false
+        - reports/metrics/evaluate/dof${item}.json:
+            cache: false
+
+  results:
+    cmd: python pipelines/results.py
+    deps:
+      - pipelines/results.py
+      - src/carmkin/stages.py
+      - reports/results
+    params:
+      - dofs
+    outs:
+      - reports/results.csv:
+          cache: false
+      - reports/metrics/results.json:
+          cache: false
+
 metrics:
   - reports/metrics/generate
   - reports/metrics/split
+  - reports/metrics/evaluate
+  - reports/metrics/results.json
 
 plots:
   - reports/figures

@@ -19,6 +19,34 @@ split:
     n_clusters: 10
     test_fraction: 0.15
     val_fraction: 0.15
+train:
+  directions:
+  - fk
+  - ik
+  seed: 2026
+  encoding:
+    revolute: sincos
+    rotation: matrix
+  cv_folds: 5
+  cv_rows: 3000
+  torch_threads: 2
+tuning:
+  storage: sqlite:///optuna.db
+  timeout_s: 300
+  n_trials:
+    ridge: 6
+    ridge_kin: 3
+    knn: 5
+    rf: 3
+    gbm: 4
+    mlp: 2
+    mlp_pca: 2
+  mlp_max_epochs:
+    cv: 15
+    refit: 40
+evaluate:
+  max_rows: 20000
+  latency_samples: 100
 tracking:
   uri: sqlite:///mlflow.db
   experiment: carmkin
@@ -40,6 +68,127 @@ robot:
       TV: 10.0
       TL: 10.0
       TT: 10.0
+model:
+  ridge:
+    fixed: {}
+    search:
+      alpha:
+        type: float
+        low: 1.0e-06
+        high: 10.0
+        log: true
+  knn:
+    fixed: {}
+    search:
+      n_neighbors:
+        type: int
+        low: 2
+        high: 15
+      p:
+        type: categorical
+        choices:
+        - 1
+        - 2
+  rf:
+    fixed:
+      n_jobs: 2
+      max_leaf_nodes: 1024
+      max_samples: 0.5
+    search:
+      n_estimators:
+        type: int
+        low: 20
+        high: 60
+        step: 10
+      max_features:
+        type: float
+        low: 0.4
+        high: 1.0
+      min_samples_leaf:
+        type: int
+        low: 1
+        high: 4
+  gbm:
+    fixed: {}
+    search:
+      learning_rate:
+        type: float
+        low: 0.03
+        high: 0.3
+        log: true
+      max_iter:
+        type: int
+        low: 100
+        high: 500
+        step: 50
+      max_leaf_nodes:
+        type: int
+        low: 15
+        high: 63
+      l2_regularization:
+        type: float
+        low: 1.0e-06
+        high: 1.0
+        log: true
+  mlp:
+    fixed:
+      hidden:
+      - 256
+      - 128
+      - 64
+      dropout:
+      - 0.3
+      - 0.2
+      patience: 30
+      lr_patience: 20
+      lr_factor: 0.9
+    search:
+      lr:
+        type: float
+        low: 0.0003
+        high: 0.003
+        log: true
+      batch_size:
+        type: categorical
+        choices:
+        - 128
+        - 256
+  mlp_pca:
+    fixed:
+      hidden:
+      - 256
+      - 128
+      - 64
+      dropout:
+      - 0.3
+      - 0.2
+      patience: 30
+      lr_patience: 20
+      lr_factor: 0.9
+    search:
+      lr:
+        type: float
+        low: 0.0003
+        high: 0.003
+        log: true
+      batch_size:
+        type: categorical
+        choices:
+        - 128
+        - 256
+      pca_variance:
+        type: float
+        low: 0.95
+        high: 0.9999
+  ridge_kin:
+    fixed:
+      degree: 3
+    search:
+      alpha:
+        type: float
+        low: 1.0e-12
+        high: 0.001
+        log: true
 profile:
   name: paper
 dofs:

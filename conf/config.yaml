@@ -4,6 +4,7 @@
 defaults:
   - _self_
   - robot: carm_table
+  - model: [ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin]   # the families trained (model.<family>)
   - profile: paper
 
 generate:
@@ -19,6 +20,27 @@ split:
     n_clusters: 10       # workspace clusters for domain-level validation
     test_fraction: 0.15  # share of samples in the withheld clusters (at least)
     val_fraction: 0.15   # share of the remaining samples used for validation
+
+train:
+  directions: [fk, ik]
+  seed: 2026
+  encoding:
+    revolute: sincos     # FK inputs / IK targets: sincos | degrees (the paper's raw angles)
+    rotation: matrix     # FK rotation targets / IK inputs: matrix | sincos | euler (paper)
+  cv_folds: 5
+  cv_rows: 3000          # training rows (seeded subsample) used for cross-validation in tuning
+  torch_threads: 2
+
+tuning:
+  storage: sqlite:///optuna.db   # any SQLAlchemy URL; studies resume from it
+  timeout_s: 300                 # per study
+  # Budgets sized so that the paper profile's whole study fits about an hour on 2 CPU cores.
+  n_trials: {ridge: 6, ridge_kin: 3, knn: 5, rf: 3, gbm: 4, mlp: 2, mlp_pca: 2}
+  mlp_max_epochs: {cv: 15, refit: 40}
+
+evaluate:
+  max_rows: 20000        # rows per split used for the metrics (seeded subsample)
+  latency_samples: 100   # single-sample predictions timed
 
 tracking:
   uri: sqlite:///mlflow.db   # MLFLOW_TRACKING_URI in the environment takes precedence

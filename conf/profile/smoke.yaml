@@ -10,3 +10,11 @@ split:
   n_strata: 6
   domain:
     n_clusters: 6
+train:
+  cv_rows: 300
+tuning:
+  timeout_s: 60
+  n_trials: {ridge: 2, ridge_kin: 1, knn: 2, rf: 1, gbm: 1, mlp: 2, mlp_pca: 1}
+  mlp_max_epochs: {cv: 4, refit: 8}
+evaluate:
+  latency_samples: 10

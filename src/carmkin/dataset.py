@@ -221,3 +221,29 @@ def read_samples(path: str | Path, dof: int) -> pd.DataFrame:
         column = next(c for c in numeric if pd.isna(frame[c].iloc[row]))
         raise InputDataError(str(path), "value is NaN", row=row, column=column)
     return frame
+
+
+def split_index(path: str | Path) -> pd.DataFrame:
+    """Read a split index file (columns sample, stratum, split, domain_cluster, domain_split)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputDataError(str(path), "file not found (run the split stage first)")
+    index = pd.read_parquet(path)
+    missing = [c for c in ("sample", "split", "domain_split") if c not in index.columns]
+    if missing:
+        raise InputDataError(str(path), f"missing columns {missing}")
+    return index
+
+
+def learning_frames(samples: pd.DataFrame, index: pd.DataFrame, direction: str, subset: str,
+                    column: str = "split") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(inputs, outputs) of one subset in file units: FK joints -> pose; IK pose -> resolved joints.
+
+    IK uses only samples whose redundancy resolution succeeded (``ik_status == ok``).
+    """
+    rows = samples.set_index("sample").loc[index.loc[index[column] == subset, "sample"].to_numpy()]
+    codes = [c for c in samples.columns if c in DOF_CONFIGURATIONS[9]]
+    if direction == "fk":
+        return rows[codes], rows[list(POSE_COMPONENTS)]
+    rows = rows[rows["ik_status"] == "ok"]
+    return rows[list(POSE_COMPONENTS)], rows[[ik_column(c) for c in codes]].set_axis(codes, axis=1)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import mlflow
 import numpy as np
 import pandas as pd
 
@@ -39,7 +40,7 @@ def check_dof_selected(params: dict, dof: int) -> None:
 
 
 def _log_numbers(summary: dict) -> None:
-    import mlflow
+
 
     numbers = {k: float(v) for k, v in flatten(summary).items()
                if isinstance(v, (int, float)) and not isinstance(v, bool) and k not in ("dof", "seed")}
@@ -62,8 +63,6 @@ def generate_settings(params: dict, dof: int) -> dataset.GenerationSettings:
 
 def run_generate(params: dict, dof: int, progress: bool = True) -> dict:
     """Stage ``generate``: sample, label and IK-label one DoF; write Parquet, summary and figure."""
-    import mlflow
-
     check_dof_selected(params, dof)
     settings = generate_settings(params, dof)
     with stage_run(params, "generate", dof):
@@ -85,8 +84,6 @@ def run_generate(params: dict, dof: int, progress: bool = True) -> dict:
 
 def run_split(params: dict, dof: int) -> dict:
     """Stage ``split``: stratified 70/15/15 and domain split of the free samples of one DoF."""
-    import mlflow
-
     check_dof_selected(params, dof)
     start = time.perf_counter()
     with stage_run(params, "split", dof):
@@ -129,3 +126,198 @@ def run_split(params: dict, dof: int) -> dict:
         mlflow.log_artifact(str(summary_file))
         mlflow.log_artifact(str(figure))
     return summary
+
+
+def model_path(dof: int, direction: str, family: str) -> Path:
+    return Path("models") / f"dof{dof}" / f"{direction}-{family}.joblib"
+
+
+def results_path(dof: int) -> Path:
+    return Path("reports/results") / f"dof{dof}.csv"
+
+
+def _subsample(frames: tuple[pd.DataFrame, pd.DataFrame], n: int, seed: int) -> tuple[pd.DataFrame, pd.DataFrame]:
+    inputs, outputs = frames
+    if len(inputs) <= n:
+        return inputs, outputs
+    rows = np.sort(np.random.default_rng(seed).choice(len(inputs), n, replace=False))
+    return inputs.iloc[rows], outputs.iloc[rows]
+
+
+def _learning_data(dof: int) -> tuple[pd.DataFrame, pd.DataFrame]:
+    return dataset.read_samples(samples_path(dof), dof), dataset.split_index(split_index_path(dof))
+
+
+def run_train(params: dict, dof: int, progress: bool = True) -> dict:
+    """Stage ``train``: per direction, family and component, an Optuna study, then a refit on train."""
+    import joblib
+    import torch
+    from tqdm import tqdm
+
+    from carmkin.encoding import Encoding, Task
+    from carmkin.files import write_atomic
+    from carmkin.models import KinematicsModel, fit_estimator, make_estimator
+    from carmkin.robot import CarmTable
+    from carmkin.tuning import StudySpec, run_study
+
+    check_dof_selected(params, dof)
+    train_cfg, tuning = get(params, "train"), get(params, "tuning")
+    families = dict(get(params, "model"))  # type: ignore[arg-type]
+    seed, profile = int(train_cfg["seed"]), str(get(params, "profile.name"))
+    encoding = Encoding(**train_cfg["encoding"])
+    torch.set_num_threads(int(train_cfg["torch_threads"]))
+    samples, index = _learning_data(dof)
+    robot = CarmTable(dof)
+    summary: dict = {"dof": dof, "studies": {}}
+    start = time.perf_counter()
+    with stage_run(params, "train", dof):
+        mlflow.log_params({"dof": dof, **flatten({"train": train_cfg})})
+        tasks = [Task(robot, d, encoding) for d in train_cfg["directions"]]
+        bar = tqdm(total=sum(len(t.components) for t in tasks) * len(families), desc=f"train {dof}-DoF",
+                   unit="study", disable=not progress)
+        for task in tasks:
+            train_in, train_out = dataset.learning_frames(samples, index, task.direction, "train")
+            val_in, val_out = dataset.learning_frames(samples, index, task.direction, "val")
+            x, x_val = task.features(train_in), task.features(val_in)
+            cv_rows = np.sort(np.random.default_rng(seed).permutation(len(x))[: int(train_cfg["cv_rows"])])
+            for family, model_config in families.items():
+                estimators, details = {}, {}
+                epochs = tuning["mlp_max_epochs"]
+                for component in task.components:
+                    bar.set_postfix_str(f"{task.direction} {family} {component.name}")
+                    y, y_val = task.targets(component, train_out), task.targets(component, val_out)
+                    config = dict(model_config)
+                    if family.startswith("mlp"):
+                        config["fixed"] = {**config.get("fixed", {}), "max_epochs": int(epochs["cv"])}
+                    spec = StudySpec(f"{profile}-dof{dof}-{task.direction}-{family}-{component.name}", family, config,
+                                     int(tuning["n_trials"][family]), tuning.get("timeout_s"),
+                                     int(train_cfg["cv_folds"]), seed)
+                    tags = {"stage": "train", "dof": str(dof), "direction": task.direction, "family": family,
+                            "component": component.name, "profile": profile}
+                    best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], str(tuning["storage"]), tags)
+                    if family.startswith("mlp"):
+                        best["max_epochs"] = int(epochs["refit"])
+                    estimator = make_estimator(family, best, y.shape[1], seed)
+                    fit_s = fit_estimator(estimator, x, y, x_val, y_val)
+                    estimators[component.name] = estimator
+                    details[component.name] = {"hyperparameters": best, "cv_mse": best_mse, "n_trials": n_trials,
+                                               "fit_s": fit_s, "n_train": len(x)}
+                    bar.update()
+                bundle = KinematicsModel(dof, task.direction, encoding, family, estimators, details)
+                write_atomic(model_path(dof, task.direction, family), lambda tmp, b=bundle: joblib.dump(b, tmp))
+                summary["studies"][f"{task.direction}/{family}"] = details
+        bar.close()
+        summary["duration_s"] = time.perf_counter() - start
+        mlflow.log_metric("duration_s", summary["duration_s"])
+        write_json(Path("models") / f"dof{dof}" / "training.json", summary)
+    return summary
+
+
+def run_evaluate(params: dict, dof: int) -> pd.DataFrame:
+    """Stage ``evaluate``: metrics of every trained model on train/val/test; MLflow models logged."""
+    import joblib
+
+    from carmkin.evaluation import evaluate_split, runtime, tidy
+    from carmkin.tracking import log_kinematics_model
+
+    check_dof_selected(params, dof)
+    cfg, profile = get(params, "evaluate"), str(get(params, "profile.name"))
+    seed = int(get(params, "train.seed"))  # type: ignore[arg-type]
+    samples, index = _learning_data(dof)
+    tables, logged = [], {}
+    with stage_run(params, "evaluate", dof):
+        for direction in get(params, "train.directions"):  # type: ignore[union-attr]
+            frames = {s: _subsample(dataset.learning_frames(samples, index, direction, s), int(cfg["max_rows"]), seed)
+                      for s in splits.SUBSETS}
+            for family in get(params, "model"):  # type: ignore[union-attr]
+                path = model_path(dof, direction, family)
+                model = joblib.load(path)
+                metrics = {s: evaluate_split(model.task, model.predict, *frames[s]) for s in splits.SUBSETS}
+                fit_s = sum(d["fit_s"] for d in model.details.values())
+                metrics["test"]["runtime"] = runtime(model.predict, frames["test"][0], fit_s,
+                                                     int(cfg["latency_samples"]))
+                table = tidy(metrics, profile=profile, dof=dof, direction=direction, family=family)
+                tables.append(table)
+                tags = {"stage": "evaluate", "dof": str(dof), "direction": direction, "family": family,
+                        "component": "all", "profile": profile}
+                with mlflow.start_run(run_name=f"evaluate-{dof}dof-{direction}-{family}", nested=True, tags=tags):
+                    mlflow.log_metrics({f"{r.split}.{r.component}.{r.metric}": float(r.value)
+                                        for r in table.itertuples() if np.isfinite(r.value)})
+                    example = frames["test"][0].head(5)
+                    logged[f"{direction}/{family}"] = log_kinematics_model(path, example, model.predict(example))
+        results = pd.concat(tables, ignore_index=True)
+        write_atomic_csv(results_path(dof), results)
+        test = results[(results["split"] == "test") & (results["component"] != "runtime")]
+        write_json(metrics_path("evaluate", dof), {
+            "dof": dof, "model_uri": logged,
+            "test": {f"{r.direction}/{r.family}/{r.component}/{r.metric}": float(r.value) for r in test.itertuples()
+                     if r.component in ("overall", "rotation_geodesic", "task_position", "task_rotation", "task")}})
+        mlflow.log_artifact(str(results_path(dof)))
+    return results
+
+
+def write_atomic_csv(path: Path, frame: pd.DataFrame) -> Path:
+    from carmkin.files import write_atomic
+
+    return write_atomic(path, lambda tmp: frame.to_csv(tmp, index=False, float_format="%.10g"))
+
+
+#: How the best family of a (DoF, direction) is chosen, from its test metrics.
+BEST_FAMILY_SCORE = {
+    "fk": [("overall", "mae")],  # mean of the per-component MAE (mm and deg)
+    "ik": [("task_position", "mean_mm"), ("task_rotation", "mean_deg")],  # FK(predicted joints) vs pose
+}
+
+
+def check_results_complete(results: pd.DataFrame) -> None:
+    """Every (DoF, direction) has the same (component, split, metric) cells for every family, all finite."""
+    from carmkin.errors import InputDataError
+
+    if not np.all(np.isfinite(results["value"].to_numpy(dtype=float))):
+        bad = results[~np.isfinite(results["value"].to_numpy(dtype=float))].iloc[0]
+        raise InputDataError("reports/results.csv", f"non-finite value in {bad.to_dict()}")
+    for (dof, direction), group in results.groupby(["dof", "direction"]):
+        cells = {f: set(zip(g["component"], g["split"], g["metric"])) for f, g in group.groupby("family")}
+        reference = set.union(*cells.values())
+        for family, have in cells.items():
+            if have != reference:
+                missing = sorted(reference - have)[:3]
+                raise InputDataError("reports/results.csv", f"{dof}-DoF {direction} {family} lacks {missing}")
+
+
+def run_results(params: dict) -> dict:
+    """Stage ``results``: one tidy table for every DoF, and the best family per (DoF, direction) registered."""
+    import json
+
+    from mlflow import MlflowClient
+
+    frames = [pd.read_csv(results_path(dof)) for dof in get(params, "dofs")]  # type: ignore[union-attr]
+    results = pd.concat(frames, ignore_index=True)
+    check_results_complete(results)
+    write_atomic_csv(Path("reports/results.csv"), results)
+    registered = {}
+    with stage_run(params, "results"):
+        client = MlflowClient()
+        test = results[results["split"] == "test"]
+        for (dof, direction), group in test.groupby(["dof", "direction"]):
+            scores = {}
+            for family, rows in group.groupby("family"):
+                value = rows.set_index(["component", "metric"])["value"]
+                scores[family] = float(sum(value[key] for key in BEST_FAMILY_SCORE[direction]))
+            best = min(scores, key=scores.get)
+            uri = json.loads(metrics_path("evaluate", int(dof)).read_text())["model_uri"][f"{direction}/{best}"]
+            name = f"carmkin-{direction}-{dof}dof"
+            version = mlflow.register_model(uri, name)
+            for (component, metric), value in group[group["family"] == best].set_index(
+                    ["component", "metric"])["value"].items():
+                if component in ("overall", "rotation_geodesic", "task_position", "task_rotation", "task"):
+                    client.set_model_version_tag(name, version.version, f"test.{component}.{metric}", f"{value:.6g}")
+            client.set_model_version_tag(name, version.version, "family", best)
+            client.set_registered_model_alias(name, "best", version.version)
+            registered[name] = {"family": best, "version": int(version.version), "score": scores[best],
+                                "scores": scores}
+            mlflow.log_metric(f"best_score.{direction}.{dof}dof", scores[best])
+        write_json(Path("reports/metrics/results.json"), {"registered": registered,
+                                                          "score": {d: [list(k) for k in keys]
+                                                                    for d, keys in BEST_FAMILY_SCORE.items()}})
+    return registered

@@ -15,6 +15,9 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
+import mlflow
+import mlflow.pyfunc
+
 from carmkin.config import get
 
 
@@ -57,8 +60,6 @@ def flatten(mapping: Mapping, prefix: str = "") -> dict[str, object]:
 @contextmanager
 def stage_run(params: dict, stage: str, dof: int | None = None) -> Iterator[object]:
     """Open an MLflow run for one stage (and DoF) with the standard tags; FAILED if the body raises."""
-    import mlflow
-
     mlflow.set_tracking_uri(tracking_uri(params))
     mlflow.set_experiment(str(get(params, "tracking.experiment")))
     commit = git_commit()
@@ -73,3 +74,26 @@ def stage_run(params: dict, stage: str, dof: int | None = None) -> Iterator[obje
     name = f"{stage}-{dof}dof" if dof is not None else stage
     with mlflow.start_run(run_name=name, tags=tags) as run:
         yield run
+
+
+class CarmkinPyfunc(mlflow.pyfunc.PythonModel):
+    """MLflow wrapper of a :class:`carmkin.models.KinematicsModel` (input and output columns in m/deg)."""
+
+    def load_context(self, context):
+        import joblib
+
+        self.model = joblib.load(context.artifacts["bundle"])
+
+    def predict(self, context, model_input, params=None):
+        return self.model.predict(model_input)
+
+
+def log_kinematics_model(bundle_path: Path, example_inputs, example_outputs, name: str = "model") -> str:
+    """Log a fitted model bundle as an MLflow pyfunc model with signature and input example; return its URI."""
+    from mlflow.models import infer_signature
+
+    info = mlflow.pyfunc.log_model(
+        name=name, python_model=CarmkinPyfunc(), artifacts={"bundle": str(bundle_path)},
+        signature=infer_signature(example_inputs, example_outputs), input_example=example_inputs,
+        pip_requirements=["carmkin", "mlflow", "scikit-learn", "torch", "pin"])
+    return info.model_uri

@@ -1,0 +1,7 @@
+# @package model.rf
+# Random Forest. Trees are capped (max_leaf_nodes, max_samples) to keep models a few MB.
+fixed: {n_jobs: 2, max_leaf_nodes: 1024, max_samples: 0.5}
+search:
+  n_estimators: {type: int, low: 20, high: 60, step: 10}
+  max_features: {type: float, low: 0.4, high: 1.0}
+  min_samples_leaf: {type: int, low: 1, high: 4}

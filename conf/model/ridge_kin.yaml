@@ -1,0 +1,7 @@
+# @package model.ridge_kin
+# carmkin's kinematics-informed Ridge: polynomial products (degree 3) of the continuous
+# features. FK translations and the matrix-encoded rotation targets are exactly polynomial
+# of degree 3 in the prismatic joints and the sin/cos of the revolute joints.
+fixed: {degree: 3}
+search:
+  alpha: {type: float, low: 1.0e-12, high: 1.0e-3, log: true}
