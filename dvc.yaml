@@ -104,6 +104,18 @@ stages:
       - reports/metrics/results.json:
           cache: false
 
+  compare:
+    cmd: python pipelines/compare.py
+    deps:
+      - pipelines/compare.py
+      - src/carmkin/report.py
+      - src/carmkin/paper.py
+      - reports/results.csv
+      - reports/metrics/results.json
+    outs:
+      - reports/results.md:
+          cache: false
+
 metrics:
   - reports/metrics/generate
   - reports/metrics/split

@@ -25,16 +25,21 @@ def run_guarded(action: Callable[[], object]) -> None:
         raise SystemExit(EXIT_USAGE) from None
 
 
-def stage_main(doc: str, stage: Callable[[dict, int], object], argv: Sequence[str] | None = None) -> None:
-    """Entry point of a per-DoF DVC stage: ``--dof N [--params params.yaml]``."""
+def stage_main(doc: str, stage: Callable[..., object], per_dof: bool = True,
+               argv: Sequence[str] | None = None) -> None:
+    """Entry point of a DVC stage: ``[--dof N] [--params params.yaml]``; ``stage(params[, dof])``."""
     from carmkin.config import load_params
     from carmkin.robot import check_dof
 
     parser = argparse.ArgumentParser(description=doc)
-    parser.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+    if per_dof:
+        parser.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
     parser.add_argument("--params", default="params.yaml", help="composed params file (default: params.yaml)")
     args = parser.parse_args(argv)
-    run_guarded(lambda: stage(load_params(args.params), check_dof(args.dof)))
+    if per_dof:
+        run_guarded(lambda: stage(load_params(args.params), check_dof(args.dof)))
+    else:
+        run_guarded(lambda: stage(load_params(args.params)))
 
 
 def _numeric_column(chunk: pd.DataFrame, column: str, first_row: int, source: str) -> np.ndarray:

@@ -77,7 +77,11 @@ def stage_run(params: dict, stage: str, dof: int | None = None) -> Iterator[obje
 
 
 class CarmkinPyfunc(mlflow.pyfunc.PythonModel):
-    """MLflow wrapper of a :class:`carmkin.models.KinematicsModel` (input and output columns in m/deg)."""
+    """MLflow wrapper of a :class:`carmkin.models.KinematicsModel` (input and output columns in m/deg).
+
+    MLflow warns once at import that ``predict`` has no type hints: the signature is given
+    explicitly when logging instead.
+    """
 
     def load_context(self, context):
         import joblib

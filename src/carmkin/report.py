@@ -1,0 +1,112 @@
+"""``reports/results.md``: the paper's numbers beside carmkin's for the same cells, and what the paper did not measure."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from carmkin.models import FAMILY_LABELS
+from carmkin.paper import PAPER_CELLS
+
+
+def _range(values: pd.Series, digits: int = 3) -> str:
+    if values.empty:
+        return "n/a"
+    low, high = values.min(), values.max()
+    return f"{low:.{digits}g}" if abs(high - low) <= 1e-12 * max(1.0, abs(high)) else f"{low:.{digits}g} - {high:.{digits}g}"
+
+
+def _cell(results: pd.DataFrame, dof, direction, family, component, metric, split="test") -> pd.Series:
+    return results[(results["dof"] == dof) & (results["direction"] == direction) & (results["family"] == family)
+                   & (results["component"].isin(list(component) if not isinstance(component, str) else [component]))
+                   & (results["metric"] == metric) & (results["split"] == split)]["value"]
+
+
+def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, commit: str) -> str:
+    """The comparison report as Markdown text."""
+    profile = ", ".join(sorted(set(results["profile"])))
+    lines = [
+        "# carmkin results beside Jaheen et al. 2026",
+        "",
+        f"Profile `{profile}`, commit `{commit}`, produced by `{command}` (stage `compare`, from "
+        "`reports/results.csv`). Test split; mm for translations and prismatic joints, degrees for angles "
+        "(angle errors wrapped).",
+        "",
+        "## The paper's cells",
+        "",
+        "| cell | metric | paper | carmkin (same family) | carmkin, best family |",
+        "|---|---|---|---|---|",
+    ]
+    for cell in PAPER_CELLS:
+        ours = _cell(results, cell.dof, cell.direction, cell.family, cell.components, cell.metric)
+        families = results[(results["dof"] == cell.dof) & (results["direction"] == cell.direction)]["family"].unique()
+        per_family = {f: _cell(results, cell.dof, cell.direction, f, cell.components, cell.metric) for f in families}
+        pick = (max if cell.metric == "r2" else min)(per_family, key=lambda f: per_family[f].mean())
+        paper = f"{cell.low:g}" if cell.low == cell.high else f"{cell.low:g} - {cell.high:g}"
+        unit = f" {cell.unit}" if cell.unit else ""
+        lines.append(f"| {cell.dof}-DoF {cell.what} | {cell.metric.upper()} | {paper}{unit} | "
+                     f"{_range(ours)}{unit} | {_range(per_family[pick])}{unit} ({pick}) |")
+    lines += [
+        "",
+        "Ranges are over the components of the cell. IK is not compared like for like: the paper's joint",
+        "labels came from its own redundancy resolution (closest to the preceding state), carmkin's from",
+        "the minimal weighted displacement rule (README), so joint-space errors measure different targets.",
+        "",
+        "## Inverse kinematics in task space (not reported by the paper)",
+        "",
+        "FK of the predicted joints, clipped to the limits, against the requested pose.",
+        "",
+        "| DoF | family | position median (mm) | position p95 (mm) | rotation median (deg) | within 1 mm and 1 deg | raw prediction within limits |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    ik = results[(results["direction"] == "ik") & (results["split"] == "test")]
+    for (dof, family), rows in ik.groupby(["dof", "family"]):
+        value = rows.set_index(["component", "metric"])["value"]
+        lines.append(f"| {dof} | {family} | {value['task_position', 'median_mm']:.3g} | "
+                     f"{value['task_position', 'p95_mm']:.3g} | {value['task_rotation', 'median_deg']:.3g} | "
+                     f"{100 * value['task', 'within_1mm_1deg']:.1f}% | {100 * value['task', 'within_limits']:.1f}% |")
+    lines += [
+        "",
+        "## Forward kinematics: every family (test MAE, max over components)",
+        "",
+        "| DoF | family | translation MAE (mm) | rotation MAE (deg) | geodesic median (deg) |",
+        "|---|---|---|---|---|",
+    ]
+    fk = results[(results["direction"] == "fk") & (results["split"] == "test")]
+    for (dof, family), rows in fk.groupby(["dof", "family"]):
+        value = rows.set_index(["component", "metric"])["value"]
+        lines.append(f"| {dof} | {family} | {max(value[c, 'mae'] for c in ('tx', 'ty', 'tz')):.3g} | "
+                     f"{max(value[c, 'mae'] for c in ('rx', 'ry', 'rz')):.3g} | "
+                     f"{value['rotation_geodesic', 'median_deg']:.3g} |")
+    lines += [
+        "",
+        "## Runtime (test split; fit time summed over the component models)",
+        "",
+        "| DoF | direction | family | fit (s) | latency p50 (ms) | latency p99 (ms) | batch throughput (/s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    runtime = results[results["component"] == "runtime"]
+    for (dof, direction, family), rows in runtime.groupby(["dof", "direction", "family"]):
+        value = rows.set_index("metric")["value"]
+        lines.append(f"| {dof} | {direction} | {family} | {value['fit_s']:.3g} | {value['latency_p50_ms']:.3g} | "
+                     f"{value['latency_p99_ms']:.3g} | {value['throughput_per_s']:.3g} |")
+    lines += ["", "## Registered models (best family per DoF and direction)", "",
+              "| model | family | version | score |", "|---|---|---|---|"]
+    for name, entry in sorted(registered.items()):
+        lines.append(f"| {name} | {entry['family']} | {entry['version']} | {entry['score']:.4g} |")
+    lines += ["", "Families: " + "; ".join(f"`{k}` {v}" for k, v in FAMILY_LABELS.items()) + ".", ""]
+    return "\n".join(lines)
+
+
+def run_compare(params: dict) -> str:
+    """Stage ``compare``: write reports/results.md from reports/results.csv and the registry summary."""
+    import json
+    from pathlib import Path
+
+    from carmkin.files import write_atomic
+    from carmkin.tracking import git_commit
+
+    results = pd.read_csv("reports/results.csv")
+    registered = json.loads(Path("reports/metrics/results.json").read_text())["registered"]
+    text = comparison_markdown(results, registered, "make repro", git_commit())
+    write_atomic("reports/results.md", lambda tmp: tmp.write_text(text))
+    return text

@@ -1,0 +1,56 @@
+"""Optuna studies: search spaces checked, trials logged as nested MLflow runs, studies resumed."""
+
+from __future__ import annotations
+
+import mlflow
+import numpy as np
+import optuna
+import pytest
+
+from carmkin.errors import ConfigError
+from carmkin.tuning import StudySpec, check_search_space, run_study
+
+RIDGE = {"fixed": {}, "search": {"alpha": {"type": "float", "low": 1e-6, "high": 1.0, "log": True}}}
+
+
+@pytest.mark.parametrize("space, message", [
+    ({"alpha": {"type": "float", "low": 2.0, "high": 1.0}}, "low <= high"),
+    ({"alpha": {"type": "float", "low": 0.0, "high": 1.0, "log": True}}, "> 0 for a log-scale"),
+    ({"alpha": {"type": "normal", "low": 0.0, "high": 1.0}}, "one of"),
+    ({"k": {"type": "categorical", "choices": []}}, "non-empty list"),
+])
+def test_malformed_search_space_is_refused_naming_the_key(space, message):
+    with pytest.raises(ConfigError, match=message) as info:
+        check_search_space("ridge", space)
+    assert "model.ridge.search." in str(info.value)
+
+
+def test_study_logs_nested_trials_and_resumes(tmp_path):
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(200, 3))
+    y = (x @ np.array([1.0, -2.0, 0.5]))[:, None] + rng.normal(scale=0.01, size=(200, 1))
+    storage = f"sqlite:///{tmp_path / 'optuna.db'}"
+    mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    mlflow.set_experiment("tuning-test")
+    tags = {"stage": "train", "family": "ridge", "component": "tx"}
+    with mlflow.start_run(run_name="stage") as parent:
+        best, mse, n = run_study(StudySpec("t-ridge", "ridge", RIDGE, 3, None, 5, 0), x, y, storage, tags)
+        assert n == 3 and mse < 1e-3 and best["alpha"] > 0
+        best_again, mse_again, n_again = run_study(StudySpec("t-ridge", "ridge", RIDGE, 5, None, 5, 0), x, y, storage,
+                                                   tags)
+    assert n_again == 5 and mse_again <= mse  # two more trials, not five new ones
+    studies = optuna.get_all_study_summaries(storage)
+    assert len(studies) == 1 and studies[0].n_trials == 5
+    runs = mlflow.search_runs(experiment_names=["tuning-test"], output_format="list")
+    trials = [r for r in runs if "optuna_trial" in r.data.tags]
+    assert len(trials) == 5 and all(r.data.tags["family"] == "ridge" for r in trials)
+    assert sorted(r.data.metrics["cv_mse"] for r in trials)[0] == pytest.approx(mse_again)
+    study_runs = [r for r in runs if "optuna_study" in r.data.tags and "optuna_trial" not in r.data.tags]
+    assert all(r.data.tags["mlflow.parentRunId"] == parent.info.run_id for r in study_runs)
+
+
+def test_changed_data_starts_a_new_study():
+    spec = StudySpec("t", "ridge", RIDGE, 1, None, 5, 0)
+    x, y = np.ones((10, 2)), np.ones((10, 1))
+    assert spec.study_name(x, y) != spec.study_name(x * 2, y)
+    assert spec.study_name(x, y) == StudySpec("t", "ridge", RIDGE, 9, None, 5, 0).study_name(x, y)
