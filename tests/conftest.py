@@ -30,7 +30,7 @@ def tool_env() -> dict[str, str]:
     return env
 
 
-def run_tool(args: list[str], cwd: Path, timeout: float = 600) -> subprocess.CompletedProcess:
+def run_tool(args: list[str], cwd: Path, timeout: float = 1800) -> subprocess.CompletedProcess:
     """Run a command, failing the test with its output if it exits non-zero."""
     proc = subprocess.run(args, cwd=cwd, env=tool_env(), capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0:

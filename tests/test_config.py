@@ -36,7 +36,7 @@ def test_every_param_key_in_dvc_yaml_exists(composed):
     stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
     for name, stage in stages.items():
         for dof in composed["dofs"]:
-            for key in stage.get("do", stage)["params"]:
+            for key in stage.get("do", stage).get("params", []):
                 get(composed, key.replace("${item}", str(dof)))  # raises ConfigError if absent
 
 

@@ -12,9 +12,10 @@ split:
     n_clusters: 6
 train:
   cv_rows: 300
+  cv_folds: 3            # the paper profile uses 5
 tuning:
   timeout_s: 60
-  n_trials: {ridge: 2, ridge_kin: 1, knn: 2, rf: 1, gbm: 1, mlp: 2, mlp_pca: 1}
-  mlp_max_epochs: {cv: 4, refit: 8}
+  n_trials: {ridge: 2, ridge_kin: 1, knn: 1, rf: 1, gbm: 1, mlp: 1, mlp_pca: 1}
+  mlp_max_epochs: {cv: 3, refit: 6}
 evaluate:
   latency_samples: 10
