@@ -63,11 +63,20 @@ def _broken(composed, key, value):
     ("robot.ik.weights.TV", 0, "> 0"),
     ("robot.ik.preferred.TL", 2.0, r"within \[0, 0.7\] m"),
     ("tracking.uri", "", "non-empty string"),
+    ("model.gbm.search.max_iter", {"type": "int", "low": 500, "high": 100}, "low <= high"),
+    ("tuning.n_trials.rf", 0, "integer >= 1"),
+    ("train.directions", ["fk", "sideways"], "drawn from"),
+    ("train.cv_folds", 1, "integer >= 2"),
 ])
 def test_bad_values_are_refused_naming_the_key(composed, key, value, message):
     with pytest.raises(ConfigError, match=message) as info:
         validate(_broken(composed, key, value))
     assert key.split(".")[0] in str(info.value)
+
+
+def test_unknown_family_lists_the_choices(composed):
+    with pytest.raises(UnknownChoiceError, match="valid choices: ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin"):
+        validate(_broken(composed, "model.svm", {"fixed": {}, "search": {}}))
 
 
 def test_unknown_joint_in_ik_settings_lists_the_choices(composed):

@@ -111,6 +111,7 @@ def validate(params: object) -> None:
     _positive_int(params, "split.domain.n_clusters", minimum=2)
     _fraction(params, "split.domain.test_fraction")
     _fraction(params, "split.domain.val_fraction")
+    _validate_models(params)
     for key in ("tracking.uri", "tracking.experiment", "profile.name"):
         value = get(params, key)
         if not isinstance(value, str) or not value.strip():
@@ -141,3 +142,28 @@ def _validate_ik(params: dict) -> None:
         joint = prismatic[code]
         if not joint.lower <= value <= joint.upper:
             raise ConfigError(f"robot.ik.preferred.{code}", value, f"a value within {joint.describe_range()}")
+
+
+def _validate_models(params: dict) -> None:
+    """Known families, a trial budget for each, well-formed search spaces, known encodings."""
+    from carmkin.encoding import DIRECTIONS, Encoding
+    from carmkin.models import FAMILY_LABELS
+    from carmkin.tuning import check_search_space
+
+    models = get(params, "model")
+    if not isinstance(models, dict) or not models:
+        raise ConfigError("model", models, f"a mapping of one or more families from {list(FAMILY_LABELS)}")
+    budgets = get(params, "tuning.n_trials")
+    for family, spec in models.items():
+        if family not in FAMILY_LABELS:
+            raise UnknownChoiceError("model family (config group model/)", family, FAMILY_LABELS)
+        if not isinstance(budgets, dict) or family not in budgets:
+            raise ConfigError(f"tuning.n_trials.{family}", None, "a trial budget for every trained family")
+        _positive_int(params, f"tuning.n_trials.{family}")
+        check_search_space(family, dict((spec or {}).get("search", {})))
+    directions = get(params, "train.directions")
+    if not isinstance(directions, list) or not directions or any(d not in DIRECTIONS for d in directions):
+        raise ConfigError("train.directions", directions, f"a non-empty list drawn from {list(DIRECTIONS)}")
+    Encoding(**dict(get(params, "train.encoding")))  # type: ignore[arg-type]
+    _positive_int(params, "train.cv_folds", minimum=2)
+    _positive_int(params, "train.cv_rows", minimum=10)

@@ -60,10 +60,6 @@ class Component:
     def is_angle(self) -> bool:
         return self.kind in ("rotation", "revolute")
 
-    @property
-    def unit(self) -> str:
-        return "deg" if self.is_angle else "mm"
-
 
 class Task:
     """Inputs, targets and decoding for one DoF and direction."""

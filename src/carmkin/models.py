@@ -8,6 +8,7 @@ scaling is always fit on the rows the estimator is fit on: the training subset, 
 from __future__ import annotations
 
 import copy
+import functools
 import time
 from collections.abc import Callable, Mapping
 
@@ -21,7 +22,7 @@ from sklearn.multioutput import MultiOutputRegressor
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import PolynomialFeatures, StandardScaler
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from carmkin.errors import UnknownChoiceError
 
@@ -175,6 +176,12 @@ def make_estimator(family: str, hyperparameters: Mapping[str, object], n_outputs
     raise UnknownChoiceError("model family", family, FAMILY_LABELS)
 
 
+@functools.cache
+def _openmp() -> ThreadpoolController:
+    """One controller per process: ``threadpool_limits()`` rescans the loaded libraries (~1 ms a call)."""
+    return ThreadpoolController()
+
+
 def fit_estimator(estimator: BaseEstimator, x: np.ndarray, y: np.ndarray, x_val=None, y_val=None,
                   on_epoch=None) -> float:
     """Fit (MLPs early-stop on the validation rows when given); return the fit time in s.
@@ -188,14 +195,14 @@ def fit_estimator(estimator: BaseEstimator, x: np.ndarray, y: np.ndarray, x_val=
     if isinstance(estimator, TorchMLPRegressor):
         estimator.fit(x, y, x_val, y_val, on_epoch=on_epoch)
     else:
-        with threadpool_limits(limits=1, user_api="openmp"):
+        with _openmp().limit(limits=1, user_api="openmp"):
             estimator.fit(x, y)
     return time.perf_counter() - start
 
 
 def predict(estimator: BaseEstimator, x: np.ndarray) -> np.ndarray:
     """(N, k) predictions (one OpenMP thread for scikit-learn, as in :func:`fit_estimator`)."""
-    with threadpool_limits(limits=1, user_api="openmp"):
+    with _openmp().limit(limits=1, user_api="openmp"):
         out = np.asarray(estimator.predict(x), dtype=float)
     return out.reshape(len(x), -1)
 

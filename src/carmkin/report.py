@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from carmkin.models import FAMILY_LABELS
-from carmkin.paper import PAPER_CELLS
+from carmkin.models import FAMILY_LABELS, PAPER_FAMILIES
+from carmkin.paper import PAPER_CELLS, PRISMATIC_9DOF, REVOLUTE_9DOF, ROTATIONS, TRANSLATIONS
 
 
 def _range(values: pd.Series, digits: int = 3) -> str:
@@ -19,6 +19,35 @@ def _cell(results: pd.DataFrame, dof, direction, family, component, metric, spli
     return results[(results["dof"] == dof) & (results["direction"] == direction) & (results["family"] == family)
                    & (results["component"].isin(list(component) if not isinstance(component, str) else [component]))
                    & (results["metric"] == metric) & (results["split"] == split)]["value"]
+
+
+def _worst(results: pd.DataFrame, dof, direction, family, components, metric) -> float:
+    values = _cell(results, dof, direction, family, components, metric)
+    return float(values.max()) if not values.empty else float("nan")
+
+
+def _targets(results: pd.DataFrame) -> list[str]:
+    """carmkin's own 9-DoF targets (issue: training), worst component against the target."""
+    if not (results["dof"] == 9).any():
+        return []
+    paper = [f for f in PAPER_FAMILIES if (results["family"] == f).any()]
+    fk = {f: (_worst(results, 9, "fk", f, TRANSLATIONS, "mae"), _worst(results, 9, "fk", f, ROTATIONS, "mae"))
+          for f in paper}
+    best_fk = min(fk, key=lambda f: fk[f][0] + fk[f][1])
+    ik = {f: (_worst(results, 9, "ik", f, PRISMATIC_9DOF, "mae"), _worst(results, 9, "ik", f, REVOLUTE_9DOF, "mae"),
+              _worst(results, 9, "ik", f, "task_position", "median_mm")) for f in results["family"].unique()}
+    best_ik = min(ik, key=lambda f: ik[f][2])
+    rows = [
+        ("FK, best of the paper's families, translation MAE", "<= 0.02 mm", f"{fk[best_fk][0]:.3g} mm ({best_fk})"),
+        ("FK, best of the paper's families, rotation MAE", "<= 0.005 deg", f"{fk[best_fk][1]:.3g} deg ({best_fk})"),
+        ("FK, informed Ridge, translation MAE", "<= 0.001 mm",
+         f"{_worst(results, 9, 'fk', 'ridge_kin', TRANSLATIONS, 'mae'):.3g} mm"),
+        ("IK, prismatic joint MAE", "<= 1 mm", f"{ik[best_ik][0]:.3g} mm ({best_ik})"),
+        ("IK, revolute joint MAE", "<= 0.05 deg", f"{ik[best_ik][1]:.3g} deg ({best_ik})"),
+        ("IK, task-space position error, median", "<= 1 mm", f"{ik[best_ik][2]:.3g} mm ({best_ik})"),
+    ]
+    return ["", "## carmkin's 9-DoF targets (worst component, test)", "", "| target | goal | reached |",
+            "|---|---|---|", *[f"| {a} | {b} | {c} |" for a, b, c in rows]]
 
 
 def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, commit: str) -> str:
@@ -45,6 +74,7 @@ def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, c
         unit = f" {cell.unit}" if cell.unit else ""
         lines.append(f"| {cell.dof}-DoF {cell.what} | {cell.metric.upper()} | {paper}{unit} | "
                      f"{_range(ours)}{unit} | {_range(per_family[pick])}{unit} ({pick}) |")
+    lines += _targets(results)
     lines += [
         "",
         "Ranges are over the components of the cell. IK is not compared like for like: the paper's joint",
