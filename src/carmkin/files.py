@@ -49,6 +49,11 @@ def write_parquet(path: str | Path, frame: pd.DataFrame) -> Path:
     return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False, engine="pyarrow"))
 
 
+def write_csv(path: str | Path, frame: pd.DataFrame) -> Path:
+    """Write ``frame`` (without its index) as CSV with 10 significant digits, atomically."""
+    return write_atomic(path, lambda tmp: frame.to_csv(tmp, index=False, float_format="%.10g"))
+
+
 def sha256_file(path: str | Path) -> str:
     """Hex SHA-256 of a file's bytes."""
     digest = hashlib.sha256()

@@ -21,6 +21,15 @@ def _cell(results: pd.DataFrame, dof, direction, family, component, metric, spli
                    & (results["metric"] == metric) & (results["split"] == split)]["value"]
 
 
+def _table(rows: pd.DataFrame, keys: list[str], cells) -> list[str]:
+    """One Markdown row per group of ``keys``: the keys, then ``cells(values by (component, metric))``."""
+    lines = []
+    for group, part in rows.groupby(keys):
+        values = part.set_index(["component", "metric"])["value"]
+        lines.append("| " + " | ".join([*map(str, group), *cells(values)]) + " |")
+    return lines
+
+
 def _worst(results: pd.DataFrame, dof, direction, family, components, metric) -> float:
     values = _cell(results, dof, direction, family, components, metric)
     return float(values.max()) if not values.empty else float("nan")
@@ -88,12 +97,11 @@ def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, c
         "| DoF | family | position median (mm) | position p95 (mm) | rotation median (deg) | within 1 mm and 1 deg | raw prediction within limits |",
         "|---|---|---|---|---|---|---|",
     ]
-    ik = results[(results["direction"] == "ik") & (results["split"] == "test")]
-    for (dof, family), rows in ik.groupby(["dof", "family"]):
-        value = rows.set_index(["component", "metric"])["value"]
-        lines.append(f"| {dof} | {family} | {value['task_position', 'median_mm']:.3g} | "
-                     f"{value['task_position', 'p95_mm']:.3g} | {value['task_rotation', 'median_deg']:.3g} | "
-                     f"{100 * value['task', 'within_1mm_1deg']:.1f}% | {100 * value['task', 'within_limits']:.1f}% |")
+    test = results[results["split"] == "test"]
+    lines += _table(test[test["direction"] == "ik"], ["dof", "family"], lambda v: [
+        f"{v['task_position', 'median_mm']:.3g}", f"{v['task_position', 'p95_mm']:.3g}",
+        f"{v['task_rotation', 'median_deg']:.3g}", f"{100 * v['task', 'within_1mm_1deg']:.1f}%",
+        f"{100 * v['task', 'within_limits']:.1f}%"])
     lines += [
         "",
         "## Forward kinematics: every family (test MAE, max over components)",
@@ -101,12 +109,9 @@ def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, c
         "| DoF | family | translation MAE (mm) | rotation MAE (deg) | geodesic median (deg) |",
         "|---|---|---|---|---|",
     ]
-    fk = results[(results["direction"] == "fk") & (results["split"] == "test")]
-    for (dof, family), rows in fk.groupby(["dof", "family"]):
-        value = rows.set_index(["component", "metric"])["value"]
-        lines.append(f"| {dof} | {family} | {max(value[c, 'mae'] for c in ('tx', 'ty', 'tz')):.3g} | "
-                     f"{max(value[c, 'mae'] for c in ('rx', 'ry', 'rz')):.3g} | "
-                     f"{value['rotation_geodesic', 'median_deg']:.3g} |")
+    lines += _table(test[test["direction"] == "fk"], ["dof", "family"], lambda v: [
+        f"{max(v[c, 'mae'] for c in TRANSLATIONS):.3g}", f"{max(v[c, 'mae'] for c in ROTATIONS):.3g}",
+        f"{v['rotation_geodesic', 'median_deg']:.3g}"])
     lines += [
         "",
         "## Runtime (test split; fit time summed over the component models)",
@@ -114,11 +119,8 @@ def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, c
         "| DoF | direction | family | fit (s) | latency p50 (ms) | latency p99 (ms) | batch throughput (/s) |",
         "|---|---|---|---|---|---|---|",
     ]
-    runtime = results[results["component"] == "runtime"]
-    for (dof, direction, family), rows in runtime.groupby(["dof", "direction", "family"]):
-        value = rows.set_index("metric")["value"]
-        lines.append(f"| {dof} | {direction} | {family} | {value['fit_s']:.3g} | {value['latency_p50_ms']:.3g} | "
-                     f"{value['latency_p99_ms']:.3g} | {value['throughput_per_s']:.3g} |")
+    lines += _table(test[test["component"] == "runtime"], ["dof", "direction", "family"], lambda v: [
+        f"{v['runtime', m]:.3g}" for m in ("fit_s", "latency_p50_ms", "latency_p99_ms", "throughput_per_s")])
     lines += ["", "## Registered models (best family per DoF and direction)", "",
               "| model | family | version | score |", "|---|---|---|---|"]
     for name, entry in sorted(registered.items()):

@@ -11,9 +11,10 @@ import pandas as pd
 
 from carmkin import dataset, plots, splits
 from carmkin.config import get
-from carmkin.files import sha256_file, write_json, write_parquet
+from carmkin.errors import ConfigError, InputDataError
+from carmkin.files import sha256_file, write_atomic, write_csv, write_json, write_parquet
 from carmkin.robot import TRANSLATION_COMPONENTS
-from carmkin.tracking import flatten, stage_run
+from carmkin.tracking import flatten, log_kinematics_model, stage_run
 
 
 def samples_path(dof: int) -> Path:
@@ -33,8 +34,6 @@ def figure_path(name: str, dof: int) -> Path:
 
 
 def check_dof_selected(params: dict, dof: int) -> None:
-    from carmkin.errors import ConfigError
-
     if dof not in get(params, "dofs"):  # type: ignore[operator]
         raise ConfigError("dofs", get(params, "dofs"), f"a list that includes the requested DoF {dof}")
 
@@ -155,7 +154,6 @@ def run_train(params: dict, dof: int, progress: bool = True) -> dict:
     from tqdm import tqdm
 
     from carmkin.encoding import Encoding, Task
-    from carmkin.files import write_atomic
     from carmkin.models import KinematicsModel, fit_estimator, make_estimator
     from carmkin.robot import CarmTable
     from carmkin.tuning import StudySpec, run_study
@@ -218,7 +216,6 @@ def run_evaluate(params: dict, dof: int) -> pd.DataFrame:
     import joblib
 
     from carmkin.evaluation import evaluate_split, runtime, tidy
-    from carmkin.tracking import log_kinematics_model
 
     check_dof_selected(params, dof)
     cfg, profile = get(params, "evaluate"), str(get(params, "profile.name"))
@@ -246,7 +243,7 @@ def run_evaluate(params: dict, dof: int) -> pd.DataFrame:
                     example = frames["test"][0].head(5)
                     logged[f"{direction}/{family}"] = log_kinematics_model(path, example, model.predict(example))
         results = pd.concat(tables, ignore_index=True)
-        write_atomic_csv(results_path(dof), results)
+        write_csv(results_path(dof), results)
         test = results[(results["split"] == "test") & (results["component"] != "runtime")]
         write_json(metrics_path("evaluate", dof), {
             "dof": dof, "model_uri": logged,
@@ -254,12 +251,6 @@ def run_evaluate(params: dict, dof: int) -> pd.DataFrame:
                      if r.component in ("overall", "rotation_geodesic", "task_position", "task_rotation", "task")}})
         mlflow.log_artifact(str(results_path(dof)))
     return results
-
-
-def write_atomic_csv(path: Path, frame: pd.DataFrame) -> Path:
-    from carmkin.files import write_atomic
-
-    return write_atomic(path, lambda tmp: frame.to_csv(tmp, index=False, float_format="%.10g"))
 
 
 #: How the best family of a (DoF, direction) is chosen, from its test metrics.
@@ -271,8 +262,6 @@ BEST_FAMILY_SCORE = {
 
 def check_results_complete(results: pd.DataFrame) -> None:
     """Every (DoF, direction) has the same (component, split, metric) cells for every family, all finite."""
-    from carmkin.errors import InputDataError
-
     if not np.all(np.isfinite(results["value"].to_numpy(dtype=float))):
         bad = results[~np.isfinite(results["value"].to_numpy(dtype=float))].iloc[0]
         raise InputDataError("reports/results.csv", f"non-finite value in {bad.to_dict()}")
@@ -294,7 +283,7 @@ def run_results(params: dict) -> dict:
     frames = [pd.read_csv(results_path(dof)) for dof in get(params, "dofs")]  # type: ignore[union-attr]
     results = pd.concat(frames, ignore_index=True)
     check_results_complete(results)
-    write_atomic_csv(Path("reports/results.csv"), results)
+    write_csv(Path("reports/results.csv"), results)
     registered = {}
     with stage_run(params, "results"):
         client = MlflowClient()
