@@ -8,6 +8,7 @@ stages:
       deps:
         - pipelines/generate.py
         - src/carmkin/stages.py
+        - src/carmkin/layout.py
         - src/carmkin/dataset.py
         - src/carmkin/robot.py
         - src/carmkin/collision.py
@@ -35,6 +36,7 @@ stages:
       deps:
         - pipelines/split.py
         - src/carmkin/stages.py
+        - src/carmkin/layout.py
         - src/carmkin/splits.py
         - src/carmkin/dataset.py
         - src/carmkin/files.py
@@ -55,7 +57,9 @@ stages:
       cmd: python pipelines/train.py --dof ${item}
       deps:
         - pipelines/train.py
-        - src/carmkin/stages.py
+        - src/carmkin/training.py
+        - src/carmkin/layout.py
+        - src/carmkin/dataset.py
         - src/carmkin/encoding.py
         - src/carmkin/models.py
         - src/carmkin/tuning.py
@@ -77,6 +81,8 @@ stages:
       deps:
         - pipelines/evaluate.py
         - src/carmkin/stages.py
+        - src/carmkin/layout.py
+        - src/carmkin/models.py
         - src/carmkin/evaluation.py
         - src/carmkin/encoding.py
         - data/raw/dof${item}
@@ -90,12 +96,112 @@ stages:
         - reports/metrics/evaluate/dof${item}.json:
             cache: false
 
+  robustness:
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/robustness.py --dof ${item}
+      deps:
+        - pipelines/robustness.py
+        - src/carmkin/plots.py
+        - src/carmkin/review.py
+        - src/carmkin/layout.py
+        - src/carmkin/evaluation.py
+        - src/carmkin/encoding.py
+        - data/raw/dof${item}
+        - data/splits/dof${item}
+        - models/dof${item}
+      params:
+        - robustness
+        - train.directions
+      outs:
+        - reports/robustness/dof${item}.csv:
+            cache: false
+        - reports/plots/robustness/dof${item}.csv:
+            cache: false
+        - reports/figures/robustness/dof${item}:
+            cache: false
+
+  domain:
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/domain.py --dof ${item}
+      deps:
+        - pipelines/domain.py
+        - src/carmkin/models.py
+        - src/carmkin/review.py
+        - src/carmkin/layout.py
+        - src/carmkin/evaluation.py
+        - src/carmkin/encoding.py
+        - data/raw/dof${item}
+        - data/splits/dof${item}
+        - models/dof${item}
+      params:
+        - domain
+        - train.directions
+        - train.seed
+      outs:
+        - reports/domain/dof${item}.csv:
+            cache: false
+
+  revalidate:
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/revalidate.py --dof ${item}
+      deps:
+        - pipelines/revalidate.py
+        - src/carmkin/fcl_engine.py
+        - src/carmkin/collision.py
+        - src/carmkin/data/carm_table.urdf
+        - src/carmkin/review.py
+        - src/carmkin/layout.py
+        - src/carmkin/evaluation.py
+        - src/carmkin/encoding.py
+        - data/raw/dof${item}
+        - data/splits/dof${item}
+        - models/dof${item}
+      params:
+        - revalidate
+      outs:
+        - reports/revalidate/dof${item}.csv:
+            cache: false
+        - reports/revalidate/crosscheck_dof${item}.csv:
+            cache: false
+        - reports/metrics/revalidate/dof${item}.json:
+            cache: false
+
+  interpret:
+    foreach: ${interpret.dofs}
+    do:
+      cmd: python pipelines/interpret.py --dof ${item}
+      deps:
+        - pipelines/interpret.py
+        - src/carmkin/plots.py
+        - src/carmkin/review.py
+        - src/carmkin/layout.py
+        - src/carmkin/evaluation.py
+        - src/carmkin/encoding.py
+        - data/raw/dof${item}
+        - data/splits/dof${item}
+        - models/dof${item}
+      params:
+        - interpret
+        - train.seed
+      outs:
+        - reports/interpret/dof${item}.csv:
+            cache: false
+        - reports/figures/interpret/dof${item}:
+            cache: false
+
   results:
     cmd: python pipelines/results.py
     deps:
       - pipelines/results.py
       - src/carmkin/stages.py
+      - src/carmkin/review.py
       - reports/results
+      - reports/robustness
+      - reports/domain
+      - reports/revalidate
     params:
       - dofs
     outs:
@@ -116,11 +222,77 @@ stages:
       - reports/results.md:
           cache: false
 
+  baseline:
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/baseline.py --dof ${item}
+      deps:
+        - pipelines/baseline.py
+        - src/carmkin/review.py
+        - src/carmkin/ik.py
+        - src/carmkin/layout.py
+        - src/carmkin/collision.py
+        - data/raw/dof${item}
+        - data/splits/dof${item}
+        - models/dof${item}
+        - reports/results/dof${item}.csv
+        - reports/metrics/results.json
+      params:
+        - baseline
+        - ik_solver
+        - train.seed
+      outs:
+        - reports/baseline/dof${item}.csv:
+            cache: false
+        - reports/metrics/baseline/dof${item}.json:
+            cache: false
+
+  report:
+    cmd: python pipelines/report.py
+    deps:
+      - pipelines/report.py
+      - src/carmkin/report.py
+      - src/carmkin/plots.py
+      - data/raw
+      - data/splits
+      - models
+      - reports/results.csv
+      - reports/metrics/results.json
+      - reports/robustness
+      - reports/revalidate
+      - reports/interpret
+      - reports/baseline
+      - reports/domain
+    params:
+      - dofs
+      - train.directions
+      - train.seed
+      - robustness
+      - domain.max_train_rows
+      - interpret.dofs
+    outs:
+      - reports/report.md:
+          cache: false
+      - reports/figures/report:
+          cache: false
+
 metrics:
   - reports/metrics/generate
   - reports/metrics/split
   - reports/metrics/evaluate
+  - reports/metrics/revalidate
+  - reports/metrics/baseline
   - reports/metrics/results.json
 
 plots:
-  - reports/figures
+  - reports/figures                      # every PNG the stages write (rendered by `dvc plots show`)
+  - robustness_fk_dof9:                  # test overall MAE against feature noise, one line per family
+      template: linear
+      x: sigma
+      y:
+        reports/plots/robustness/dof9.csv: [fk_ridge, fk_knn, fk_rf, fk_gbm, fk_mlp, fk_mlp_pca, fk_ridge_kin]
+  - robustness_ik_dof9:
+      template: linear
+      x: sigma
+      y:
+        reports/plots/robustness/dof9.csv: [ik_ridge, ik_knn, ik_rf, ik_gbm, ik_mlp, ik_mlp_pca, ik_ridge_kin]

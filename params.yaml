@@ -50,6 +50,37 @@ evaluate:
 tracking:
   uri: sqlite:///mlflow.db
   experiment: carmkin
+robustness:
+  sigmas:
+  - 0.01
+  - 0.05
+  - 0.1
+  repeats: 5
+  seed: 2026
+  max_rows: 5000
+domain:
+  max_train_rows: 20000
+  max_rows: 5000
+interpret:
+  dofs:
+  - 9
+  max_rows: 2000
+  repeats: 3
+  tree_component: tz
+  tree_depth: 3
+revalidate:
+  crosscheck_samples: 10000
+  seed: 2026
+ik_solver:
+  max_iterations: 40
+  tolerance_mm: 0.0001
+  tolerance_deg: 0.0001
+  damping: 1.0e-06
+  max_seeds: 8
+  seed: 2026
+baseline:
+  max_poses: 2000
+  fk_latency_samples: 1000
 robot:
   name: carm_table
   near_margin_mm: 20.0

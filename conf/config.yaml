@@ -45,3 +45,37 @@ evaluate:
 tracking:
   uri: sqlite:///mlflow.db   # MLFLOW_TRACKING_URI in the environment takes precedence
   experiment: carmkin
+
+# --- beyond the paper (stages robustness, domain, interpret, revalidate, baseline, report) ---
+robustness:
+  sigmas: [0.01, 0.05, 0.10]   # Gaussian noise std, in standard deviations of each training feature
+  repeats: 5                   # noise draws per sigma (rng([seed, dof, direction, sigma, repeat]))
+  seed: 2026
+  max_rows: 5000               # test rows (seeded subsample)
+
+domain:
+  max_train_rows: 20000        # refit rows drawn from the domain split's training clusters
+  max_rows: 5000               # rows per evaluated subset (domain_val, domain_test)
+
+interpret:
+  dofs: [9]                    # FK importances for these DoF configurations
+  max_rows: 2000               # test rows for permutation importance
+  repeats: 3                   # permutations per joint
+  tree_component: tz           # the component whose first RF / GBM tree is drawn
+  tree_depth: 3
+
+revalidate:
+  crosscheck_samples: 10000    # uniform configurations per DoF checked by both collision engines
+  seed: 2026
+
+ik_solver:                     # carmkin ik --method numeric|hybrid and the baseline stage
+  max_iterations: 40           # Levenberg-Marquardt iterations per seed
+  tolerance_mm: 1.0e-4
+  tolerance_deg: 1.0e-4
+  damping: 1.0e-6
+  max_seeds: 8                 # hybrid: ML, mid-range, then uniform draws; numeric: mid-range, then draws
+  seed: 2026
+
+baseline:
+  max_poses: 2000              # test poses per DoF solved by ml, numeric and hybrid
+  fk_latency_samples: 1000     # single-configuration analytic FK calls timed

@@ -41,8 +41,15 @@ def run_tool(args: list[str], cwd: Path, timeout: float = 1800) -> subprocess.Co
 
 @pytest.fixture(scope="session")
 def smoke_project(tmp_path_factory) -> Path:
-    """A sandbox copy of the project on the smoke profile after a real `dvc repro`."""
+    """A sandbox copy of the project on the smoke profile after a real `dvc repro`.
+
+    ``CARMKIN_SMOKE_PROJECT=/path`` reuses such a copy (made by `carmkin sandbox DEST profile=smoke`
+    and `dvc repro` there) instead of building one: for iterating on the end-to-end tests.
+    """
     from carmkin.sandbox import make_sandbox
+
+    if os.environ.get("CARMKIN_SMOKE_PROJECT"):
+        return Path(os.environ["CARMKIN_SMOKE_PROJECT"]).resolve()
 
     dest = make_sandbox(tmp_path_factory.mktemp("smoke") / "project", ["profile=smoke"], root=ROOT)
     run_tool(["dvc", "repro"], cwd=dest)

@@ -74,8 +74,65 @@ def test_help_documents_every_verb(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
     text = capsys.readouterr().out
-    for verb in ("fk", "params", "sandbox"):
+    for verb in ("fk", "ik", "params", "sandbox"):
         assert verb in text
     with pytest.raises(SystemExit):
         main(["fk", "--help"])
     assert "clearance_mm" in capsys.readouterr().out
+
+
+def write_poses(path, robot, q) -> str:
+    poses = robot.fk(q).as_components()
+    pd.DataFrame(poses, columns=list(POSE_COMPONENTS)).to_csv(path, index=False)
+    return str(path)
+
+
+def test_ik_numeric_reaches_every_pose(tmp_path, robots):
+    robot = robots[7]
+    q = robot.sample_uniform(np.random.default_rng(1), 200)
+    q = q[~CollisionChecker(robot).check(q).collides][:30]
+    source = write_poses(tmp_path / "poses.csv", robot, q)
+    out = tmp_path / "joints.csv"
+    assert main(["ik", "--dof", "7", "--input", source, "--output", str(out), "--method", "numeric",
+                 "--params", str(tmp_path / "absent.yaml"), "--no-progress"]) == 0
+    result = pd.read_csv(out)
+    assert list(result.columns) == [*robot.codes, "pos_err_mm", "rot_err_deg", "converged", "within_limits",
+                                    "collides", "iterations", "time_us"]
+    reached = robot.fk(robot.to_si(result[list(robot.codes)].to_numpy()))
+    good = result["converged"] & ~result["collides"]
+    assert good.mean() >= 0.95
+    assert np.allclose(reached.translation[good], robot.fk(q).translation[good], atol=1e-5)
+    assert (result.loc[good, "pos_err_mm"] < 0.01).all() and result["within_limits"].all()
+
+
+@pytest.mark.parametrize("args, rows, message", [
+    (["--dof", "4"], {c: [0.1] for c in POSE_COMPONENTS}, "unknown DoF configuration '4'"),
+    (["--dof", "5"], {c: [0.1] for c in POSE_COMPONENTS[:5]}, "missing columns ['rz']"),
+    (["--dof", "5"], {c: [0.1, "nan"] for c in POSE_COMPONENTS}, "row 2, column 'tx': value is NaN"),
+    (["--dof", "5", "--method", "best"], {c: [0.1] for c in POSE_COMPONENTS}, "unknown IK method 'best'"),
+    (["--dof", "5", "--method", "hybrid", "--model", "models:/no-such-model@best"], {c: [0.1] for c in POSE_COMPONENTS},
+     "model 'models:/no-such-model@best' cannot be loaded"),
+])
+def test_ik_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, monkeypatch, args, rows, message):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{tmp_path / 'empty.db'}")
+    pd.DataFrame(rows).to_csv(tmp_path / "poses.csv", index=False)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["ik", *args, "--input", "poses.csv", "--output", "joints.csv", "--no-progress"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "joints.csv").exists()
+
+
+def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path):
+    from carmkin.bench.stream import measure, write_inputs
+
+    small, large = tmp_path / "small", tmp_path / "large"
+    peaks = {}
+    for folder, rows in ((small, 10_000), (large, 100_000)):
+        folder.mkdir()
+        joints, _ = write_inputs(folder, rows)
+        peaks[rows] = measure(["fk", "--dof", "9", "--input", str(joints), "--output", str(folder / "out.csv")])
+        assert sum(1 for _ in open(folder / "out.csv")) == rows + 1
+    assert peaks[100_000]["peak_rss_mib"] < peaks[10_000]["peak_rss_mib"] + 30  # chunks, not the whole file

@@ -67,6 +67,14 @@ def _broken(composed, key, value):
     ("tuning.n_trials.rf", 0, "integer >= 1"),
     ("train.directions", ["fk", "sideways"], "drawn from"),
     ("train.cv_folds", 1, "integer >= 2"),
+    ("robustness.sigmas", [0.01, -0.1], "numbers > 0"),
+    ("robustness.repeats", 0, "integer >= 1"),
+    ("interpret.dofs", [4], "drawn from dofs"),
+    ("interpret.tree_component", "tw", "one of tx, ty, tz, rx, ry, rz"),
+    ("revalidate.crosscheck_samples", 0, "integer >= 1"),
+    ("ik_solver.tolerance_mm", 0, "> 0"),
+    ("ik_solver", {"max_iterations": 40}, "exactly the keys"),
+    ("baseline.max_poses", -1, "integer >= 1"),
 ])
 def test_bad_values_are_refused_naming_the_key(composed, key, value, message):
     with pytest.raises(ConfigError, match=message) as info:
@@ -87,3 +95,20 @@ def test_unknown_joint_in_ik_settings_lists_the_choices(composed):
 def test_load_params_reports_a_missing_file(tmp_path):
     with pytest.raises(ConfigError, match="carmkin params"):
         load_params(tmp_path / "params.yaml")
+
+
+def test_ik_solver_defaults_are_the_configured_ones(composed):
+    from dataclasses import asdict
+
+    from carmkin.ik import SolverSettings
+
+    assert asdict(SolverSettings()) == composed["ik_solver"]  # carmkin ik without params.yaml agrees
+
+
+def test_train_stage_and_workers_share_one_study_definition(composed):
+    from carmkin.tuning import study_spec
+
+    spec = study_spec(composed, 9, "ik", "mlp", "TL")
+    assert spec.name_prefix == "paper-dof9-ik-mlp-TL" and spec.n_trials == composed["tuning"]["n_trials"]["mlp"]
+    assert spec.model_config["fixed"]["max_epochs"] == composed["tuning"]["mlp_max_epochs"]["cv"]
+    assert spec.folds == composed["train"]["cv_folds"] and spec.seed == composed["train"]["seed"]

@@ -107,6 +107,14 @@ def expected_cells(direction: str, codes: list[str]) -> set[tuple[str, str, str]
         cells |= {("task_position", s, m) for s in ("train", "val", "test") for m in spread("mm")}
         cells |= {("task_rotation", s, m) for s in ("train", "val", "test") for m in spread("deg")}
         cells |= {("task", s, m) for s in ("train", "val", "test") for m in ("within_1mm_1deg", "within_limits")}
+    test_cells = {(c, m) for c, s, m in cells if s == "test"}
+    sigmas = [0.0, *smoke_params()["robustness"]["sigmas"]]
+    cells |= {(c, "test", f"{m}_noise{sigma:g}{suffix}") for c, m in test_cells for sigma in sigmas
+              for suffix in ("", "_std")}
+    cells |= {(c, s, m) for c, m in test_cells for s in ("domain_val", "domain_test")}
+    if direction == "ik":
+        cells |= {("revalidate", "test", m) for m in ("within_limits", "collision_free", "fk_consistent", "valid",
+                                                      "position_median_mm", "rotation_median_deg")}
     return cells | {("runtime", "test", m) for m in ("fit_s", "latency_p50_ms", "latency_p99_ms", "throughput_per_s")}
 
 
@@ -173,3 +181,174 @@ def test_comparison_report_lists_every_paper_cell(smoke_project):
         assert "n/a" not in row and row.count("|") == 6
     for dof in DOFS:
         assert f"| carmkin-ik-{dof}dof |" in text and f"| {dof} | ridge_kin |" in text
+
+
+def cell(results: pd.DataFrame, **keys) -> float:
+    query = " and ".join(f"{k} == {v!r}" for k, v in keys.items())
+    return float(results.query(query)["value"].item())
+
+
+def test_robustness_noise_free_matches_evaluate_and_noise_hurts(smoke_project):
+    results = pd.read_csv(smoke_project / "reports/results.csv")
+    for dof in DOFS:
+        for direction in ("fk", "ik"):
+            for family in smoke_params()["model"]:
+                keys = dict(dof=dof, direction=direction, family=family, component="overall", split="test")
+                assert cell(results, **keys, metric="mae_noise0") == pytest.approx(cell(results, **keys, metric="mae"))
+            for family in ("ridge", "ridge_kin"):  # smooth models: strong noise must hurt
+                keys = dict(dof=dof, direction=direction, family=family, component="overall", split="test")
+                assert cell(results, **keys, metric="mae_noise0.1") > cell(results, **keys, metric="mae_noise0")
+                assert cell(results, **keys, metric="mae_noise0.1_std") > 0
+        curves = pd.read_csv(smoke_project / f"reports/plots/robustness/dof{dof}.csv")
+        assert curves["sigma"].tolist() == [0, 0.01, 0.05, 0.1] and "ik_gbm" in curves.columns
+        for direction in ("fk", "ik"):
+            assert (smoke_project / f"reports/figures/robustness/dof{dof}/{direction}.png").stat().st_size > 20_000
+
+
+def test_revalidation_agrees_with_the_generator_and_with_pinocchio_fk(smoke_project):
+    results = pd.read_csv(smoke_project / "reports/results.csv")
+    for dof in DOFS:
+        check = json.loads((smoke_project / f"reports/metrics/revalidate/dof{dof}.json").read_text())
+        assert check["n"] >= 10_000 and check["agreement"] == 1.0 and check["disagreements"] == 0
+        assert len(pd.read_csv(smoke_project / f"reports/revalidate/crosscheck_dof{dof}.csv")) == 0
+        for family in smoke_params()["model"]:
+            keys = dict(dof=dof, direction="ik", family=family, split="test")
+            free = cell(results, **keys, component="revalidate", metric="collision_free")
+            assert 0.0 <= cell(results, **keys, component="revalidate", metric="valid") <= free <= 1.0
+            # numpy FK (revalidate) and Pinocchio FK (evaluate) of the same clipped predictions
+            assert cell(results, **keys, component="revalidate", metric="position_median_mm") == pytest.approx(
+                cell(results, **keys, component="task_position", metric="median_mm"), rel=1e-6, abs=1e-9)
+
+
+def test_interpretability_tables_and_trees(smoke_project):
+    table = pd.read_csv(smoke_project / "reports/interpret/dof9.csv")
+    joints = ["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"]
+    permutation = table[table["kind"] == "permutation"]
+    assert set(permutation["family"]) == set(smoke_params()["model"])
+    assert len(permutation) == 7 * 6 * 9 and set(permutation["joint"]) == set(joints)
+    impurity = table[table["kind"] == "impurity"]
+    assert set(impurity["family"]) == {"rf", "gbm"}
+    for _, part in impurity.groupby(["family", "component"]):
+        assert part["value"].sum() == pytest.approx(1.0) and (part["value"] >= 0).all()
+    for name in ("tree_rf", "tree_gbm", "importance_permutation", "importance_impurity"):
+        assert (smoke_project / f"reports/figures/interpret/dof9/{name}.png").stat().st_size > 20_000
+
+
+def test_domain_validation_for_every_family(smoke_project):
+    results = pd.read_csv(smoke_project / "reports/results.csv")
+    domain = results[results["split"].isin(["domain_val", "domain_test"])]
+    assert set(domain["family"]) == set(smoke_params()["model"]) and set(domain["dof"]) == set(DOFS)
+    index = pd.read_parquet(smoke_project / "data/splits/dof9/index.parquet")
+    assert (index["domain_split"] == "test").mean() >= 0.15
+
+
+def test_ik_baseline_and_hybrid_cli_on_held_back_poses(smoke_project, tmp_path):
+    for dof in DOFS:
+        summary = json.loads((smoke_project / f"reports/metrics/baseline/dof{dof}.json").read_text())
+        assert set(summary["ik"]) == {"ml", "numeric", "hybrid"}
+        assert summary["ik"]["hybrid"]["success"] >= 0.97 and summary["ik"]["numeric"]["success"] >= 0.97
+        assert summary["fk"]["analytic"]["latency_p50_us"] > 0 and "learned.ridge" in summary["fk"]
+    samples = pd.read_parquet(smoke_project / "data/raw/dof9/samples.parquet")
+    index = pd.read_parquet(smoke_project / "data/splits/dof9/index.parquet")
+    held_back = samples[samples["sample"].isin(index.loc[index["split"] == "test", "sample"])]
+    poses = tmp_path / "poses.csv"
+    held_back[["tx", "ty", "tz", "rx", "ry", "rz"]].to_csv(poses, index=False)
+    out = tmp_path / "joints.csv"
+    run_tool(["carmkin", "ik", "--dof", "9", "--input", str(poses), "--output", str(out), "--method", "hybrid",
+              "--no-progress"], cwd=smoke_project)
+    joints = pd.read_csv(out)
+    assert len(joints) == len(held_back) >= 50
+    assert (joints["pos_err_mm"] < 0.01).all() and (joints["rot_err_deg"] < 0.01).all()
+    assert joints["within_limits"].all() and not joints["collides"].any()
+
+
+def test_study_report_links_every_figure(smoke_project):
+    import re
+
+    text = (smoke_project / "reports/report.md").read_text()
+    for heading in ("## Paper against carmkin", "## Noise robustness", "## Domain-level validation",
+                    "## Revalidation of predicted IK", "## Interpretability", "## Runtime", "## IK baseline"):
+        assert heading in text
+    links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
+    assert len(links) == len(DOFS) * 2 * 5 + 4
+    for link in links:
+        assert (smoke_project / "reports" / link).stat().st_size > 5_000, link
+    assert len(list((smoke_project / "reports/figures/report").glob("heatmap_*.png"))) == len(DOFS) * 2 * 3
+
+
+def test_every_review_stage_is_an_mlflow_run_with_artifacts(smoke_project):
+    from mlflow import MlflowClient
+
+    client = MlflowClient(f"sqlite:///{smoke_project / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("carmkin")
+    runs = client.search_runs([experiment.experiment_id], "attributes.status = 'FINISHED'", max_results=50000)
+    seen = {(r.data.tags["stage"], r.data.tags.get("dof")) for r in runs}
+    for stage in ("robustness", "domain", "revalidate", "baseline"):
+        assert {(stage, str(dof)) for dof in DOFS} <= seen
+    assert ("interpret", "9") in seen and ("report", None) in seen
+    report = next(r for r in runs if r.data.tags["stage"] == "report")
+    artifacts = {a.path for a in client.list_artifacts(report.info.run_id)}
+    assert "report.md" in artifacts and "figures" in artifacts
+
+
+def test_mlflow_server_serves_runs_tags_metrics_and_registered_models(smoke_project):
+    import socket
+    import subprocess
+    import time
+    import urllib.request
+
+    from tests.conftest import tool_env
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    server = subprocess.Popen(["mlflow", "server", "--backend-store-uri", f"sqlite:///{smoke_project / 'mlflow.db'}",
+                               "--host", "127.0.0.1", "--port", str(port), "--workers", "1"],
+                              cwd=smoke_project, env=tool_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    base = f"http://127.0.0.1:{port}"
+
+    def call(path: str, body: dict | None = None) -> dict:
+        data = json.dumps(body).encode() if body is not None else None
+        request = urllib.request.Request(base + path, data=data, headers={"Content-Type": "application/json"})
+        with urllib.request.urlopen(request, timeout=30) as response:
+            return json.loads(response.read() or b"{}")
+
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            try:
+                urllib.request.urlopen(base + "/health", timeout=5)
+                break
+            except OSError:
+                assert server.poll() is None, server.stderr.read().decode()[-2000:]
+                assert time.monotonic() < deadline, "mlflow server did not start within 120 s"
+                time.sleep(0.5)
+        experiment = call("/api/2.0/mlflow/experiments/get-by-name?experiment_name=carmkin")["experiment"]
+        found = call("/api/2.0/mlflow/runs/search", {"experiment_ids": [experiment["experiment_id"]],
+                                                     "filter": "tags.stage = 'train' and tags.family = 'gbm' "
+                                                               "and tags.direction = 'ik' and tags.dof = '9'",
+                                                     "max_results": 1000})["runs"]
+        studies = [r for r in found if not any(t["key"] == "optuna_trial" for t in r["data"].get("tags", []))
+                   and any(t["key"] == "optuna_study" for t in r["data"].get("tags", []))]
+        assert {next(t["value"] for t in r["data"]["tags"] if t["key"] == "component") for r in studies} == \
+            {"CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"}
+        assert all(any(m["key"] == "best_cv_mse" for m in r["data"]["metrics"]) for r in studies)
+        evaluated = call("/api/2.0/mlflow/runs/search", {"experiment_ids": [experiment["experiment_id"]],
+                                                         "filter": "tags.stage = 'evaluate' and tags.family = 'ridge_kin'",
+                                                         "max_results": 100})["runs"]
+        metrics = {m["key"] for r in evaluated for m in r["data"].get("metrics", [])}
+        assert {"test.overall.mae", "test.task_position.median_mm"} <= metrics
+        models = call("/api/2.0/mlflow/registered-models/search?max_results=100")["registered_models"]
+        assert {m["name"] for m in models} == {f"carmkin-{d}-{n}dof" for d in ("fk", "ik") for n in DOFS}
+        best = call("/api/2.0/mlflow/registered-models/alias?name=carmkin-ik-9dof&alias=best")["model_version"]
+        assert any(t["key"] == "family" for t in best["tags"])
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+
+
+def test_dvc_plots_show_renders_the_plot_data(smoke_project):
+    shown = json.loads(run_tool(["dvc", "plots", "show", "--json"], cwd=smoke_project).stdout)["data"]
+    assert {"robustness_fk_dof9", "robustness_ik_dof9", "reports/figures/report/heatmap_fk_mae_dof9.png"} <= set(shown)
+    curve = shown["robustness_fk_dof9"][0]["content"]
+    assert "sigma" in json.dumps(curve) and "fk_ridge_kin" in json.dumps(curve)

@@ -19,3 +19,15 @@ tuning:
   mlp_max_epochs: {cv: 3, refit: 6}
 evaluate:
   latency_samples: 10
+robustness:
+  repeats: 2
+  max_rows: 200
+domain:
+  max_train_rows: 300
+  max_rows: 200
+interpret:
+  max_rows: 100
+  repeats: 1
+baseline:
+  max_poses: 100
+  fk_latency_samples: 100

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -10,19 +11,25 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from carmkin.errors import CarmkinError, InputDataError
+from carmkin.errors import CarmkinError, InputDataError, Terminated
 
 EXIT_USAGE = 2
 FK_CHUNK_ROWS = 50_000
+IK_CHUNK_ROWS = 10_000
 
 
 def run_guarded(action: Callable[[], object]) -> None:
-    """Run ``action``; a CarmkinError becomes one line on stderr and exit code 2."""
+    """Run ``action``; a CarmkinError becomes one line on stderr and exit code 2, SIGTERM exit 143, Ctrl-C 130."""
     try:
         action()
     except CarmkinError as exc:
         print(f"carmkin: error: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
+    except (Terminated, KeyboardInterrupt) as exc:
+        signal_exit = 143 if isinstance(exc, Terminated) else 130
+        print(f"carmkin: stopped ({exc or 'interrupted'}); no partial output was kept, its MLflow run is KILLED; "
+              "rerun to resume", file=sys.stderr)
+        raise SystemExit(signal_exit) from None
 
 
 def stage_main(doc: str, stage: Callable[..., object], per_dof: bool = True,
@@ -66,43 +73,55 @@ def fk_command(dof: int | str, input_path: Path, output_path: Path, progress: bo
 
     dof = check_dof(dof)
     source = str(input_path)
-    if not input_path.is_file():
-        raise InputDataError(source, "file not found")
     robot = CarmTable(dof)
     checker = CollisionChecker(robot)
     expected = list(DOF_CONFIGURATIONS[dof])
     rows = 0
+    what = f"a {dof}-DoF joint file"
     with atomic_path(output_path) as tmp, tqdm(desc="carmkin fk", unit="rows", disable=not progress) as bar:
-        try:
-            for chunk in pd.read_csv(input_path, dtype=str, keep_default_na=False, chunksize=FK_CHUNK_ROWS):
-                _check_columns(list(chunk.columns), expected, dof, source)
-                values = np.column_stack([_numeric_column(chunk, c, rows + 1, source) for c in expected])
-                _check_limits(robot, values, rows + 1, source)
-                q = robot.to_si(values)
-                out = chunk.copy()
-                out[list(POSE_COMPONENTS)] = robot.fk(q).as_components()
-                report = checker.check(q)
-                out["collides"] = report.collides
-                out["clearance_mm"] = report.clearance_m * 1000.0
-                out.to_csv(tmp, mode="a", header=rows == 0, index=False)
-                rows += len(chunk)
-                bar.update(len(chunk))
-        except pd.errors.ParserError as exc:
-            raise InputDataError(source, f"not a readable CSV file ({exc})") from None
-        except pd.errors.EmptyDataError:
-            raise InputDataError(source, f"the file is empty; expected a header with {expected}") from None
-        if rows == 0:
-            raise InputDataError(source, f"no data rows; expected a header with {expected} and one row per configuration")
+        for first_row, chunk, values in _read_checked(input_path, expected, what, "prismatic joints in m, revolute in deg"):
+            _check_limits(robot, values, first_row, source)
+            q = robot.to_si(values)
+            out = chunk.copy()
+            out[list(POSE_COMPONENTS)] = robot.fk(q).as_components()
+            report = checker.check(q)
+            out["collides"] = report.collides
+            out["clearance_mm"] = report.clearance_m * 1000.0
+            out.to_csv(tmp, mode="a", header=rows == 0, index=False)
+            rows += len(chunk)
+            bar.update(len(chunk))
     return rows
 
 
-def _check_columns(columns: list[str], expected: list[str], dof: int, source: str) -> None:
+def _read_checked(path: Path, expected: list[str], what: str, units: str, chunk_rows: int = FK_CHUNK_ROWS):
+    """Yield (first row number, chunk, (n, k) float values of ``expected``) of a CSV read in chunks.
+
+    Raises InputDataError naming the file, row and column on the first bad header, cell or empty file.
+    """
+    source = str(path)
+    if not path.is_file():
+        raise InputDataError(source, "file not found")
+    rows = 0
+    try:
+        for chunk in pd.read_csv(path, dtype=str, keep_default_na=False, chunksize=chunk_rows):
+            _check_columns(list(chunk.columns), expected, what, units, source)
+            values = np.column_stack([_numeric_column(chunk, c, rows + 1, source) for c in expected])
+            yield rows + 1, chunk, values
+            rows += len(chunk)
+    except pd.errors.ParserError as exc:
+        raise InputDataError(source, f"not a readable CSV file ({exc})") from None
+    except pd.errors.EmptyDataError:
+        raise InputDataError(source, f"the file is empty; expected a header with {expected}") from None
+    if rows == 0:
+        raise InputDataError(source, f"no data rows; expected a header with {expected} and one row per line")
+
+
+def _check_columns(columns: list[str], expected: list[str], what: str, units: str, source: str) -> None:
     missing = [c for c in expected if c not in columns]
     unknown = [c for c in columns if c not in expected]
     if missing or unknown:
         problem = f"missing columns {missing}" if missing else f"unknown columns {unknown}"
-        raise InputDataError(source, f"{problem}; a {dof}-DoF joint file has exactly the columns {expected} "
-                                     "(prismatic joints in m, revolute in deg)")
+        raise InputDataError(source, f"{problem}; {what} has exactly the columns {expected} ({units})")
 
 
 def _check_limits(robot, values: np.ndarray, first_row: int, source: str, tol: float = 1e-9) -> None:
@@ -113,6 +132,90 @@ def _check_limits(robot, values: np.ndarray, first_row: int, source: str, tol: f
             r = int(np.flatnonzero(outside)[0])
             raise InputDataError(source, f"value {values[r, i]:g} is outside the joint range {joint.describe_range()}",
                                  row=first_row + r, column=joint.code)
+
+
+def load_ik_model(dof: int, uri: str | None, params_path: Path):
+    """The MLflow model behind ``--model`` (default ``models:/carmkin-ik-<dof>dof@best``) as a KinematicsModel."""
+    import mlflow
+    from mlflow.exceptions import MlflowException
+
+    from carmkin.config import load_params
+    from carmkin.errors import CarmkinError
+    from carmkin.tracking import tracking_uri
+
+    uri = uri or f"models:/carmkin-ik-{dof}dof@best"
+    if params_path.is_file():
+        mlflow.set_tracking_uri(tracking_uri(load_params(params_path)))
+    try:
+        model = mlflow.pyfunc.load_model(uri).unwrap_python_model().model
+    except (MlflowException, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise CarmkinError(f"model {uri!r} cannot be loaded from the MLflow store {mlflow.get_tracking_uri()} "
+                           f"({first}); run `make repro` to train and register models, or pass --model "
+                           "with an existing models:/NAME@ALIAS, models:/NAME/VERSION or runs:/ URI") from None
+    if getattr(model, "direction", None) != "ik" or getattr(model, "dof", None) != dof:
+        raise CarmkinError(f"model {uri!r} is a {getattr(model, 'dof', '?')}-DoF {getattr(model, 'direction', '?')} "
+                           f"model; --dof {dof} needs a {dof}-DoF ik model")
+    return model
+
+
+def ik_command(dof: int | str, input_path: Path, output_path: Path, method: str, model_uri: str | None = None,
+               params_path: Path = Path("params.yaml"), progress: bool = True) -> int:
+    """``carmkin ik``: joints for the poses of a CSV file by ml, numeric or hybrid IK; see carmkin.ik."""
+    import time
+
+    from tqdm import tqdm
+
+    from carmkin.config import get, load_params
+    from carmkin.files import atomic_path
+    from carmkin.ik import OUTPUT_EXTRAS, NumericIk, SolverSettings, check_method
+    from carmkin.robot import POSE_COMPONENTS, CarmTable, check_dof
+
+    dof, method = check_dof(dof), check_method(method)
+    expected, what, units = list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg"
+    n_rows = sum(len(chunk) for _, chunk, _ in _read_checked(input_path, expected, what, units))  # checked first
+    model = load_ik_model(dof, model_uri, params_path) if method != "numeric" else None
+    settings = SolverSettings(**get(load_params(params_path), "ik_solver")) if params_path.is_file() \
+        else SolverSettings()
+    robot = CarmTable(dof)
+    solver = NumericIk(robot, settings)
+    rows = 0
+    with atomic_path(output_path) as tmp, tqdm(total=n_rows, desc=f"carmkin ik ({method})", unit="poses",
+                                               disable=not progress) as bar:
+        for _, chunk, poses in _read_checked(input_path, expected, what, units, chunk_rows=IK_CHUNK_ROWS):
+            seeds, seed_us = None, None
+            if model is not None:
+                start = time.perf_counter()
+                predicted = model.predict(pd.DataFrame(poses, columns=expected))
+                seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
+                seeds = robot.to_si(predicted[list(robot.codes)].to_numpy())
+            if method == "ml":
+                solved = solver.assess(poses, seeds, seed_us)
+            else:
+                solved = solver.solve(poses, seeds, seed_time_us=seed_us)
+            out = pd.DataFrame(robot.from_si(solved.q), columns=list(robot.codes))
+            for column in OUTPUT_EXTRAS:
+                out[column] = getattr(solved, column)
+            out.to_csv(tmp, mode="a", header=rows == 0, index=False, float_format="%.10g")
+            rows += len(chunk)
+            bar.update(len(chunk))
+    return rows
+
+
+def tune_main(args: argparse.Namespace) -> dict:
+    """``carmkin tune``: the study from --study or from --dof/--direction/--family/--component."""
+    from carmkin.config import get, load_params
+    from carmkin.errors import CarmkinError
+    from carmkin.robot import check_dof
+    from carmkin.workers import StudyTarget, tune_command
+
+    params = load_params(args.params)
+    by_parts = [args.dof, args.direction, args.family, args.component]
+    if (args.study is None) == all(v is None for v in by_parts) or (args.study is None and None in by_parts):
+        raise CarmkinError("name the study with --study NAME, or give all of --dof --direction --family --component")
+    target = None if args.study else StudyTarget(str(get(params, "profile.name")), check_dof(args.dof),
+                                                 args.direction, args.family, args.component)
+    return tune_command(params, args.storage or str(get(params, "tuning.storage")), args.n_trials, args.study, target)
 
 
 def params_command(overrides: Sequence[str], output: Path, check: bool) -> int:
@@ -148,6 +251,14 @@ def sandbox_command(dest: Path, overrides: Sequence[str]) -> Path:
     return made
 
 
+def _file_arguments(verb: argparse.ArgumentParser, input_help: str) -> None:
+    """--dof, --input, --output and --no-progress of the file-to-file verbs."""
+    verb.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+    verb.add_argument("--input", required=True, type=Path, help=input_help)
+    verb.add_argument("--output", required=True, type=Path, help="CSV to write (only written if every row is valid)")
+    verb.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="carmkin",
@@ -159,10 +270,34 @@ def build_parser() -> argparse.ArgumentParser:
                                       "revolute in deg) and write the same rows plus tx ty tz (m), rx ry rz (deg, "
                                       "R = Rz(rz) Ry(ry) Rx(rx), C-arm isocentre in the table-top frame), collides "
                                       "and clearance_mm (empty when colliding).")
-    fk.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
-    fk.add_argument("--input", required=True, type=Path, help="CSV with exactly the DoF's joint columns")
-    fk.add_argument("--output", required=True, type=Path, help="CSV to write (only written if every row is valid)")
-    fk.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    _file_arguments(fk, "CSV with exactly the DoF's joint columns")
+    ik = verbs.add_parser("ik", help="joints for the poses of a CSV file: ml, numeric or hybrid inverse kinematics",
+                          description="Read tx ty tz (m) and rx ry rz (deg) per row and write the DoF's joint codes "
+                                      "(m, deg) plus pos_err_mm, rot_err_deg (FK of the joints against the pose), "
+                                      "converged, within_limits, collides, iterations and time_us. ml: the registered "
+                                      "model's prediction (clipped to the limits); numeric: Levenberg-Marquardt on "
+                                      "Pinocchio Jacobians from mid-range; hybrid: the prediction as its seed. numeric "
+                                      "and hybrid retry from further seeds when a solution collides or misses the pose.")
+    _file_arguments(ik, "CSV with exactly the columns tx ty tz rx ry rz")
+    ik.add_argument("--method", default="hybrid", help="ml, numeric or hybrid (default hybrid)")
+    ik.add_argument("--model", default=None, help="MLflow model URI (default models:/carmkin-ik-<dof>dof@best)")
+    ik.add_argument("--params", type=Path, default=Path("params.yaml"),
+                    help="params file for the MLflow store and ik_solver settings (default params.yaml)")
+    tune = verbs.add_parser("tune", help="an Optuna worker: run more trials of one study in a shared storage",
+                            description="Run --n-trials more trials of one of the train stage's studies in the "
+                                        "Optuna storage --storage (default: params.yaml tuning.storage). Start the "
+                                        "same command on several processes or machines to share the study; each "
+                                        "adds its own trials. Name the study (--study, as in `optuna studies` or "
+                                        "MLflow's optuna_study tag) or give --dof --direction --family --component; "
+                                        "--n-trials 0 only creates it and prints its name.")
+    tune.add_argument("--study", default=None, help="study name <profile>-dof<N>-<direction>-<family>-<component>-<hash>")
+    tune.add_argument("--dof", default=None, help="with --direction, --family, --component instead of --study")
+    tune.add_argument("--direction", default=None, help="fk or ik")
+    tune.add_argument("--family", default=None, help="model family, e.g. gbm")
+    tune.add_argument("--component", default=None, help="pose component (fk) or joint code (ik)")
+    tune.add_argument("--n-trials", type=int, required=True, help="trials this worker adds (0: create only)")
+    tune.add_argument("--storage", default=None, help="Optuna storage URL (sqlite:///..., postgresql://...)")
+    tune.add_argument("--params", type=Path, default=Path("params.yaml"), help="params file (default params.yaml)")
     params = verbs.add_parser("params", help="compose conf/ into params.yaml (the file every stage reads)",
                               description="Compose conf/config.yaml with Hydra (plus optional overrides such "
                                           "as profile=smoke) and write it to params.yaml, or --check it.")
@@ -188,6 +323,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.verb == "fk":
             rows = fk_command(args.dof, args.input, args.output, progress=not args.no_progress)
             print(f"wrote {rows} rows to {args.output}")
+        elif args.verb == "ik":
+            rows = ik_command(args.dof, args.input, args.output, args.method, args.model, args.params,
+                              progress=not args.no_progress)
+            print(f"wrote {rows} rows to {args.output}")
+        elif args.verb == "tune":
+            print(json.dumps(tune_main(args), sort_keys=True))
         elif args.verb == "params":
             status = params_command(args.overrides, args.output, args.check)
         elif args.verb == "sandbox":

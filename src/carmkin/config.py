@@ -112,10 +112,51 @@ def validate(params: object) -> None:
     _fraction(params, "split.domain.test_fraction")
     _fraction(params, "split.domain.val_fraction")
     _validate_models(params)
+    _validate_review(params, dofs)
     for key in ("tracking.uri", "tracking.experiment", "profile.name"):
         value = get(params, key)
         if not isinstance(value, str) or not value.strip():
             raise ConfigError(key, value, "a non-empty string")
+
+
+def _positive_number(params: dict, key: str, allow_zero: bool = False) -> float:
+    value = get(params, key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value < 0 or (value == 0 and not allow_zero):
+        raise ConfigError(key, value, "a number >= 0" if allow_zero else "a number > 0")
+    return float(value)
+
+
+def _validate_review(params: dict, dofs: list) -> None:
+    """The keys of the stages beyond the paper: robustness, domain, interpret, revalidate, baseline, ik_solver."""
+    from dataclasses import fields
+
+    from carmkin.ik import SolverSettings
+    from carmkin.robot import POSE_COMPONENTS
+
+    solver = get(params, "ik_solver")
+    allowed = [f.name for f in fields(SolverSettings)]
+    if not isinstance(solver, dict) or sorted(solver) != sorted(allowed):
+        raise ConfigError("ik_solver", solver, f"a mapping with exactly the keys {allowed}")
+    sigmas = get(params, "robustness.sigmas")
+    if not isinstance(sigmas, list) or not sigmas or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) or v <= 0 for v in sigmas):
+        raise ConfigError("robustness.sigmas", sigmas, "a non-empty list of numbers > 0 (feature standard deviations)")
+    for key in ("robustness.repeats", "robustness.max_rows", "domain.max_train_rows", "domain.max_rows",
+                "interpret.max_rows", "interpret.repeats", "interpret.tree_depth", "revalidate.crosscheck_samples",
+                "baseline.max_poses", "baseline.fk_latency_samples", "ik_solver.max_iterations",
+                "ik_solver.max_seeds"):
+        _positive_int(params, key)
+    for key in ("robustness.seed", "revalidate.seed", "ik_solver.seed"):
+        _positive_int(params, key, minimum=0)
+    interpret_dofs = get(params, "interpret.dofs")
+    if not isinstance(interpret_dofs, list) or not interpret_dofs or any(d not in dofs for d in interpret_dofs):
+        raise ConfigError("interpret.dofs", interpret_dofs, f"a non-empty list drawn from dofs = {dofs}")
+    if get(params, "interpret.tree_component") not in POSE_COMPONENTS:
+        raise ConfigError("interpret.tree_component", get(params, "interpret.tree_component"),
+                          f"one of {', '.join(POSE_COMPONENTS)}")
+    for key in ("tolerance_mm", "tolerance_deg"):
+        _positive_number(params, f"ik_solver.{key}")
+    _positive_number(params, "ik_solver.damping", allow_zero=True)
 
 
 def _validate_ik(params: dict) -> None:

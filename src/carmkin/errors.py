@@ -37,3 +37,7 @@ class InputDataError(CarmkinError):
         if column is not None:
             where += f", column '{column}'"
         super().__init__(f"{where}: {message}")
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived during a stage: raised in the main thread so that open runs and files are closed."""

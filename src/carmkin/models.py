@@ -229,6 +229,15 @@ class KinematicsModel:
             self._task = Task(CarmTable(self.dof), self.direction, self.encoding)
         return self._task
 
+    def single_threaded(self) -> KinematicsModel:
+        """Predict in one thread (``n_jobs = 1``, e.g. the Random Forest's): one row costs about 10x less
+        without the thread pool, batches about the same. Returns self."""
+        for estimator in self.estimators.values():
+            for _, step in getattr(estimator, "steps", [(None, estimator)]):
+                if getattr(step, "n_jobs", None) not in (None, 1):
+                    step.n_jobs = 1
+        return self
+
     def predict(self, inputs):
         import pandas as pd
 

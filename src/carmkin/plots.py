@@ -36,8 +36,138 @@ def scatter_groups(samples: pd.DataFrame, groups: np.ndarray, colours: dict[str,
         ax.set_aspect("equal", adjustable="datalim")
     axes[0][0].legend(loc="best", markerscale=4, fontsize=8)
     fig.suptitle(title)
-    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _save(fig, path: str | Path, dpi: int = 90) -> Path:
     try:
-        return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=90))
+        fig.tight_layout()
+        return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
     finally:
         plt.close(fig)
+
+
+def noise_curves(curves: pd.DataFrame, title: str, path: str | Path) -> Path:
+    """MAE, RMSE and R2 against sigma, one row of panels per component, one line per family (+- std)."""
+    components = list(dict.fromkeys(curves["component"]))
+    metrics = ("mae", "rmse", "r2")
+    fig, axes = plt.subplots(len(components), 3, figsize=(12, 2.2 * len(components)), squeeze=False)
+    for row, component in zip(axes, components):
+        part = curves[curves["component"] == component]
+        for ax, metric in zip(row, metrics):
+            for family, line in part.groupby("family", sort=False):
+                ax.errorbar(line["sigma"], line[metric], yerr=line[f"{metric}_std"], marker="o", ms=3,
+                            capsize=2, label=family)
+            ax.set_title(f"{component} {metric.upper()}", fontsize=9)
+            ax.set_xlabel("sigma (feature std)", fontsize=8)
+            if metric != "r2":
+                ax.set_yscale("log")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def importance_bars(table: pd.DataFrame, title: str, path: str | Path) -> Path:
+    """Bars of joint importance: one row of panels per family, one panel per pose component."""
+    families = list(dict.fromkeys(table["family"]))
+    components = list(dict.fromkeys(table["component"]))
+    fig, axes = plt.subplots(len(families), len(components), figsize=(2.3 * len(components), 1.9 * len(families)),
+                             squeeze=False)
+    for row, family in zip(axes, families):
+        for ax, component in zip(row, components):
+            part = table[(table["family"] == family) & (table["component"] == component)]
+            ax.bar(part["joint"], part["value"], yerr=part["std"], color="tab:blue")
+            ax.set_title(f"{family}: {component}", fontsize=8)
+            ax.tick_params(labelsize=7)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def _tree_arrays(pipeline) -> dict[str, np.ndarray]:
+    """Nodes of the first tree of an rf or gbm pipeline (first output), thresholds in unscaled feature units."""
+    scaler, final = pipeline[0], pipeline[-1]
+    if hasattr(final, "estimators_") and hasattr(final.estimators_[0], "_predictors"):
+        final = final.estimators_[0]  # MultiOutputRegressor of boosters: the first output's
+    if hasattr(final, "_predictors"):  # HistGradientBoosting: its first boosting iteration
+        nodes = final._predictors[0][0].nodes
+        leaf = nodes["is_leaf"].astype(bool)
+        arrays = {"left": np.where(leaf, -1, nodes["left"]), "right": np.where(leaf, -1, nodes["right"]),
+                  "feature": nodes["feature_idx"].astype(int), "threshold": nodes["num_threshold"],
+                  "value": nodes["value"], "samples": nodes["count"]}
+    else:
+        tree = final.estimators_[0].tree_
+        arrays = {"left": tree.children_left, "right": tree.children_right, "feature": tree.feature,
+                  "threshold": tree.threshold, "value": tree.value[:, 0, 0], "samples": tree.n_node_samples}
+    feature = np.clip(arrays["feature"], 0, None)
+    arrays["threshold"] = arrays["threshold"] * scaler.scale_[feature] + scaler.mean_[feature]
+    return arrays
+
+
+def draw_tree(pipeline, feature_names: Sequence[str], depth: int, title: str, path: str | Path) -> Path:
+    """The first tree of a fitted rf / gbm pipeline down to ``depth``: split rule, samples and value per node."""
+    nodes = _tree_arrays(pipeline)
+    positions: dict[int, tuple[float, int]] = {}
+    next_leaf = [0]
+
+    def place(node: int, level: int) -> float:
+        if nodes["left"][node] < 0 or level == depth:
+            positions[node] = (float(next_leaf[0]), level)
+            next_leaf[0] += 1
+            return positions[node][0]
+        x = (place(nodes["left"][node], level + 1) + place(nodes["right"][node], level + 1)) / 2
+        positions[node] = (x, level)
+        return x
+
+    place(0, 0)
+    fig, ax = plt.subplots(figsize=(max(8.0, 1.9 * next_leaf[0]), 1.9 * (depth + 1)))
+    for node, (x, level) in positions.items():
+        expanded = nodes["left"][node] >= 0 and level < depth
+        if expanded:
+            for child in (nodes["left"][node], nodes["right"][node]):
+                cx, cl = positions[child]
+                ax.plot([x, cx], [-level, -cl], color="grey", lw=0.8, zorder=1)
+            text = f"{feature_names[nodes['feature'][node]]} <= {nodes['threshold'][node]:.4g}\n"
+        else:
+            text = "leaf\n" if nodes["left"][node] < 0 else "...\n"
+        text += f"n={int(nodes['samples'][node])}\nvalue={nodes['value'][node]:.4g}"
+        ax.text(x, -level, text, ha="center", va="center", fontsize=7, zorder=2,
+                bbox={"boxstyle": "round", "fc": "lightyellow" if expanded else "lightgrey", "ec": "grey"})
+    ax.set_xlim(-0.7, next_leaf[0] - 0.3)
+    ax.set_ylim(-depth - 0.6, 0.6)
+    ax.axis("off")
+    ax.set_title(title, fontsize=10)
+    return _save(fig, path)
+
+
+def heatmaps(table: pd.DataFrame, splits: Sequence[str], title: str, path: str | Path) -> Path:
+    """Family x component heatmap of one metric, one panel per split (``table``: family, component, split, value)."""
+    fig, axes = plt.subplots(1, len(splits), figsize=(4.4 * len(splits), 3.6), squeeze=False)
+    for ax, split in zip(axes[0], splits):
+        grid = table[table["split"] == split].pivot(index="family", columns="component", values="value")
+        grid = grid.reindex(index=list(dict.fromkeys(table["family"])), columns=list(dict.fromkeys(table["component"])))
+        image = ax.imshow(grid.to_numpy(dtype=float), cmap="viridis", aspect="auto")
+        ax.set_xticks(range(grid.shape[1]), grid.columns, fontsize=7, rotation=45)
+        ax.set_yticks(range(grid.shape[0]), grid.index, fontsize=7)
+        for (i, j), value in np.ndenumerate(grid.to_numpy(dtype=float)):
+            ax.text(j, i, f"{value:.2g}", ha="center", va="center", fontsize=6, color="white")
+        ax.set_title(split, fontsize=9)
+        fig.colorbar(image, ax=ax, shrink=0.8)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def predicted_vs_true(true: pd.DataFrame, predicted: pd.DataFrame, units: dict[str, str], title: str,
+                      path: str | Path) -> Path:
+    """One scatter panel per column: prediction against truth, with the identity line."""
+    columns = list(true.columns)
+    fig, axes = plt.subplots(1, len(columns), figsize=(2.6 * len(columns), 2.8), squeeze=False)
+    for ax, column in zip(axes[0], columns):
+        t, p = true[column].to_numpy(dtype=float), predicted[column].to_numpy(dtype=float)
+        ax.scatter(t, p, s=6, alpha=0.7)
+        low, high = float(min(t.min(), p.min())), float(max(t.max(), p.max()))
+        ax.plot([low, high], [low, high], color="grey", lw=0.8)
+        ax.set_title(f"{column} ({units[column]})", fontsize=8)
+        ax.tick_params(labelsize=6)
+    axes[0][0].set_ylabel("predicted", fontsize=8)
+    fig.suptitle(title, fontsize=9)
+    return _save(fig, path)

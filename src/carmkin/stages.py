@@ -11,36 +11,15 @@ import pandas as pd
 
 from carmkin import dataset, plots, splits
 from carmkin.config import get
-from carmkin.errors import ConfigError, InputDataError
-from carmkin.files import sha256_file, write_atomic, write_csv, write_json, write_parquet
+from carmkin.errors import InputDataError
+from carmkin.files import sha256_file, write_csv, write_json, write_parquet
+from carmkin.layout import (check_dof_selected, figure_path, learning_data, load_model, metrics_path, model_path,
+                            results_path, samples_path, split_index_path, subsample)
 from carmkin.robot import TRANSLATION_COMPONENTS
 from carmkin.tracking import flatten, log_kinematics_model, stage_run
 
 
-def samples_path(dof: int) -> Path:
-    return Path("data/raw") / f"dof{dof}" / "samples.parquet"
-
-
-def split_index_path(dof: int) -> Path:
-    return Path("data/splits") / f"dof{dof}" / "index.parquet"
-
-
-def metrics_path(stage: str, dof: int) -> Path:
-    return Path("reports/metrics") / stage / f"dof{dof}.json"
-
-
-def figure_path(name: str, dof: int) -> Path:
-    return Path("reports/figures") / f"{name}_dof{dof}.png"
-
-
-def check_dof_selected(params: dict, dof: int) -> None:
-    if dof not in get(params, "dofs"):  # type: ignore[operator]
-        raise ConfigError("dofs", get(params, "dofs"), f"a list that includes the requested DoF {dof}")
-
-
 def _log_numbers(summary: dict) -> None:
-
-
     numbers = {k: float(v) for k, v in flatten(summary).items()
                if isinstance(v, (int, float)) and not isinstance(v, bool) and k not in ("dof", "seed")}
     mlflow.log_metrics(numbers)
@@ -127,108 +106,22 @@ def run_split(params: dict, dof: int) -> dict:
     return summary
 
 
-def model_path(dof: int, direction: str, family: str) -> Path:
-    return Path("models") / f"dof{dof}" / f"{direction}-{family}.joblib"
-
-
-def results_path(dof: int) -> Path:
-    return Path("reports/results") / f"dof{dof}.csv"
-
-
-def _subsample(frames: tuple[pd.DataFrame, pd.DataFrame], n: int, seed: int) -> tuple[pd.DataFrame, pd.DataFrame]:
-    inputs, outputs = frames
-    if len(inputs) <= n:
-        return inputs, outputs
-    rows = np.sort(np.random.default_rng(seed).choice(len(inputs), n, replace=False))
-    return inputs.iloc[rows], outputs.iloc[rows]
-
-
-def _learning_data(dof: int) -> tuple[pd.DataFrame, pd.DataFrame]:
-    return dataset.read_samples(samples_path(dof), dof), dataset.split_index(split_index_path(dof))
-
-
-def run_train(params: dict, dof: int, progress: bool = True) -> dict:
-    """Stage ``train``: per direction, family and component, an Optuna study, then a refit on train."""
-    import joblib
-    import torch
-    from tqdm import tqdm
-
-    from carmkin.encoding import Encoding, Task
-    from carmkin.models import KinematicsModel, fit_estimator, make_estimator
-    from carmkin.robot import CarmTable
-    from carmkin.tuning import StudySpec, run_study
-
-    check_dof_selected(params, dof)
-    train_cfg, tuning = get(params, "train"), get(params, "tuning")
-    families = dict(get(params, "model"))  # type: ignore[arg-type]
-    seed, profile = int(train_cfg["seed"]), str(get(params, "profile.name"))
-    encoding = Encoding(**train_cfg["encoding"])
-    torch.set_num_threads(int(train_cfg["torch_threads"]))
-    samples, index = _learning_data(dof)
-    robot = CarmTable(dof)
-    summary: dict = {"dof": dof, "studies": {}}
-    start = time.perf_counter()
-    with stage_run(params, "train", dof):
-        mlflow.log_params({"dof": dof, **flatten({"train": train_cfg})})
-        tasks = [Task(robot, d, encoding) for d in train_cfg["directions"]]
-        bar = tqdm(total=sum(len(t.components) for t in tasks) * len(families), desc=f"train {dof}-DoF",
-                   unit="study", disable=not progress)
-        for task in tasks:
-            train_in, train_out = dataset.learning_frames(samples, index, task.direction, "train")
-            val_in, val_out = dataset.learning_frames(samples, index, task.direction, "val")
-            x, x_val = task.features(train_in), task.features(val_in)
-            cv_rows = np.sort(np.random.default_rng(seed).permutation(len(x))[: int(train_cfg["cv_rows"])])
-            for family, model_config in families.items():
-                estimators, details = {}, {}
-                epochs = tuning["mlp_max_epochs"]
-                for component in task.components:
-                    bar.set_postfix_str(f"{task.direction} {family} {component.name}")
-                    y, y_val = task.targets(component, train_out), task.targets(component, val_out)
-                    config = dict(model_config)
-                    if family.startswith("mlp"):
-                        config["fixed"] = {**config.get("fixed", {}), "max_epochs": int(epochs["cv"])}
-                    spec = StudySpec(f"{profile}-dof{dof}-{task.direction}-{family}-{component.name}", family, config,
-                                     int(tuning["n_trials"][family]), tuning.get("timeout_s"),
-                                     int(train_cfg["cv_folds"]), seed)
-                    tags = {"stage": "train", "dof": str(dof), "direction": task.direction, "family": family,
-                            "component": component.name, "profile": profile}
-                    best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], str(tuning["storage"]), tags)
-                    if family.startswith("mlp"):
-                        best["max_epochs"] = int(epochs["refit"])
-                    estimator = make_estimator(family, best, y.shape[1], seed)
-                    fit_s = fit_estimator(estimator, x, y, x_val, y_val)
-                    estimators[component.name] = estimator
-                    details[component.name] = {"hyperparameters": best, "cv_mse": best_mse, "n_trials": n_trials,
-                                               "fit_s": fit_s, "n_train": len(x)}
-                    bar.update()
-                bundle = KinematicsModel(dof, task.direction, encoding, family, estimators, details)
-                write_atomic(model_path(dof, task.direction, family), lambda tmp, b=bundle: joblib.dump(b, tmp))
-                summary["studies"][f"{task.direction}/{family}"] = details
-        bar.close()
-        summary["duration_s"] = time.perf_counter() - start
-        mlflow.log_metric("duration_s", summary["duration_s"])
-        write_json(Path("models") / f"dof{dof}" / "training.json", summary)
-    return summary
-
-
 def run_evaluate(params: dict, dof: int) -> pd.DataFrame:
     """Stage ``evaluate``: metrics of every trained model on train/val/test; MLflow models logged."""
-    import joblib
-
     from carmkin.evaluation import evaluate_split, runtime, tidy
 
     check_dof_selected(params, dof)
     cfg, profile = get(params, "evaluate"), str(get(params, "profile.name"))
     seed = int(get(params, "train.seed"))  # type: ignore[arg-type]
-    samples, index = _learning_data(dof)
+    samples, index = learning_data(dof)
     tables, logged = [], {}
     with stage_run(params, "evaluate", dof):
         for direction in get(params, "train.directions"):  # type: ignore[union-attr]
-            frames = {s: _subsample(dataset.learning_frames(samples, index, direction, s), int(cfg["max_rows"]), seed)
+            frames = {s: subsample(dataset.learning_frames(samples, index, direction, s), int(cfg["max_rows"]), seed)
                       for s in splits.SUBSETS}
             for family in get(params, "model"):  # type: ignore[union-attr]
                 path = model_path(dof, direction, family)
-                model = joblib.load(path)
+                model = load_model(dof, direction, family)
                 metrics = {s: evaluate_split(model.task, model.predict, *frames[s]) for s in splits.SUBSETS}
                 fit_s = sum(d["fit_s"] for d in model.details.values())
                 metrics["test"]["runtime"] = runtime(model.predict, frames["test"][0], fit_s,
@@ -275,13 +168,16 @@ def check_results_complete(results: pd.DataFrame) -> None:
 
 
 def run_results(params: dict) -> dict:
-    """Stage ``results``: one tidy table for every DoF, and the best family per (DoF, direction) registered."""
+    """Stage ``results``: one tidy table (evaluate, robustness, domain, revalidate) for every DoF, and the
+    best family per (DoF, direction) registered."""
     import json
 
     from mlflow import MlflowClient
 
-    frames = [pd.read_csv(results_path(dof)) for dof in get(params, "dofs")]  # type: ignore[union-attr]
-    results = pd.concat(frames, ignore_index=True)
+    from carmkin.review import gathered_tables
+
+    dofs = list(get(params, "dofs"))  # type: ignore[arg-type]
+    results = pd.concat([pd.read_csv(results_path(dof)) for dof in dofs] + gathered_tables(dofs), ignore_index=True)
     check_results_complete(results)
     write_csv(Path("reports/results.csv"), results)
     registered = {}

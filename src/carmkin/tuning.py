@@ -91,10 +91,39 @@ class StudySpec:
         return f"{self.name_prefix}-{digest.hexdigest()[:10]}"
 
 
-def run_study(spec: StudySpec, x: np.ndarray, y: np.ndarray, storage: str, tags: Mapping[str, str]) -> tuple[dict, float, int]:
+def study_spec(params: dict, dof: int, direction: str, family: str, component: str) -> StudySpec:
+    """The study of one (DoF, direction, family, component), as the ``train`` stage and the workers define it."""
+    from carmkin.config import get
+    from carmkin.errors import UnknownChoiceError
+
+    train_cfg, tuning = get(params, "train"), get(params, "tuning")
+    families = dict(get(params, "model"))  # type: ignore[arg-type]
+    if family not in families:
+        raise UnknownChoiceError("model family (params.yaml model)", family, families)
+    config = dict(families[family])
+    if family.startswith("mlp"):
+        config["fixed"] = {**config.get("fixed", {}), "max_epochs": int(tuning["mlp_max_epochs"]["cv"])}
+    profile = str(get(params, "profile.name"))
+    return StudySpec(f"{profile}-dof{dof}-{direction}-{family}-{component}", family, config,
+                     int(tuning["n_trials"][family]), tuning.get("timeout_s"), int(train_cfg["cv_folds"]),
+                     int(train_cfg["seed"]))
+
+
+def cv_row_index(n: int, params: dict) -> np.ndarray:
+    """The seeded training rows used for cross-validation (``train.cv_rows`` of ``n``), sorted."""
+    from carmkin.config import get
+
+    seed, rows = int(get(params, "train.seed")), int(get(params, "train.cv_rows"))  # type: ignore[arg-type]
+    return np.sort(np.random.default_rng(seed).permutation(n)[:rows])
+
+
+def run_study(spec: StudySpec, x: np.ndarray, y: np.ndarray, storage: str, tags: Mapping[str, str],
+              add_trials: int | None = None) -> tuple[dict, float, int]:
     """Tune (resuming an existing study), logging each trial as a nested MLflow run.
 
-    Returns (best hyperparameters including the fixed ones, best CV MSE, number of finished trials).
+    Runs the trials still missing to reach ``spec.n_trials``, or exactly ``add_trials`` more
+    (an Optuna worker sharing the study with others). Returns (best hyperparameters including
+    the fixed ones, best CV MSE, number of trials in the study).
     """
     import mlflow
 
@@ -106,6 +135,8 @@ def run_study(spec: StudySpec, x: np.ndarray, y: np.ndarray, storage: str, tags:
                                 pruner=optuna.pruners.MedianPruner(n_startup_trials=1, n_warmup_steps=0))
     finished = [t for t in study.trials if t.state in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)]
     remaining = max(0, spec.n_trials - len(finished)) if space else (0 if finished else 1)
+    if add_trials is not None:
+        remaining = add_trials if space else remaining
 
     def objective(trial: optuna.Trial) -> float:
         params = {**fixed, **suggest(trial, space)}

@@ -1,0 +1,163 @@
+"""Interruption, workers and sweeps on real sandbox copies: SIGTERM / SIGKILL mid-stage, two Optuna
+workers on one study, and a Hydra multirun through the pipeline's own code."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import optuna
+import pandas as pd
+import pytest
+import yaml
+
+from carmkin.files import sha256_file
+from carmkin.sandbox import make_sandbox
+from tests.conftest import ROOT, run_tool, tool_env
+
+pytestmark = pytest.mark.e2e
+SMALL = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"]
+
+
+@pytest.fixture(scope="module")
+def small_project(tmp_path_factory):
+    """A 5-DoF smoke sandbox with data and splits."""
+    project = make_sandbox(tmp_path_factory.mktemp("small") / "project", SMALL, root=ROOT)
+    run_tool(["dvc", "repro", "split@5"], cwd=project)
+    return project
+
+
+def runs(project, stage: str):
+    from mlflow import MlflowClient
+
+    client = MlflowClient(f"sqlite:///{project / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("carmkin")
+    if experiment is None:
+        return []
+    return [r for r in client.search_runs([experiment.experiment_id], max_results=50000)
+            if r.data.tags.get("stage") == stage and "mlflow.parentRunId" not in r.data.tags]
+
+
+def start(args, cwd) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, *args], cwd=cwd, env=tool_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def wait_for(condition, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.2)
+
+
+def finished_trials(project) -> int:
+    storage = f"sqlite:///{project / 'optuna.db'}"
+    if not (project / "optuna.db").exists():
+        return 0
+    return sum(t.state.is_finished() for s in optuna.get_all_study_summaries(storage)
+               for t in optuna.load_study(study_name=s.study_name, storage=storage).trials)
+
+
+def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_project):
+    process = start(["pipelines/train.py", "--dof", "5"], small_project)
+    wait_for(lambda: finished_trials(small_project) >= 6, 300, "six finished trials")
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 143, err[-2000:]
+    assert "stopped (terminated by signal 15)" in err and "Traceback" not in err
+    assert [r.info.status for r in runs(small_project, "train")] == ["KILLED"]
+    assert not list((small_project / "models").rglob("*.tmp"))
+    before = finished_trials(small_project)
+    run_tool([sys.executable, "pipelines/train.py", "--dof", "5"], cwd=small_project)
+    statuses = sorted(r.info.status for r in runs(small_project, "train"))
+    assert statuses == ["FINISHED", "KILLED"]
+    storage = f"sqlite:///{small_project / 'optuna.db'}"
+    budget = yaml.safe_load((small_project / "params.yaml").read_text())["tuning"]["n_trials"]
+    failed = 0
+    for summary in optuna.get_all_study_summaries(storage):
+        trials = optuna.load_study(study_name=summary.study_name, storage=storage).trials
+        states = [t.state for t in trials]
+        family = summary.study_name.split("-")[3]
+        # every study reaches its budget; the trial SIGTERM interrupted is FAIL and not counted
+        assert states.count(optuna.trial.TrialState.COMPLETE) + states.count(optuna.trial.TrialState.PRUNED) \
+            == budget[family]
+        failed += states.count(optuna.trial.TrialState.FAIL)
+    assert failed <= 1 and finished_trials(small_project) >= before
+
+
+def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_rerun(tmp_path):
+    project = make_sandbox(tmp_path / "kill", [*SMALL, "generate.n_free.dof5=100000"], root=ROOT)
+    samples = project / "data/raw/dof5/samples.parquet"
+    process = start(["pipelines/generate.py", "--dof", "5"], project)
+    wait_for(lambda: (project / "mlflow.db").exists(), 120, "the stage to open its MLflow store")
+    time.sleep(3.0)  # the run is open and sampling (it takes about 8 s)
+    assert process.poll() is None, "generation ended before it could be killed"
+    process.kill()
+    process.communicate(timeout=60)
+    assert not samples.exists() and not list(project.glob("data/raw/dof5/*.tmp"))
+    assert [r.info.status for r in runs(project, "generate")] == ["RUNNING"]
+    run_tool([sys.executable, "pipelines/generate.py", "--dof", "5"], cwd=project)
+    assert sorted(r.info.status for r in runs(project, "generate")) == ["FINISHED", "KILLED"]
+    first = sha256_file(samples)
+    samples.unlink()
+    run_tool([sys.executable, "pipelines/generate.py", "--dof", "5"], cwd=project)
+    assert sha256_file(samples) == first
+    assert (pd.read_parquet(samples)["label"] == "free").sum() == 100000
+
+
+def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_project):
+    from mlflow import MlflowClient
+
+    created = run_tool(["carmkin", "tune", "--dof", "5", "--direction", "fk", "--family", "knn", "--component",
+                        "tz", "--n-trials", "0"], cwd=small_project)
+    name = json.loads(created.stdout.strip().splitlines()[-1])["study"]
+    workers = [subprocess.Popen(["carmkin", "tune", "--study", name, "--n-trials", "4"], cwd=small_project,
+                                env=tool_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+               for _ in range(2)]
+    for worker in workers:
+        _, err = worker.communicate(timeout=600)
+        assert worker.returncode == 0, err[-3000:]
+    study = optuna.load_study(study_name=name, storage=f"sqlite:///{small_project / 'optuna.db'}")
+    finished = [t for t in study.trials if t.state.is_finished()]
+    assert len(finished) == 8 and sorted(t.number for t in study.trials) == list(range(8))
+    client = MlflowClient(f"sqlite:///{small_project / 'mlflow.db'}")
+    experiment = client.get_experiment_by_name("carmkin")
+    trials = client.search_runs([experiment.experiment_id], f"tags.optuna_study = '{name}' and "
+                                "tags.optuna_state = 'COMPLETE'", max_results=1000)
+    assert len(trials) == len([t for t in finished if t.state == optuna.trial.TrialState.COMPLETE])
+    assert min(r.data.metrics["cv_mse"] for r in trials) == pytest.approx(study.best_value)
+    mismatch = subprocess.run(["carmkin", "tune", "--study", name[:-10] + "0123456789", "--n-trials", "1"],
+                              cwd=small_project, env=tool_env(), capture_output=True, text=True)
+    assert mismatch.returncode == 2 and "was created from other settings or data" in mismatch.stderr
+
+
+def test_hydra_multirun_sweep_prints_a_summary_of_every_job(small_project):
+    proc = run_tool([sys.executable, "pipelines/sweep.py", "-m", "dof=5,9", "model=ridge,knn", "direction=fk,ik",
+                     "profile=smoke"], cwd=small_project, timeout=900)
+    assert "sweep summary" in proc.stdout
+    table = pd.read_csv(next((small_project / "build/sweeps").glob("*/summary.csv")))
+    assert len(table) == 8 and set(table["dof"]) == {5, 9} and set(table["family"]) == {"ridge", "knn"}
+    assert table["overall.mae"].notna().all()
+    evaluated = runs(small_project, "evaluate")
+    assert {(r.data.tags["dof"]) for r in evaluated} >= {"5", "9"}
+
+
+def test_the_same_grid_through_the_dvc_queue(tmp_path):
+    project = make_sandbox(tmp_path / "queue", SMALL, root=ROOT)
+    for family in ("ridge", "knn"):
+        run_tool(["dvc", "exp", "run", "--queue", "-S", "profile=smoke", "-S", "dofs=[5]", "-S", "interpret.dofs=[5]",
+                  "-S", f"model={family}", "-n", f"grid-{family}", "evaluate@5"], cwd=project)
+    run_tool(["dvc", "queue", "start", "-j", "2"], cwd=project)
+    wait_for(lambda: "Running" not in (q := run_tool(["dvc", "queue", "status"], cwd=project).stdout)
+             and "Queued" not in q, 900, "the queue to drain")
+    shown = json.loads(run_tool(["dvc", "exp", "show", "--json"], cwd=project).stdout)
+    experiments = {e["name"]: e for rev in shown for e in (rev.get("experiments") or [])}
+    for family in ("ridge", "knn"):
+        run = experiments[f"grid-{family}"]["revs"][0]
+        assert run["data"]["params"]["params.yaml"]["data"]["model"].keys() == {family}
+        metrics = run["data"]["metrics"]["reports/metrics/evaluate/dof5.json"]["data"]
+        assert {key.split("/")[1] for key in metrics["test"]} == {family}
