@@ -59,7 +59,7 @@ robustness:
   seed: 2026
   max_rows: 5000
 domain:
-  max_train_rows: 20000
+  max_train_rows: 5000
   max_rows: 5000
 interpret:
   dofs:

@@ -54,7 +54,7 @@ robustness:
   max_rows: 5000               # test rows (seeded subsample)
 
 domain:
-  max_train_rows: 20000        # refit rows drawn from the domain split's training clusters
+  max_train_rows: 5000         # refit rows drawn from the domain split's training clusters (same for every family)
   max_rows: 5000               # rows per evaluated subset (domain_val, domain_test)
 
 interpret:
