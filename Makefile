@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export PATH := $(BIN):$(PATH)
 export MPLBACKEND := Agg
 
-.PHONY: setup repro test smoke bench ui clean-smoke
+.PHONY: setup repro test smoke bench ui screenshot clean-smoke
 
 # Re-installs only when the lock file or the project metadata changed.
 $(STAMP): requirements.lock pyproject.toml
@@ -33,6 +33,9 @@ bench: setup  ## dataset-generation benchmark (paper sizes)
 
 ui: setup  ## MLflow UI on the project's store, http://127.0.0.1:5000
 	mlflow ui --backend-store-uri sqlite:///mlflow.db --host 127.0.0.1 --port 5000
+
+screenshot: setup  ## reports/mlflow_compare.png: the MLflow comparison view (needs Debian's chromium)
+	python -m carmkin.screenshot --store sqlite:///mlflow.db --out reports/mlflow_compare.png
 
 clean-smoke:
 	rm -rf build/smoke

@@ -55,16 +55,16 @@ robustness:
   - 0.01
   - 0.05
   - 0.1
-  repeats: 5
+  repeats: 3
   seed: 2026
-  max_rows: 5000
+  max_rows: 2000
 domain:
   max_train_rows: 5000
-  max_rows: 5000
+  max_rows: 3000
 interpret:
   dofs:
   - 9
-  max_rows: 2000
+  max_rows: 1000
   repeats: 3
   tree_component: tz
   tree_depth: 3

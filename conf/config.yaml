@@ -49,17 +49,17 @@ tracking:
 # --- beyond the paper (stages robustness, domain, interpret, revalidate, baseline, report) ---
 robustness:
   sigmas: [0.01, 0.05, 0.10]   # Gaussian noise std, in standard deviations of each training feature
-  repeats: 5                   # noise draws per sigma (rng([seed, dof, direction, sigma, repeat]))
+  repeats: 3                   # noise draws per sigma (rng([seed, dof, direction, sigma, repeat]))
   seed: 2026
-  max_rows: 5000               # test rows (seeded subsample)
+  max_rows: 2000               # test rows (seeded subsample)
 
 domain:
   max_train_rows: 5000         # refit rows drawn from the domain split's training clusters (same for every family)
-  max_rows: 5000               # rows per evaluated subset (domain_val, domain_test)
+  max_rows: 3000               # rows per evaluated subset (domain_val, domain_test)
 
 interpret:
   dofs: [9]                    # FK importances for these DoF configurations
-  max_rows: 2000               # test rows for permutation importance
+  max_rows: 1000               # test rows for permutation importance
   repeats: 3                   # permutations per joint
   tree_component: tz           # the component whose first RF / GBM tree is drawn
   tree_depth: 3

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -352,3 +353,57 @@ def test_dvc_plots_show_renders_the_plot_data(smoke_project):
     assert {"robustness_fk_dof9", "robustness_ik_dof9", "reports/figures/report/heatmap_fk_mae_dof9.png"} <= set(shown)
     curve = shown["robustness_fk_dof9"][0]["content"]
     assert "sigma" in json.dumps(curve) and "fk_ridge_kin" in json.dumps(curve)
+
+
+def test_no_pose_is_shared_between_subsets(smoke_project):
+    for dof in DOFS:
+        samples = pd.read_parquet(smoke_project / f"data/raw/dof{dof}/samples.parquet")
+        index = pd.read_parquet(smoke_project / f"data/splits/dof{dof}/index.parquet")
+        poses = samples.set_index("sample")[["tx", "ty", "tz", "rx", "ry", "rz"]].round(9)
+        subsets = {name: set(map(tuple, poses.loc[index.loc[index["split"] == name, "sample"]].to_numpy()))
+                   for name in ("train", "val", "test")}
+        assert sum(map(len, subsets.values())) == len(index)  # no pose twice, even within a subset
+        assert not subsets["train"] & subsets["val"] and not subsets["train"] & subsets["test"]
+        assert not subsets["val"] & subsets["test"]
+
+
+def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
+    import joblib
+
+    from carmkin.dataset import learning_frames
+
+    monkeypatch.chdir(smoke_project)
+    samples = pd.read_parquet("data/raw/dof9/samples.parquet")
+    index = pd.read_parquet("data/splits/dof9/index.parquet")
+    for direction in ("fk", "ik"):
+        for family in smoke_params()["model"]:
+            model = joblib.load(f"models/dof9/{direction}-{family}.joblib")
+            train = model.task.features(learning_frames(samples, index, direction, "train")[0])
+            every = np.vstack([train, *(model.task.features(learning_frames(samples, index, direction, s)[0])
+                                        for s in ("val", "test"))])
+            for estimator in model.estimators.values():
+                scaler = estimator.scaler_ if hasattr(estimator, "scaler_") else estimator[1 if family == "ridge_kin" else 0]
+                seen = estimator[0].transform(train) if family == "ridge_kin" else train
+                assert np.allclose(scaler.mean_, seen.mean(axis=0), rtol=0, atol=1e-12), (direction, family)
+                if family != "ridge_kin":
+                    assert not np.allclose(scaler.mean_, every.mean(axis=0), rtol=0, atol=1e-9)
+                if getattr(estimator, "pca_", None) is not None:
+                    assert np.allclose(estimator.pca_.mean_, scaler.transform(train).mean(axis=0), atol=1e-9)
+
+
+def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, tmp_path):
+    again = make_sandbox(tmp_path / "again", ["profile=smoke"], root=ROOT)
+    run_tool(["dvc", "repro", "evaluate@5", *[f"split@{dof}" for dof in DOFS]], cwd=again)
+    for dof in DOFS:
+        for stage, name in (("generate", "data/raw/dof{}/samples.parquet"), ("split", "data/splits/dof{}/index.parquet")):
+            assert sha256_file(again / name.format(dof)) == sha256_file(smoke_project / name.format(dof))
+            ours = json.loads((again / f"reports/metrics/{stage}/dof{dof}.json").read_text())["sha256"]
+            assert ours == json.loads((smoke_project / f"reports/metrics/{stage}/dof{dof}.json").read_text())["sha256"]
+    first = pd.read_csv(smoke_project / "reports/results/dof5.csv")
+    second = pd.read_csv(again / "reports/results/dof5.csv")
+    keys = ["direction", "family", "component", "split", "metric"]
+    merged = first.merge(second, on=keys, suffixes=("_first", "_second"))
+    assert len(merged) == len(first) == len(second)
+    accuracy = merged[merged["component"] != "runtime"]  # runtimes are measured, not computed
+    # stated tolerance: 1e-9 relative (same seeds, same single-threaded fits; torch on CPU is deterministic here)
+    assert np.allclose(accuracy["value_first"], accuracy["value_second"], rtol=1e-9, atol=1e-12)

@@ -8,7 +8,7 @@ import optuna
 import pytest
 
 from carmkin.errors import ConfigError
-from carmkin.tuning import StudySpec, check_search_space, run_study
+from carmkin.tuning import StudySpec, check_search_space, optuna_storage, run_study
 
 RIDGE = {"fixed": {}, "search": {"alpha": {"type": "float", "low": 1e-6, "high": 1.0, "log": True}}}
 
@@ -25,11 +25,12 @@ def test_malformed_search_space_is_refused_naming_the_key(space, message):
     assert "model.ridge.search." in str(info.value)
 
 
-def test_study_logs_nested_trials_and_resumes(tmp_path):
+@pytest.mark.parametrize("kind", ["sqlite", "journal"])
+def test_study_logs_nested_trials_and_resumes(tmp_path, kind):
     rng = np.random.default_rng(0)
     x = rng.normal(size=(200, 3))
     y = (x @ np.array([1.0, -2.0, 0.5]))[:, None] + rng.normal(scale=0.01, size=(200, 1))
-    storage = f"sqlite:///{tmp_path / 'optuna.db'}"
+    storage = f"sqlite:///{tmp_path / 'optuna.db'}" if kind == "sqlite" else f"journal:{tmp_path / 'optuna.log'}"
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow.set_experiment("tuning-test")
     tags = {"stage": "train", "family": "ridge", "component": "tx"}
@@ -39,7 +40,7 @@ def test_study_logs_nested_trials_and_resumes(tmp_path):
         best_again, mse_again, n_again = run_study(StudySpec("t-ridge", "ridge", RIDGE, 5, None, 5, 0), x, y, storage,
                                                    tags)
     assert n_again == 5 and mse_again <= mse  # two more trials, not five new ones
-    studies = optuna.get_all_study_summaries(storage)
+    studies = optuna.get_all_study_summaries(optuna_storage(storage))
     assert len(studies) == 1 and studies[0].n_trials == 5
     runs = mlflow.search_runs(experiment_names=["tuning-test"], output_format="list")
     trials = [r for r in runs if "optuna_trial" in r.data.tags]
@@ -54,3 +55,15 @@ def test_changed_data_starts_a_new_study():
     x, y = np.ones((10, 2)), np.ones((10, 1))
     assert spec.study_name(x, y) != spec.study_name(x * 2, y)
     assert spec.study_name(x, y) == StudySpec("t", "ridge", RIDGE, 9, None, 5, 0).study_name(x, y)
+
+
+def test_add_trials_runs_exactly_that_many_more(tmp_path):
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(100, 2))
+    y = x[:, :1] * 3.0
+    storage = f"journal:{tmp_path / 'optuna.log'}"
+    mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    mlflow.set_experiment("tuning-add")
+    spec = StudySpec("t-add", "ridge", RIDGE, 2, None, 3, 0)
+    assert run_study(spec, x, y, storage, {})[2] == 2
+    assert run_study(spec, x, y, storage, {}, add_trials=3)[2] == 5  # a worker adds its own, budget or not

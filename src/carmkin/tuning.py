@@ -117,6 +117,20 @@ def cv_row_index(n: int, params: dict) -> np.ndarray:
     return np.sort(np.random.default_rng(seed).permutation(n)[:rows])
 
 
+JOURNAL_PREFIX = "journal:"
+
+
+def optuna_storage(url: str):
+    """An Optuna storage from ``tuning.storage``: an SQLAlchemy URL (``sqlite:///optuna.db``,
+    ``postgresql://...``) as is, or ``journal:PATH`` for Optuna's journal file (one machine, many processes)."""
+    if url.startswith(JOURNAL_PREFIX):
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        return JournalStorage(JournalFileBackend(url[len(JOURNAL_PREFIX):]))
+    return url
+
+
 def run_study(spec: StudySpec, x: np.ndarray, y: np.ndarray, storage: str, tags: Mapping[str, str],
               add_trials: int | None = None) -> tuple[dict, float, int]:
     """Tune (resuming an existing study), logging each trial as a nested MLflow run.
@@ -130,7 +144,8 @@ def run_study(spec: StudySpec, x: np.ndarray, y: np.ndarray, storage: str, tags:
     fixed = dict(spec.model_config.get("fixed", {}))
     space = dict(spec.model_config.get("search", {}))
     name = spec.study_name(x, y)
-    study = optuna.create_study(study_name=name, storage=storage, direction="minimize", load_if_exists=True,
+    study = optuna.create_study(study_name=name, storage=optuna_storage(storage), direction="minimize",
+                                load_if_exists=True,
                                 sampler=optuna.samplers.TPESampler(seed=spec.seed),
                                 pruner=optuna.pruners.MedianPruner(n_startup_trials=1, n_warmup_steps=0))
     finished = [t for t in study.trials if t.state in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)]

@@ -26,7 +26,7 @@ from carmkin.errors import CarmkinError, UnknownChoiceError
 from carmkin.layout import check_dof_selected, learning_data
 from carmkin.robot import CarmTable, check_dof
 from carmkin.tracking import stage_run
-from carmkin.tuning import StudySpec, cv_row_index, run_study, study_spec
+from carmkin.tuning import StudySpec, cv_row_index, optuna_storage, run_study, study_spec
 
 
 @dataclass(frozen=True)
@@ -77,14 +77,15 @@ def tune_command(params: dict, storage: str, n_trials: int, study: str | None = 
     if study is not None and study != name:
         raise CarmkinError(f"study {study!r} was created from other settings or data than params.yaml and "
                            f"data/ now give ({name!r}); run the matching commit, or tune {name!r}")
-    existing = optuna.load_study(study_name=name, storage=storage) if name in optuna.get_all_study_names(storage) \
+    store = optuna_storage(storage)
+    existing = optuna.load_study(study_name=name, storage=store) if name in optuna.get_all_study_names(store) \
         else None
     tags = {"stage": "tune", "dof": str(target.dof), "direction": target.direction, "family": target.family,
             "component": target.component, "profile": target.profile}
     with stage_run(params, "tune", target.dof):
         mlflow.set_tags({k: v for k, v in tags.items() if k != "stage"})
         if n_trials == 0 and existing is None:
-            optuna.create_study(study_name=name, storage=storage, direction="minimize")
+            optuna.create_study(study_name=name, storage=store, direction="minimize")
             return {"study": name, "created": True, "trials": 0}
         if n_trials == 0:
             return {"study": name, "created": False, "trials": len(existing.trials)}
