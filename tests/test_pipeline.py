@@ -85,8 +85,8 @@ def test_metrics_are_visible_to_dvc_and_a_second_repro_does_nothing(smoke_projec
 
 
 def test_exp_run_set_param_reaches_the_stage(tmp_path):
-    project = make_sandbox(tmp_path / "exp", ["profile=smoke", "dofs=[5]"], root=ROOT)
-    overrides = ["profile=smoke", "dofs=[5]", "generate.seed=7", "generate.n_free.dof5=123"]
+    project = make_sandbox(tmp_path / "exp", ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"], root=ROOT)
+    overrides = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]", "generate.seed=7", "generate.n_free.dof5=123"]
     run_tool(["dvc", "exp", "run", *[arg for o in overrides for arg in ("-S", o)], "generate@5"], cwd=project)
     params = yaml.safe_load((project / "params.yaml").read_text())
     assert params == compose(overrides, conf_dir=project / "conf")  # DVC composed conf/ with the overrides

@@ -16,6 +16,7 @@ import yaml
 
 from carmkin.files import sha256_file
 from carmkin.sandbox import make_sandbox
+from carmkin.tuning import optuna_storage
 from tests.conftest import ROOT, run_tool, tool_env
 
 pytestmark = pytest.mark.e2e
@@ -112,16 +113,18 @@ def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_reru
 def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_project):
     from mlflow import MlflowClient
 
+    storage = f"journal:{small_project / 'optuna-workers.log'}"  # Optuna's journal file: many processes, one machine
     created = run_tool(["carmkin", "tune", "--dof", "5", "--direction", "fk", "--family", "knn", "--component",
-                        "tz", "--n-trials", "0"], cwd=small_project)
+                        "tz", "--n-trials", "0", "--storage", storage], cwd=small_project)
     name = json.loads(created.stdout.strip().splitlines()[-1])["study"]
-    workers = [subprocess.Popen(["carmkin", "tune", "--study", name, "--n-trials", "4"], cwd=small_project,
+    workers = [subprocess.Popen(["carmkin", "tune", "--study", name, "--n-trials", "4", "--storage", storage],
+                                cwd=small_project,
                                 env=tool_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
                for _ in range(2)]
     for worker in workers:
         _, err = worker.communicate(timeout=600)
         assert worker.returncode == 0, err[-3000:]
-    study = optuna.load_study(study_name=name, storage=f"sqlite:///{small_project / 'optuna.db'}")
+    study = optuna.load_study(study_name=name, storage=optuna_storage(storage))
     finished = [t for t in study.trials if t.state.is_finished()]
     assert len(finished) == 8 and sorted(t.number for t in study.trials) == list(range(8))
     client = MlflowClient(f"sqlite:///{small_project / 'mlflow.db'}")
@@ -130,7 +133,8 @@ def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_pr
                                 "tags.optuna_state = 'COMPLETE'", max_results=1000)
     assert len(trials) == len([t for t in finished if t.state == optuna.trial.TrialState.COMPLETE])
     assert min(r.data.metrics["cv_mse"] for r in trials) == pytest.approx(study.best_value)
-    mismatch = subprocess.run(["carmkin", "tune", "--study", name[:-10] + "0123456789", "--n-trials", "1"],
+    mismatch = subprocess.run(["carmkin", "tune", "--study", name[:-10] + "0123456789", "--n-trials", "1",
+                               "--storage", storage],
                               cwd=small_project, env=tool_env(), capture_output=True, text=True)
     assert mismatch.returncode == 2 and "was created from other settings or data" in mismatch.stderr
 
