@@ -136,3 +136,21 @@ def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path)
         peaks[rows] = measure(["fk", "--dof", "9", "--input", str(joints), "--output", str(folder / "out.csv")])
         assert sum(1 for _ in open(folder / "out.csv")) == rows + 1
     assert peaks[100_000]["peak_rss_mib"] < peaks[10_000]["peak_rss_mib"] + 30  # chunks, not the whole file
+
+
+def test_sigterm_exits_143_even_when_cleanup_fails_on_the_way_out(capsys):
+    from carmkin.cli import run_guarded
+    from carmkin.errors import Terminated
+
+    def stage_whose_cleanup_breaks():
+        try:
+            raise Terminated("terminated by signal 15")
+        finally:
+            raise UnboundLocalError("as Optuna's trial bookkeeping does when interrupted")
+
+    with pytest.raises(SystemExit) as exit_info:
+        run_guarded(stage_whose_cleanup_breaks)
+    assert exit_info.value.code == 143
+    assert "stopped (terminated by signal 15)" in capsys.readouterr().err
+    with pytest.raises(UnboundLocalError):  # a failure that is not an interruption stays a failure
+        run_guarded(lambda: (_ for _ in ()).throw(UnboundLocalError("plain bug")))

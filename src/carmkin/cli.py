@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -11,11 +12,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from carmkin.errors import CarmkinError, InputDataError, Terminated
+from carmkin.errors import CarmkinError, InputDataError, Terminated, interruption
 
 EXIT_USAGE = 2
 FK_CHUNK_ROWS = 50_000
 IK_CHUNK_ROWS = 10_000
+
+
+def _not_an_interruption(record: logging.LogRecord) -> bool:
+    """Drop Optuna's "trial failed" traceback when the failure is Ctrl-C / SIGTERM: run_guarded reports it once."""
+    return not (record.exc_info and isinstance(record.exc_info[1], KeyboardInterrupt))
+
+
+logging.getLogger("optuna.study._optimize").addFilter(_not_an_interruption)
 
 
 def run_guarded(action: Callable[[], object]) -> None:
@@ -25,11 +34,13 @@ def run_guarded(action: Callable[[], object]) -> None:
     except CarmkinError as exc:
         print(f"carmkin: error: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
-    except (Terminated, KeyboardInterrupt) as exc:
-        signal_exit = 143 if isinstance(exc, Terminated) else 130
-        print(f"carmkin: stopped ({exc or 'interrupted'}); no partial output was kept, its MLflow run is KILLED; "
+    except BaseException as exc:
+        stop = interruption(exc)
+        if stop is None:
+            raise
+        print(f"carmkin: stopped ({stop or 'interrupted'}); no partial output was kept, its MLflow run is KILLED; "
               "rerun to resume", file=sys.stderr)
-        raise SystemExit(signal_exit) from None
+        raise SystemExit(143 if isinstance(stop, Terminated) else 130) from None
 
 
 def stage_main(doc: str, stage: Callable[..., object], per_dof: bool = True,

@@ -39,5 +39,25 @@ class InputDataError(CarmkinError):
         super().__init__(f"{where}: {message}")
 
 
-class Terminated(BaseException):
-    """SIGTERM arrived during a stage: raised in the main thread so that open runs and files are closed."""
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived during a stage: raised in the main thread so that open runs and files are closed.
+
+    A KeyboardInterrupt, so that libraries that clean up after Ctrl-C (Optuna marks the running
+    trial FAIL) do the same for SIGTERM.
+    """
+
+
+def interruption(exc: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C or SIGTERM behind ``exc``: itself, or one it was raised while handling.
+
+    Cleanup code can fail while an interruption unwinds through it (Optuna raises
+    UnboundLocalError when it arrives during its trial bookkeeping); the process is still stopping
+    because of the interruption.
+    """
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None

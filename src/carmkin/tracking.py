@@ -23,7 +23,7 @@ import mlflow
 import mlflow.pyfunc
 
 from carmkin.config import get
-from carmkin.errors import Terminated
+from carmkin.errors import Terminated, interruption
 
 
 def tracking_uri(params: dict) -> str:
@@ -129,11 +129,8 @@ def stage_run(params: dict, stage: str, dof: int | None = None) -> Iterator[obje
     run = mlflow.start_run(run_name=name, tags=tags)
     try:
         yield run
-    except (Terminated, KeyboardInterrupt):
-        _end_all_runs("KILLED")
-        raise
-    except BaseException:
-        _end_all_runs("FAILED")
+    except BaseException as exc:
+        _end_all_runs("KILLED" if interruption(exc) else "FAILED")
         raise
     else:
         mlflow.end_run("FINISHED")
