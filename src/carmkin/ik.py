@@ -16,12 +16,13 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 import pinocchio as pin
-from scipy.spatial.transform import Rotation
 
 from carmkin.collision import CollisionChecker
+from carmkin.encoding import rotation_matrices
 from carmkin.errors import UnknownChoiceError
-from carmkin.robot import CarmTable
+from carmkin.robot import POSE_COMPONENTS, CarmTable
 
 METHODS = ("ml", "numeric", "hybrid")
 #: A solve succeeds when FK(q) is within these of the requested pose, q within limits and free of contact.
@@ -69,7 +70,7 @@ class IkSolutions:
 
 def target_placements(poses: np.ndarray) -> list[pin.SE3]:
     """SE3 targets from (N, 6) poses: tx ty tz (m), rx ry rz (deg, R = Rz Ry Rx)."""
-    rotations = Rotation.from_euler("ZYX", poses[:, [5, 4, 3]], degrees=True).as_matrix()
+    rotations = rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)))
     return [pin.SE3(r, t.copy()) for r, t in zip(rotations, poses[:, :3])]
 
 
@@ -157,6 +158,7 @@ class NumericIk:
         clipped = np.clip(q, self.robot.lower, self.robot.upper)
         errors = np.array([_error_norms(self.pose_error(qi, t)) for qi, t in zip(clipped, target_placements(poses))])
         errors = errors.reshape(len(q), 2)
+        collides = np.array([self.checker.collides(qi) for qi in clipped], dtype=bool)  # no clearance needed
         return IkSolutions(clipped, errors[:, 0], errors[:, 1], (errors[:, 0] < SUCCESS_MM) &
-                           (errors[:, 1] < SUCCESS_DEG), self.robot.within_limits(q),
-                           self.checker.check(clipped).collides, np.zeros(len(q), np.int64), time_us)
+                           (errors[:, 1] < SUCCESS_DEG), self.robot.within_limits(q), collides,
+                           np.zeros(len(q), np.int64), time_us)
