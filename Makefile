@@ -21,8 +21,9 @@ repro: setup  ## the main job: every stage on the paper profile (params.yaml)
 	carmkin params --check
 	dvc repro
 
-test: setup  ## the whole test suite (includes smoke-profile pipelines in temporary copies)
-	python -m pytest
+TEST_WORKERS ?= 2
+test: setup  ## the whole test suite (includes smoke-profile pipelines in temporary copies), on TEST_WORKERS processes
+	python -m pytest -n $(TEST_WORKERS) --dist loadgroup
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
 	carmkin sandbox build/smoke profile=smoke

@@ -391,19 +391,23 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
                     assert np.allclose(estimator.pca_.mean_, scaler.transform(train).mean(axis=0), atol=1e-9)
 
 
-def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, tmp_path):
-    again = make_sandbox(tmp_path / "again", ["profile=smoke"], root=ROOT)
-    run_tool(["dvc", "repro", "evaluate@5", *[f"split@{dof}" for dof in DOFS]], cwd=again)
-    for dof in DOFS:
+def test_two_runs_from_scratch_give_the_same_data_and_metrics(tmp_path):
+    """Two fresh sandboxes, same smoke params: the same bytes for data and splits (5- and 9-DoF), and
+    the same 5-DoF metrics. Independent of ``smoke_project`` so that it can run beside it."""
+    target = ["evaluate@5", "split@9"]
+    first, second = (make_sandbox(tmp_path / name, ["profile=smoke"], root=ROOT) for name in ("first", "second"))
+    for project in (first, second):
+        run_tool(["dvc", "repro", *target], cwd=project)
+    for dof in (5, 9):
         for stage, name in (("generate", "data/raw/dof{}/samples.parquet"), ("split", "data/splits/dof{}/index.parquet")):
-            assert sha256_file(again / name.format(dof)) == sha256_file(smoke_project / name.format(dof))
-            ours = json.loads((again / f"reports/metrics/{stage}/dof{dof}.json").read_text())["sha256"]
-            assert ours == json.loads((smoke_project / f"reports/metrics/{stage}/dof{dof}.json").read_text())["sha256"]
-    first = pd.read_csv(smoke_project / "reports/results/dof5.csv")
-    second = pd.read_csv(again / "reports/results/dof5.csv")
+            assert sha256_file(first / name.format(dof)) == sha256_file(second / name.format(dof))
+            recorded = [json.loads((p / f"reports/metrics/{stage}/dof{dof}.json").read_text())["sha256"]
+                        for p in (first, second)]
+            assert recorded == [sha256_file(first / name.format(dof))] * 2
+    results = [pd.read_csv(p / "reports/results/dof5.csv") for p in (first, second)]
     keys = ["direction", "family", "component", "split", "metric"]
-    merged = first.merge(second, on=keys, suffixes=("_first", "_second"))
-    assert len(merged) == len(first) == len(second)
+    merged = results[0].merge(results[1], on=keys, suffixes=("_first", "_second"))
+    assert len(merged) == len(results[0]) == len(results[1]) > 0
     accuracy = merged[merged["component"] != "runtime"]  # runtimes are measured, not computed
     # stated tolerance: 1e-9 relative (same seeds, same single-threaded fits; torch on CPU is deterministic here)
     assert np.allclose(accuracy["value_first"], accuracy["value_second"], rtol=1e-9, atol=1e-12)

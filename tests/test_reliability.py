@@ -5,9 +5,12 @@ from __future__ import annotations
 
 import json
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
+from contextlib import closing
+from pathlib import Path
 
 import optuna
 import pandas as pd
@@ -43,31 +46,49 @@ def runs(project, stage: str):
 
 
 def start(args, cwd) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, *args], cwd=cwd, env=tool_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    """A stage process whose output goes to a file (a pipe nobody reads would block it once full)."""
+    log = open(cwd / f"{Path(args[0]).stem}.log", "w+")  # closed with the process object
+    process = subprocess.Popen([sys.executable, *args], cwd=cwd, env=tool_env(), stdout=log,
+                               stderr=subprocess.STDOUT, text=True)
+    process.log = log
+    return process
 
 
-def wait_for(condition, timeout: float, what: str) -> None:
+def output(process) -> str:
+    process.log.seek(0)
+    return process.log.read()
+
+
+def wait_for(condition, timeout: float, what: str, process=None) -> None:
+    """Poll ``condition``; fail on timeout, or at once with its output if ``process`` exited."""
     deadline = time.monotonic() + timeout
     while not condition():
+        if process is not None and process.poll() is not None:
+            pytest.fail(f"the process exited {process.returncode} before {what}:\n{output(process)[-4000:]}")
         if time.monotonic() > deadline:
             pytest.fail(f"timed out after {timeout} s waiting for {what}")
         time.sleep(0.2)
 
 
 def finished_trials(project) -> int:
-    storage = f"sqlite:///{project / 'optuna.db'}"
-    if not (project / "optuna.db").exists():
+    """Finished Optuna trials in the project's SQLite storage, read-only: opening it through Optuna
+    while the stage creates it would race the stage at creating the schema."""
+    path = project / "optuna.db"
+    if not path.exists():
         return 0
-    return sum(t.state.is_finished() for s in optuna.get_all_study_summaries(storage)
-               for t in optuna.load_study(study_name=s.study_name, storage=storage).trials)
+    try:
+        with closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=5)) as db:
+            return db.execute("SELECT COUNT(*) FROM trials WHERE state IN ('COMPLETE', 'PRUNED', 'FAIL')").fetchone()[0]
+    except sqlite3.OperationalError:  # no schema yet, or locked for a moment
+        return 0
 
 
 def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_project):
     process = start(["pipelines/train.py", "--dof", "5"], small_project)
-    wait_for(lambda: finished_trials(small_project) >= 6, 300, "six finished trials")
+    wait_for(lambda: finished_trials(small_project) >= 6, 300, "six finished trials", process)
     process.send_signal(signal.SIGTERM)
-    _, err = process.communicate(timeout=120)
+    process.wait(timeout=120)
+    err = output(process)
     assert process.returncode == 143, err[-2000:]
     assert "stopped (terminated by signal 15)" in err and "Traceback" not in err
     assert [r.info.status for r in runs(small_project, "train")] == ["KILLED"]
@@ -94,11 +115,11 @@ def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_reru
     project = make_sandbox(tmp_path / "kill", [*SMALL, "generate.n_free.dof5=100000"], root=ROOT)
     samples = project / "data/raw/dof5/samples.parquet"
     process = start(["pipelines/generate.py", "--dof", "5"], project)
-    wait_for(lambda: (project / "mlflow.db").exists(), 120, "the stage to open its MLflow store")
+    wait_for(lambda: (project / "mlflow.db").exists(), 120, "the stage to open its MLflow store", process)
     time.sleep(3.0)  # the run is open and sampling (it takes about 8 s)
     assert process.poll() is None, "generation ended before it could be killed"
     process.kill()
-    process.communicate(timeout=60)
+    process.wait(timeout=60)
     assert not samples.exists() and not list(project.glob("data/raw/dof5/*.tmp"))
     assert [r.info.status for r in runs(project, "generate")] == ["RUNNING"]
     run_tool([sys.executable, "pipelines/generate.py", "--dof", "5"], cwd=project)
@@ -129,8 +150,10 @@ def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_pr
     assert len(finished) == 8 and sorted(t.number for t in study.trials) == list(range(8))
     client = MlflowClient(f"sqlite:///{small_project / 'mlflow.db'}")
     experiment = client.get_experiment_by_name("carmkin")
+    # stage 'tune': the workers' trials (train@5 of the SIGTERM test logs trials of a same-named study
+    # in its own SQLite storage)
     trials = client.search_runs([experiment.experiment_id], f"tags.optuna_study = '{name}' and "
-                                "tags.optuna_state = 'COMPLETE'", max_results=1000)
+                                "tags.optuna_state = 'COMPLETE' and tags.stage = 'tune'", max_results=1000)
     assert len(trials) == len([t for t in finished if t.state == optuna.trial.TrialState.COMPLETE])
     assert min(r.data.metrics["cv_mse"] for r in trials) == pytest.approx(study.best_value)
     mismatch = subprocess.run(["carmkin", "tune", "--study", name[:-10] + "0123456789", "--n-trials", "1",
