@@ -21,9 +21,11 @@ repro: setup  ## the main job: every stage on the paper profile (params.yaml)
 	carmkin params --check
 	dvc repro
 
+# pytest-xdist, one module per worker at a time: a module's shared sandbox fixture is built once
+# (`--dist loadgroup` is not used: with pytest 9.2 it no longer groups anything).
 TEST_WORKERS ?= 2
 test: setup  ## the whole test suite (includes smoke-profile pipelines in temporary copies), on TEST_WORKERS processes
-	python -m pytest -n $(TEST_WORKERS) --dist loadgroup
+	python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
 	carmkin sandbox build/smoke profile=smoke

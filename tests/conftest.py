@@ -16,24 +16,6 @@ IK_PREFERRED = {"CL": 0.0, "CV": 0.23, "CH": 0.075, "TV": 0.18, "TL": 0.35, "TT"
 IK_WEIGHTS = {"CL": 1.0, "CV": 1.0, "CH": 1.0, "TV": 10.0, "TL": 10.0, "TT": 10.0}
 
 
-#: Tests sharing an expensive fixture run on one pytest-xdist worker, so that it is built once.
-SHARED_FIXTURE_GROUPS = ("smoke_project", "small_project")
-
-
-def _shared_fixture(item) -> str | None:
-    return next((f for f in SHARED_FIXTURE_GROUPS if f in getattr(item, "fixturenames", ())), None)
-
-
-def pytest_collection_modifyitems(items) -> None:
-    """With ``-n N --dist loadgroup`` (``make test``): one xdist group per shared sandbox fixture, and
-    under xdist the longest group (the full smoke pipeline) first, so that the other workers take the rest."""
-    for item in items:
-        if fixture := _shared_fixture(item):
-            item.add_marker(pytest.mark.xdist_group(fixture))
-    if os.environ.get("PYTEST_XDIST_WORKER"):
-        items.sort(key=lambda item: _shared_fixture(item) != "smoke_project")
-
-
 @pytest.fixture(scope="session")
 def robots() -> dict[int, CarmTable]:
     return {dof: CarmTable(dof) for dof in (5, 6, 7, 8, 9)}

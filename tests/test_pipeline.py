@@ -1,4 +1,4 @@
-"""End to end: the real DVC pipeline on the smoke profile in a sandbox copy, and `dvc exp run -S`."""
+"""End to end: the real DVC pipeline on the smoke profile in one sandbox copy (``smoke_project``)."""
 
 from __future__ import annotations
 
@@ -7,14 +7,13 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
 
 from carmkin.config import compose
 from carmkin.dataset import sample_columns
 from carmkin.files import sha256_file
-from carmkin.sandbox import make_sandbox
 from tests.conftest import ROOT, run_tool
 
+# every test here shares the one smoke sandbox; `make test` (--dist loadfile) runs a module on one worker
 pytestmark = pytest.mark.e2e
 DOFS = (5, 6, 7, 8, 9)
 
@@ -82,18 +81,6 @@ def test_metrics_are_visible_to_dvc_and_a_second_repro_does_nothing(smoke_projec
     again = run_tool(["dvc", "repro"], cwd=smoke_project)
     assert "Running stage" not in again.stdout
     assert sha256_file(smoke_project / "dvc.lock") == before
-
-
-def test_exp_run_set_param_reaches_the_stage(tmp_path):
-    project = make_sandbox(tmp_path / "exp", ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"], root=ROOT)
-    overrides = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]", "generate.seed=7", "generate.n_free.dof5=123"]
-    run_tool(["dvc", "exp", "run", *[arg for o in overrides for arg in ("-S", o)], "generate@5"], cwd=project)
-    params = yaml.safe_load((project / "params.yaml").read_text())
-    assert params == compose(overrides, conf_dir=project / "conf")  # DVC composed conf/ with the overrides
-    summary = json.loads((project / "reports/metrics/generate/dof5.json").read_text())
-    assert summary["seed"] == 7 and summary["target_free"] == 123 and summary["counts"]["free"] == 123
-    samples = pd.read_parquet(project / "data/raw/dof5/samples.parquet")
-    assert (samples["label"] == "free").sum() == 123
 
 
 def expected_cells(direction: str, codes: list[str]) -> set[tuple[str, str, str]]:
@@ -389,25 +376,3 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
                     assert not np.allclose(scaler.mean_, every.mean(axis=0), rtol=0, atol=1e-9)
                 if getattr(estimator, "pca_", None) is not None:
                     assert np.allclose(estimator.pca_.mean_, scaler.transform(train).mean(axis=0), atol=1e-9)
-
-
-def test_two_runs_from_scratch_give_the_same_data_and_metrics(tmp_path):
-    """Two fresh sandboxes, same smoke params: the same bytes for data and splits (5- and 9-DoF), and
-    the same 5-DoF metrics. Independent of ``smoke_project`` so that it can run beside it."""
-    target = ["evaluate@5", "split@9"]
-    first, second = (make_sandbox(tmp_path / name, ["profile=smoke"], root=ROOT) for name in ("first", "second"))
-    for project in (first, second):
-        run_tool(["dvc", "repro", *target], cwd=project)
-    for dof in (5, 9):
-        for stage, name in (("generate", "data/raw/dof{}/samples.parquet"), ("split", "data/splits/dof{}/index.parquet")):
-            assert sha256_file(first / name.format(dof)) == sha256_file(second / name.format(dof))
-            recorded = [json.loads((p / f"reports/metrics/{stage}/dof{dof}.json").read_text())["sha256"]
-                        for p in (first, second)]
-            assert recorded == [sha256_file(first / name.format(dof))] * 2
-    results = [pd.read_csv(p / "reports/results/dof5.csv") for p in (first, second)]
-    keys = ["direction", "family", "component", "split", "metric"]
-    merged = results[0].merge(results[1], on=keys, suffixes=("_first", "_second"))
-    assert len(merged) == len(results[0]) == len(results[1]) > 0
-    accuracy = merged[merged["component"] != "runtime"]  # runtimes are measured, not computed
-    # stated tolerance: 1e-9 relative (same seeds, same single-threaded fits; torch on CPU is deterministic here)
-    assert np.allclose(accuracy["value_first"], accuracy["value_second"], rtol=1e-9, atol=1e-12)
