@@ -112,3 +112,18 @@ def test_train_stage_and_workers_share_one_study_definition(composed):
     assert spec.name_prefix == "paper-dof9-ik-mlp-TL" and spec.n_trials == composed["tuning"]["n_trials"]["mlp"]
     assert spec.model_config["fixed"]["max_epochs"] == composed["tuning"]["mlp_max_epochs"]["cv"]
     assert spec.folds == composed["train"]["cv_folds"] and spec.seed == composed["train"]["seed"]
+
+
+def test_a_sweep_job_is_one_dof_one_direction_and_generates_in_process(tmp_path):
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    from carmkin.sweep import job_params
+
+    with initialize_config_dir(version_base="1.3", config_dir=str(ROOT / "conf")):
+        cfg = hydra_compose("sweep", overrides=["dof=9", "direction=ik", "model=knn", "profile=smoke"])
+    params, dof, direction = job_params(cfg, tmp_path)
+    assert (dof, direction, params["dofs"], params["train"]["directions"]) == (9, "ik", [9], ["ik"])
+    assert list(params["model"]) == ["knn"]
+    assert params["generate"]["workers"] == 1  # no fork of a process that already runs threads
+    assert params["tracking"]["uri"] == f"sqlite:///{(tmp_path / 'mlflow.db').resolve()}"

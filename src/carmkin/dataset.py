@@ -142,11 +142,7 @@ def generate(settings: GenerationSettings, progress: bool = True) -> GenerationR
     bar = tqdm(total=settings.n_free, desc=f"generate {settings.dof}-DoF", unit="free",
                disable=not progress, leave=False)
     if settings.workers > 1:
-        # forkserver, not fork: a fork of a process that already runs threads (MLflow, torch, SQLAlchemy,
-        # as in a Hydra sweep's later jobs) can copy a held lock and hang the worker forever
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload([__name__])
-        pool = context.Pool(settings.workers, _init_worker, (settings,))
+        pool = multiprocessing.get_context("fork").Pool(settings.workers, _init_worker, (settings,))
         run_wave = pool.imap
     else:
         local = _Labeller(settings)

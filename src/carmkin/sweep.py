@@ -42,6 +42,10 @@ def job_params(cfg: DictConfig, root: Path) -> tuple[dict, int, str]:
     params["dofs"] = [dof]
     params["interpret"]["dofs"] = [dof]  # must be drawn from dofs; a sweep job does not run interpret
     params["train"]["directions"] = [direction]
+    # Generation in this process, not in a pool: dataset.generate forks its workers, and a fork of a
+    # sweep process whose earlier jobs started threads (MLflow, torch, SQLAlchemy) can hang on a copied
+    # lock. One process gives the same bytes (see generate.workers).
+    params["generate"]["workers"] = 1
     params["tracking"]["uri"] = _absolute_sqlite(str(params["tracking"]["uri"]), root)
     params["tuning"]["storage"] = _absolute_sqlite(str(params["tuning"]["storage"]), root)
     validate(params)
