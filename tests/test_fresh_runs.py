@@ -39,10 +39,10 @@ def test_two_runs_from_scratch_give_the_same_data_and_metrics(tmp_path):
         run_tool(["dvc", "repro", *target], cwd=project)
     for dof in (5, 9):
         for stage, name in (("generate", "data/raw/dof{}/samples.parquet"), ("split", "data/splits/dof{}/index.parquet")):
-            assert sha256_file(first / name.format(dof)) == sha256_file(second / name.format(dof))
+            hashes = [sha256_file(p / name.format(dof)) for p in (first, second)]
             recorded = [json.loads((p / f"reports/metrics/{stage}/dof{dof}.json").read_text())["sha256"]
                         for p in (first, second)]
-            assert recorded == [sha256_file(first / name.format(dof))] * 2
+            assert hashes[0] == hashes[1] and recorded == hashes
     results = [pd.read_csv(p / "reports/results/dof5.csv") for p in (first, second)]
     keys = ["direction", "family", "component", "split", "metric"]
     merged = results[0].merge(results[1], on=keys, suffixes=("_first", "_second"))

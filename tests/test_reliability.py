@@ -46,17 +46,18 @@ def runs(project, stage: str):
 
 
 def start(args, cwd) -> subprocess.Popen:
-    """A stage process whose output goes to a file (a pipe nobody reads would block it once full)."""
-    log = open(cwd / f"{Path(args[0]).stem}.log", "w+")  # closed with the process object
-    process = subprocess.Popen([sys.executable, *args], cwd=cwd, env=tool_env(), stdout=log,
-                               stderr=subprocess.STDOUT, text=True)
+    """A stage process whose output goes to ``<script>.log`` in ``cwd`` (a pipe nobody reads would
+    block it once full)."""
+    log = cwd / f"{Path(args[0]).stem}.log"
+    with open(log, "w") as sink:  # the child keeps its own descriptor
+        process = subprocess.Popen([sys.executable, *args], cwd=cwd, env=tool_env(), stdout=sink,
+                                   stderr=subprocess.STDOUT, text=True)
     process.log = log
     return process
 
 
 def output(process) -> str:
-    process.log.seek(0)
-    return process.log.read()
+    return process.log.read_text()
 
 
 def wait_for(condition, timeout: float, what: str, process=None) -> None:
