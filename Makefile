@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export PATH := $(BIN):$(PATH)
 export MPLBACKEND := Agg
 
-.PHONY: setup repro test smoke bench ui screenshot clean-smoke
+.PHONY: setup repro lint test test-fast smoke bench ui screenshot clean-smoke
 
 # Re-installs only when the lock file or the project metadata changed.
 $(STAMP): requirements.lock pyproject.toml
@@ -21,11 +21,18 @@ repro: setup  ## the main job: every stage on the paper profile (params.yaml)
 	carmkin params --check
 	dvc repro
 
+lint: setup  ## ruff (line length 110, import order, unused names) and the import contracts of pyproject.toml
+	ruff check src tests pipelines
+	lint-imports
+
 # pytest-xdist, one module per worker at a time: a module's shared sandbox fixture is built once
 # (`--dist loadgroup` is not used: with pytest 9.2 it no longer groups anything).
 TEST_WORKERS ?= 2
-test: setup  ## the whole test suite (includes smoke-profile pipelines in temporary copies), on TEST_WORKERS processes
+test: lint  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
 	python -m pytest -n $(TEST_WORKERS) --dist loadfile
+
+test-fast: lint  ## lint, then every test but the end-to-end pipelines (marked e2e)
+	python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
 	carmkin sandbox build/smoke profile=smoke
@@ -38,7 +45,7 @@ ui: setup  ## MLflow UI on the project's store, http://127.0.0.1:5000
 	mlflow ui --backend-store-uri sqlite:///mlflow.db --host 127.0.0.1 --port 5000
 
 screenshot: setup  ## reports/mlflow_compare.png: the MLflow comparison view (needs Debian's chromium)
-	python -m carmkin.screenshot --store sqlite:///mlflow.db --out reports/mlflow_compare.png
+	python -m carmkin.reporting.screenshot --store sqlite:///mlflow.db --out reports/mlflow_compare.png
 
 clean-smoke:
 	rm -rf build/smoke

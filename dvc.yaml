@@ -6,293 +6,549 @@ stages:
     do:
       cmd: python pipelines/generate.py --dof ${item}
       deps:
-        - pipelines/generate.py
-        - src/carmkin/stages.py
-        - src/carmkin/layout.py
-        - src/carmkin/dataset.py
-        - src/carmkin/robot.py
-        - src/carmkin/collision.py
-        - src/carmkin/redundancy.py
-        - src/carmkin/files.py
-        - src/carmkin/plots.py
-        - src/carmkin/data/carm_table.urdf
+      - pipelines/generate.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/generation.py
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/collision.py
+      - src/carmkin/kinematics/redundancy.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/reporting/__init__.py
+      - src/carmkin/reporting/plots.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/generate.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
       params:
-        - generate.seed
-        - generate.batch_size
-        - generate.n_free.dof${item}
-        - robot.near_margin_mm
-        - robot.ik
+      - generate.seed
+      - generate.batch_size
+      - generate.n_free.dof${item}
+      - robot.near_margin_mm
+      - robot.ik
+      - profile.name
       outs:
-        - data/raw/dof${item}
-        - reports/metrics/generate/dof${item}.json:
-            cache: false
-        - reports/figures/workspace_dof${item}.png:
-            cache: false
+      - data/raw/dof${item}
+      - reports/metrics/generate/dof${item}.json:
+          cache: false
+      - reports/figures/workspace_dof${item}.png:
+          cache: false
 
   split:
     foreach: ${dofs}
     do:
       cmd: python pipelines/split.py --dof ${item}
       deps:
-        - pipelines/split.py
-        - src/carmkin/stages.py
-        - src/carmkin/layout.py
-        - src/carmkin/splits.py
-        - src/carmkin/dataset.py
-        - src/carmkin/files.py
-        - src/carmkin/plots.py
-        - data/raw/dof${item}
+      - pipelines/split.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/samples.py
+      - src/carmkin/data/splits.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/reporting/__init__.py
+      - src/carmkin/reporting/plots.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/stages/split.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
       params:
-        - split
+      - split
+      - profile.name
       outs:
-        - data/splits/dof${item}
-        - reports/metrics/split/dof${item}.json:
-            cache: false
-        - reports/figures/split_dof${item}.png:
-            cache: false
+      - data/splits/dof${item}
+      - reports/metrics/split/dof${item}.json:
+          cache: false
+      - reports/figures/split_dof${item}.png:
+          cache: false
 
   train:
     foreach: ${dofs}
     do:
       cmd: python pipelines/train.py --dof ${item}
       deps:
-        - pipelines/train.py
-        - src/carmkin/training.py
-        - src/carmkin/layout.py
-        - src/carmkin/dataset.py
-        - src/carmkin/encoding.py
-        - src/carmkin/models.py
-        - src/carmkin/tuning.py
-        - data/raw/dof${item}
-        - data/splits/dof${item}
+      - pipelines/train.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/mlp.py
+      - src/carmkin/learning/models.py
+      - src/carmkin/learning/tuning.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/stages/train.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
+      - data/splits/dof${item}
       params:
-        - model
-        - train
-        - tuning.n_trials
-        - tuning.mlp_max_epochs
-        - tuning.timeout_s
+      - model
+      - train
+      - tuning.n_trials
+      - tuning.mlp_max_epochs
+      - tuning.timeout_s
+      - profile.name
       outs:
-        - models/dof${item}
+      - models/dof${item}
 
   evaluate:
     foreach: ${dofs}
     do:
       cmd: python pipelines/evaluate.py --dof ${item}
       deps:
-        - pipelines/evaluate.py
-        - src/carmkin/stages.py
-        - src/carmkin/layout.py
-        - src/carmkin/models.py
-        - src/carmkin/evaluation.py
-        - src/carmkin/encoding.py
-        - data/raw/dof${item}
-        - data/splits/dof${item}
-        - models/dof${item}
+      - pipelines/evaluate.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/data/splits.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/metrics.py
+      - src/carmkin/learning/mlp.py
+      - src/carmkin/learning/models.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/evaluate.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/pyfunc.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       params:
-        - evaluate
+      - evaluate
+      - model
+      - train.directions
+      - train.seed
+      - profile.name
       outs:
-        - reports/results/dof${item}.csv:
-            cache: false
-        - reports/metrics/evaluate/dof${item}.json:
-            cache: false
+      - reports/results/dof${item}.csv:
+          cache: false
+      - reports/metrics/evaluate/dof${item}.json:
+          cache: false
 
   robustness:
     foreach: ${dofs}
     do:
       cmd: python pipelines/robustness.py --dof ${item}
       deps:
-        - pipelines/robustness.py
-        - src/carmkin/plots.py
-        - src/carmkin/review.py
-        - src/carmkin/layout.py
-        - src/carmkin/evaluation.py
-        - src/carmkin/encoding.py
-        - data/raw/dof${item}
-        - data/splits/dof${item}
-        - models/dof${item}
+      - pipelines/robustness.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/metrics.py
+      - src/carmkin/learning/mlp.py
+      - src/carmkin/learning/models.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/reporting/__init__.py
+      - src/carmkin/reporting/plots.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/robustness.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       params:
-        - robustness
-        - train.directions
+      - robustness
+      - model
+      - train.directions
+      - profile.name
       outs:
-        - reports/robustness/dof${item}.csv:
-            cache: false
-        - reports/plots/robustness/dof${item}.csv:
-            cache: false
-        - reports/figures/robustness/dof${item}:
-            cache: false
+      - reports/robustness/dof${item}.csv:
+          cache: false
+      - reports/plots/robustness/dof${item}.csv:
+          cache: false
+      - reports/figures/robustness/dof${item}:
+          cache: false
 
   domain:
     foreach: ${dofs}
     do:
       cmd: python pipelines/domain.py --dof ${item}
       deps:
-        - pipelines/domain.py
-        - src/carmkin/models.py
-        - src/carmkin/review.py
-        - src/carmkin/layout.py
-        - src/carmkin/evaluation.py
-        - src/carmkin/encoding.py
-        - data/raw/dof${item}
-        - data/splits/dof${item}
-        - models/dof${item}
+      - pipelines/domain.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/metrics.py
+      - src/carmkin/learning/mlp.py
+      - src/carmkin/learning/models.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/domain.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       params:
-        - domain
-        - train.directions
-        - train.seed
+      - domain
+      - model
+      - train.directions
+      - train.seed
+      - profile.name
       outs:
-        - reports/domain/dof${item}.csv:
-            cache: false
+      - reports/domain/dof${item}.csv:
+          cache: false
 
   revalidate:
     foreach: ${dofs}
     do:
       cmd: python pipelines/revalidate.py --dof ${item}
       deps:
-        - pipelines/revalidate.py
-        - src/carmkin/fcl_engine.py
-        - src/carmkin/collision.py
-        - src/carmkin/data/carm_table.urdf
-        - src/carmkin/review.py
-        - src/carmkin/layout.py
-        - src/carmkin/evaluation.py
-        - src/carmkin/encoding.py
-        - data/raw/dof${item}
-        - data/splits/dof${item}
-        - models/dof${item}
+      - pipelines/revalidate.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/crosscheck/__init__.py
+      - src/carmkin/crosscheck/fcl_engine.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/collision.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/metrics.py
+      - src/carmkin/learning/mlp.py
+      - src/carmkin/learning/models.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/revalidate.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       params:
-        - revalidate
+      - revalidate
+      - model
+      - profile.name
       outs:
-        - reports/revalidate/dof${item}.csv:
-            cache: false
-        - reports/revalidate/crosscheck_dof${item}.csv:
-            cache: false
-        - reports/metrics/revalidate/dof${item}.json:
-            cache: false
+      - reports/revalidate/dof${item}.csv:
+          cache: false
+      - reports/revalidate/crosscheck_dof${item}.csv:
+          cache: false
+      - reports/metrics/revalidate/dof${item}.json:
+          cache: false
 
   interpret:
     foreach: ${interpret.dofs}
     do:
       cmd: python pipelines/interpret.py --dof ${item}
       deps:
-        - pipelines/interpret.py
-        - src/carmkin/plots.py
-        - src/carmkin/review.py
-        - src/carmkin/layout.py
-        - src/carmkin/evaluation.py
-        - src/carmkin/encoding.py
-        - data/raw/dof${item}
-        - data/splits/dof${item}
-        - models/dof${item}
+      - pipelines/interpret.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/importance.py
+      - src/carmkin/learning/metrics.py
+      - src/carmkin/learning/mlp.py
+      - src/carmkin/learning/models.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/reporting/__init__.py
+      - src/carmkin/reporting/plots.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/interpret.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       params:
-        - interpret
-        - train.seed
+      - interpret
+      - model
+      - train.seed
+      - profile.name
       outs:
-        - reports/interpret/dof${item}.csv:
-            cache: false
-        - reports/figures/interpret/dof${item}:
-            cache: false
+      - reports/interpret/dof${item}.csv:
+          cache: false
+      - reports/figures/interpret/dof${item}:
+          cache: false
 
   results:
     cmd: python pipelines/results.py
     deps:
-      - pipelines/results.py
-      - src/carmkin/stages.py
-      - src/carmkin/review.py
-      - reports/results
-      - reports/robustness
-      - reports/domain
-      - reports/revalidate
+    - pipelines/results.py
+    - src/carmkin/__init__.py
+    - src/carmkin/choices.py
+    - src/carmkin/config.py
+    - src/carmkin/errors.py
+    - src/carmkin/files.py
+    - src/carmkin/paths.py
+    - src/carmkin/process.py
+    - src/carmkin/provenance.py
+    - src/carmkin/settings.py
+    - src/carmkin/stages/__init__.py
+    - src/carmkin/stages/results.py
+    - src/carmkin/stages/runner.py
+    - src/carmkin/tracking/__init__.py
+    - src/carmkin/tracking/runs.py
+    - reports/results
+    - reports/robustness
+    - reports/domain
+    - reports/revalidate
     params:
-      - dofs
+    - dofs
+    - profile.name
     outs:
-      - reports/results.csv:
-          cache: false
-      - reports/metrics/results.json:
-          cache: false
+    - reports/results.csv:
+        cache: false
+    - reports/metrics/results.json:
+        cache: false
 
   compare:
     cmd: python pipelines/compare.py
     deps:
-      - pipelines/compare.py
-      - src/carmkin/report.py
-      - src/carmkin/paper.py
-      - reports/results.csv
-      - reports/metrics/results.json
+    - pipelines/compare.py
+    - src/carmkin/__init__.py
+    - src/carmkin/choices.py
+    - src/carmkin/config.py
+    - src/carmkin/errors.py
+    - src/carmkin/files.py
+    - src/carmkin/paths.py
+    - src/carmkin/process.py
+    - src/carmkin/provenance.py
+    - src/carmkin/reporting/__init__.py
+    - src/carmkin/reporting/comparison.py
+    - src/carmkin/reporting/markdown.py
+    - src/carmkin/reporting/paper.py
+    - src/carmkin/settings.py
+    - src/carmkin/stages/__init__.py
+    - src/carmkin/stages/compare.py
+    - src/carmkin/stages/runner.py
+    - reports/results.csv
+    - reports/metrics/results.json
     outs:
-      - reports/results.md:
-          cache: false
+    - reports/results.md:
+        cache: false
 
   baseline:
     foreach: ${dofs}
     do:
       cmd: python pipelines/baseline.py --dof ${item}
       deps:
-        - pipelines/baseline.py
-        - src/carmkin/review.py
-        - src/carmkin/ik.py
-        - src/carmkin/layout.py
-        - src/carmkin/collision.py
-        - data/raw/dof${item}
-        - data/splits/dof${item}
-        - models/dof${item}
-        - reports/results/dof${item}.csv
-        - reports/metrics/results.json
+      - pipelines/baseline.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/collision.py
+      - src/carmkin/kinematics/ik.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/mlp.py
+      - src/carmkin/learning/models.py
+      - src/carmkin/paths.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/baseline.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
+      - reports/results/dof${item}.csv
+      - reports/metrics/results.json
       params:
-        - baseline
-        - ik_solver
-        - train.seed
+      - baseline
+      - ik_solver
+      - train.seed
+      - profile.name
       outs:
-        - reports/baseline/dof${item}.csv:
-            cache: false
-        - reports/metrics/baseline/dof${item}.json:
-            cache: false
+      - reports/baseline/dof${item}.csv:
+          cache: false
+      - reports/metrics/baseline/dof${item}.json:
+          cache: false
 
   report:
     cmd: python pipelines/report.py
     deps:
-      - pipelines/report.py
-      - src/carmkin/report.py
-      - src/carmkin/plots.py
-      - data/raw
-      - data/splits
-      - models
-      - reports/results.csv
-      - reports/metrics/results.json
-      - reports/robustness
-      - reports/revalidate
-      - reports/interpret
-      - reports/baseline
-      - reports/domain
+    - pipelines/report.py
+    - src/carmkin/__init__.py
+    - src/carmkin/choices.py
+    - src/carmkin/config.py
+    - src/carmkin/data/__init__.py
+    - src/carmkin/data/carm_table.urdf
+    - src/carmkin/data/samples.py
+    - src/carmkin/errors.py
+    - src/carmkin/files.py
+    - src/carmkin/kinematics/__init__.py
+    - src/carmkin/kinematics/robot.py
+    - src/carmkin/learning/__init__.py
+    - src/carmkin/learning/encoding.py
+    - src/carmkin/learning/mlp.py
+    - src/carmkin/learning/models.py
+    - src/carmkin/paths.py
+    - src/carmkin/process.py
+    - src/carmkin/provenance.py
+    - src/carmkin/reporting/__init__.py
+    - src/carmkin/reporting/comparison.py
+    - src/carmkin/reporting/markdown.py
+    - src/carmkin/reporting/paper.py
+    - src/carmkin/reporting/plots.py
+    - src/carmkin/reporting/study.py
+    - src/carmkin/settings.py
+    - src/carmkin/stages/__init__.py
+    - src/carmkin/stages/report.py
+    - src/carmkin/stages/runner.py
+    - src/carmkin/tracking/__init__.py
+    - src/carmkin/tracking/runs.py
+    - data/raw
+    - data/splits
+    - models
+    - reports/results.csv
+    - reports/metrics/results.json
+    - reports/robustness
+    - reports/revalidate
+    - reports/interpret
+    - reports/baseline
+    - reports/domain
     params:
-      - dofs
-      - train.directions
-      - train.seed
-      - robustness
-      - domain.max_train_rows
-      - interpret.dofs
+    - dofs
+    - train.directions
+    - train.seed
+    - robustness.sigmas
+    - robustness.repeats
+    - domain.max_train_rows
+    - interpret.dofs
+    - profile.name
     outs:
-      - reports/report.md:
-          cache: false
-      - reports/figures/report:
-          cache: false
+    - reports/report.md:
+        cache: false
+    - reports/figures/report:
+        cache: false
 
 metrics:
-  - reports/metrics/generate
-  - reports/metrics/split
-  - reports/metrics/evaluate
-  - reports/metrics/revalidate
-  - reports/metrics/baseline
-  - reports/metrics/results.json
+- reports/metrics/generate
+- reports/metrics/split
+- reports/metrics/evaluate
+- reports/metrics/revalidate
+- reports/metrics/baseline
+- reports/metrics/results.json
 
 plots:
-  - reports/figures                      # every PNG the stages write (rendered by `dvc plots show`)
-  - robustness_fk_dof9:                  # test overall MAE against feature noise, one line per family
-      template: linear
-      x: sigma
-      y:
-        reports/plots/robustness/dof9.csv: [fk_ridge, fk_knn, fk_rf, fk_gbm, fk_mlp, fk_mlp_pca, fk_ridge_kin]
-  - robustness_ik_dof9:
-      template: linear
-      x: sigma
-      y:
-        reports/plots/robustness/dof9.csv: [ik_ridge, ik_knn, ik_rf, ik_gbm, ik_mlp, ik_mlp_pca, ik_ridge_kin]
+- reports/figures  # every PNG the stages write (rendered by `dvc plots show`)
+- robustness_fk_dof9:  # test overall MAE against feature noise, one line per family
+    template: linear
+    x: sigma
+    y:
+      reports/plots/robustness/dof9.csv:
+      - fk_ridge
+      - fk_knn
+      - fk_rf
+      - fk_gbm
+      - fk_mlp
+      - fk_mlp_pca
+      - fk_ridge_kin
+- robustness_ik_dof9:
+    template: linear
+    x: sigma
+    y:
+      reports/plots/robustness/dof9.csv:
+      - ik_ridge
+      - ik_knn
+      - ik_rf
+      - ik_gbm
+      - ik_mlp
+      - ik_mlp_pca
+      - ik_ridge_kin

@@ -20,4 +20,4 @@ hydra:
     subdir: ${hydra.job.num}
   callbacks:
     summary:
-      _target_: carmkin.sweep.SummaryCallback
+      _target_: carmkin.stages.sweep.SummaryCallback

@@ -1,7 +1,7 @@
 """DVC stage `compare`: reports/results.md, the paper's numbers beside carmkin's."""
 
-from carmkin.cli import stage_main
-from carmkin.report import run_compare
+from carmkin.stages import compare
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_compare, per_dof=False)
+    stage_main(__doc__, compare.configure, compare.run, per_dof=False)

@@ -1,7 +1,7 @@
 """DVC stage `evaluate`: metrics in physical units of every trained model of one DoF."""
 
-from carmkin.cli import stage_main
-from carmkin.stages import run_evaluate
+from carmkin.stages import evaluate
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_evaluate)
+    stage_main(__doc__, evaluate.configure, evaluate.run)

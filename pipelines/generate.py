@@ -1,7 +1,7 @@
 """DVC stage `generate`: collision-annotated samples with poses and IK labels for one DoF."""
 
-from carmkin.cli import stage_main
-from carmkin.stages import run_generate
+from carmkin.stages import generate
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_generate)
+    stage_main(__doc__, generate.configure, generate.run)

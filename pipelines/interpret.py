@@ -1,7 +1,7 @@
 """DVC stage `interpret`: FK joint importances (permutation, impurity) and drawings of the first trees."""
 
-from carmkin.cli import stage_main
-from carmkin.review import run_interpret
+from carmkin.stages import interpret
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_interpret)
+    stage_main(__doc__, interpret.configure, interpret.run)

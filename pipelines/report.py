@@ -1,7 +1,7 @@
 """DVC stage `report`: reports/report.md with every table and figure of the study."""
 
-from carmkin.cli import stage_main
-from carmkin.report import run_report
+from carmkin.stages import report
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_report, per_dof=False)
+    stage_main(__doc__, report.configure, report.run, per_dof=False)

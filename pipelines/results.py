@@ -1,7 +1,8 @@
-"""DVC stage `results`: reports/results.csv over all DoFs, and the best model per DoF and direction registered."""
+"""DVC stage `results`: reports/results.csv over all DoFs, and the best model per DoF and direction
+registered."""
 
-from carmkin.cli import stage_main
-from carmkin.stages import run_results
+from carmkin.stages import results
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_results, per_dof=False)
+    stage_main(__doc__, results.configure, results.run, per_dof=False)

@@ -1,7 +1,8 @@
-"""DVC stage `revalidate`: predicted IK configurations checked with python-fcl and numpy FK, and a cross-check."""
+"""DVC stage `revalidate`: predicted IK configurations checked with python-fcl and numpy FK, and a
+cross-check."""
 
-from carmkin.cli import stage_main
-from carmkin.review import run_revalidate
+from carmkin.stages import revalidate
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_revalidate)
+    stage_main(__doc__, revalidate.configure, revalidate.run)

@@ -1,7 +1,7 @@
 """DVC stage `robustness`: every model's test metrics with Gaussian noise on the standardized features."""
 
-from carmkin.cli import stage_main
-from carmkin.review import run_robustness
+from carmkin.stages import robustness
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_robustness)
+    stage_main(__doc__, robustness.configure, robustness.run)

@@ -1,4 +1,5 @@
-"""Hydra sweeps over conf/: `python pipelines/sweep.py -m dof=5,9 model=ridge,knn direction=fk,ik profile=smoke`.
+"""Hydra sweeps over conf/: `python pipelines/sweep.py -m dof=5,9 model=ridge,knn direction=fk,ik
+profile=smoke`.
 
 Each job generates, splits, trains and evaluates one DoF and direction in build/sweeps/<time>/<job>
 with the same code as `dvc repro`, logs to the project's MLflow store, and a summary table of
@@ -10,7 +11,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from carmkin.cli import run_guarded
+from carmkin.process import run_guarded
 
 CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
 
@@ -19,7 +20,7 @@ CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
 def main(cfg: DictConfig) -> None:
     from hydra.utils import get_original_cwd
 
-    from carmkin.sweep import run_job
+    from carmkin.stages.sweep import run_job
 
     run_guarded(lambda: run_job(cfg, Path(get_original_cwd())))
 

@@ -1,7 +1,7 @@
 """DVC stage `train`: Optuna-tuned models of every family, per direction and component, for one DoF."""
 
-from carmkin.cli import stage_main
-from carmkin.training import run_train
+from carmkin.stages import train
+from carmkin.stages.runner import stage_main
 
 if __name__ == "__main__":
-    stage_main(__doc__, run_train)
+    stage_main(__doc__, train.configure, train.run)

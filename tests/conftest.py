@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from carmkin.robot import CarmTable
+from carmkin.kinematics.robot import CarmTable
 
 ROOT = Path(__file__).resolve().parents[1]
 IK_PREFERRED = {"CL": 0.0, "CV": 0.23, "CH": 0.075, "TV": 0.18, "TL": 0.35, "TT": 0.0}
@@ -34,8 +34,10 @@ def run_tool(args: list[str], cwd: Path, timeout: float = 1800) -> subprocess.Co
     """Run a command, failing the test with its output if it exits non-zero."""
     proc = subprocess.run(args, cwd=cwd, env=tool_env(), capture_output=True, text=True, timeout=timeout)
     if proc.returncode != 0:
-        pytest.fail(f"{' '.join(args)} exited {proc.returncode}\nstdout:\n{proc.stdout[-4000:]}\n"
-                    f"stderr:\n{proc.stderr[-4000:]}")
+        pytest.fail(
+            f"{' '.join(args)} exited {proc.returncode}\nstdout:\n{proc.stdout[-4000:]}\n"
+            f"stderr:\n{proc.stderr[-4000:]}"
+        )
     return proc
 
 
@@ -46,7 +48,7 @@ def smoke_project(tmp_path_factory) -> Path:
     ``CARMKIN_SMOKE_PROJECT=/path`` reuses such a copy (made by `carmkin sandbox DEST profile=smoke`
     and `dvc repro` there) instead of building one: for iterating on the end-to-end tests.
     """
-    from carmkin.sandbox import make_sandbox
+    from carmkin.cli.sandbox import make_sandbox
 
     if os.environ.get("CARMKIN_SMOKE_PROJECT"):
         return Path(os.environ["CARMKIN_SMOKE_PROJECT"]).resolve()

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
 
-from carmkin.cli import main
-from carmkin.collision import CollisionChecker
-from carmkin.robot import POSE_COMPONENTS
+from carmkin.choices import POSE_COMPONENTS
+from carmkin.cli.main import main
+from carmkin.kinematics.collision import CollisionChecker
 
 
 def write_joints(path, rows: dict[str, list]) -> str:
@@ -34,20 +36,39 @@ def test_fk_writes_poses_collision_and_clearance(tmp_path, robots):
     assert result["collides"].any() and not result["collides"].all()
 
 
-@pytest.mark.parametrize("dof, rows, message", [
-    ("4", {"CV": [0.1]}, "unknown DoF configuration '4'; valid choices: 5, 6, 7, 8, 9"),
-    ("5", {"CV": [0.1], "CW": [0], "CH": [0], "CT": [0]}, "missing columns ['CO']"),
-    ("5", {"CV": [0.1], "CW": [0], "CH": [0], "CT": [0], "CO": [0], "TL": [0]}, "unknown columns ['TL']"),
-    ("5", {"CV": [0.1, "high"], "CW": [0, 0], "CH": [0, 0], "CT": [0, 0], "CO": [0, 0]},
-     "row 2, column 'CV': value 'high' is not a finite number"),
-    ("5", {"CV": [0.1, 0.2], "CW": [0, np.nan], "CH": [0, 0], "CT": [0, 0], "CO": [0, 0]},
-     "row 2, column 'CW': value is empty"),
-    ("5", {"CV": [0.1], "CW": [0], "CH": [0], "CT": [0], "CO": ["nan"]}, "row 1, column 'CO': value is NaN"),
-    ("5", {"CV": [0.1], "CW": [25.0], "CH": [0], "CT": [0], "CO": [0]},
-     "row 1, column 'CW': value 25 is outside the joint range [-10, 10] deg"),
-    ("9", {c: [0] for c in ["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL"]} | {"TT": [0.2]},
-     "row 1, column 'TT': value 0.2 is outside the joint range [-0.13, 0.13] m"),
-])
+@pytest.mark.parametrize(
+    "dof, rows, message",
+    [
+        ("4", {"CV": [0.1]}, "unknown DoF configuration '4'; valid choices: 5, 6, 7, 8, 9"),
+        ("5", {"CV": [0.1], "CW": [0], "CH": [0], "CT": [0]}, "missing columns ['CO']"),
+        ("5", {"CV": [0.1], "CW": [0], "CH": [0], "CT": [0], "CO": [0], "TL": [0]}, "unknown columns ['TL']"),
+        (
+            "5",
+            {"CV": [0.1, "high"], "CW": [0, 0], "CH": [0, 0], "CT": [0, 0], "CO": [0, 0]},
+            "row 2, column 'CV': value 'high' is not a finite number",
+        ),
+        (
+            "5",
+            {"CV": [0.1, 0.2], "CW": [0, np.nan], "CH": [0, 0], "CT": [0, 0], "CO": [0, 0]},
+            "row 2, column 'CW': value is empty",
+        ),
+        (
+            "5",
+            {"CV": [0.1], "CW": [0], "CH": [0], "CT": [0], "CO": ["nan"]},
+            "row 1, column 'CO': value is NaN",
+        ),
+        (
+            "5",
+            {"CV": [0.1], "CW": [25.0], "CH": [0], "CT": [0], "CO": [0]},
+            "row 1, column 'CW': value 25 is outside the joint range [-10, 10] deg",
+        ),
+        (
+            "9",
+            {c: [0] for c in ["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL"]} | {"TT": [0.2]},
+            "row 1, column 'TT': value 0.2 is outside the joint range [-0.13, 0.13] m",
+        ),
+    ],
+)
 def test_bad_input_exits_2_with_one_message_and_no_output(tmp_path, capsys, dof, rows, message):
     source = write_joints(tmp_path / "joints.csv", rows)
     out = tmp_path / "poses.csv"
@@ -74,8 +95,8 @@ def test_help_documents_every_verb(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
     text = capsys.readouterr().out
-    for verb in ("fk", "ik", "params", "sandbox"):
-        assert verb in text
+    listed = re.findall(r"^    (\w+)\s{2,}\S", text, flags=re.MULTILINE)  # one help line per verb
+    assert listed == ["fk", "ik", "tune", "params", "sandbox"]
     with pytest.raises(SystemExit):
         main(["fk", "--help"])
     assert "clearance_mm" in capsys.readouterr().out
@@ -93,11 +114,36 @@ def test_ik_numeric_reaches_every_pose(tmp_path, robots):
     q = q[~CollisionChecker(robot).check(q).collides][:30]
     source = write_poses(tmp_path / "poses.csv", robot, q)
     out = tmp_path / "joints.csv"
-    assert main(["ik", "--dof", "7", "--input", source, "--output", str(out), "--method", "numeric",
-                 "--params", str(tmp_path / "absent.yaml"), "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "ik",
+                "--dof",
+                "7",
+                "--input",
+                source,
+                "--output",
+                str(out),
+                "--method",
+                "numeric",
+                "--params",
+                str(tmp_path / "absent.yaml"),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     result = pd.read_csv(out)
-    assert list(result.columns) == [*robot.codes, "pos_err_mm", "rot_err_deg", "converged", "within_limits",
-                                    "collides", "iterations", "time_us"]
+    assert list(result.columns) == [
+        *robot.codes,
+        "pos_err_mm",
+        "rot_err_deg",
+        "converged",
+        "within_limits",
+        "collides",
+        "iterations",
+        "time_us",
+    ]
     reached = robot.fk(robot.to_si(result[list(robot.codes)].to_numpy()))
     good = result["converged"] & ~result["collides"]
     assert good.mean() >= 0.95
@@ -105,14 +151,20 @@ def test_ik_numeric_reaches_every_pose(tmp_path, robots):
     assert (result.loc[good, "pos_err_mm"] < 0.01).all() and result["within_limits"].all()
 
 
-@pytest.mark.parametrize("args, rows, message", [
-    (["--dof", "4"], {c: [0.1] for c in POSE_COMPONENTS}, "unknown DoF configuration '4'"),
-    (["--dof", "5"], {c: [0.1] for c in POSE_COMPONENTS[:5]}, "missing columns ['rz']"),
-    (["--dof", "5"], {c: [0.1, "nan"] for c in POSE_COMPONENTS}, "row 2, column 'tx': value is NaN"),
-    (["--dof", "5", "--method", "best"], {c: [0.1] for c in POSE_COMPONENTS}, "unknown IK method 'best'"),
-    (["--dof", "5", "--method", "hybrid", "--model", "models:/no-such-model@best"], {c: [0.1] for c in POSE_COMPONENTS},
-     "model 'models:/no-such-model@best' cannot be loaded"),
-])
+@pytest.mark.parametrize(
+    "args, rows, message",
+    [
+        (["--dof", "4"], {c: [0.1] for c in POSE_COMPONENTS}, "unknown DoF configuration '4'"),
+        (["--dof", "5"], {c: [0.1] for c in POSE_COMPONENTS[:5]}, "missing columns ['rz']"),
+        (["--dof", "5"], {c: [0.1, "nan"] for c in POSE_COMPONENTS}, "row 2, column 'tx': value is NaN"),
+        (["--dof", "5", "--method", "best"], {c: [0.1] for c in POSE_COMPONENTS}, "unknown IK method 'best'"),
+        (
+            ["--dof", "5", "--method", "hybrid", "--model", "models:/no-such-model@best"],
+            {c: [0.1] for c in POSE_COMPONENTS},
+            "model 'models:/no-such-model@best' cannot be loaded",
+        ),
+    ],
+)
 def test_ik_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, monkeypatch, args, rows, message):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{tmp_path / 'empty.db'}")
@@ -133,14 +185,16 @@ def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path)
     for folder, rows in ((small, 10_000), (large, 100_000)):
         folder.mkdir()
         joints, _ = write_inputs(folder, rows)
-        peaks[rows] = measure(["fk", "--dof", "9", "--input", str(joints), "--output", str(folder / "out.csv")])
+        peaks[rows] = measure(
+            ["fk", "--dof", "9", "--input", str(joints), "--output", str(folder / "out.csv")]
+        )
         assert sum(1 for _ in open(folder / "out.csv")) == rows + 1
     assert peaks[100_000]["peak_rss_mib"] < peaks[10_000]["peak_rss_mib"] + 30  # chunks, not the whole file
 
 
 def test_sigterm_exits_143_even_when_cleanup_fails_on_the_way_out(capsys):
-    from carmkin.cli import run_guarded
     from carmkin.errors import Terminated
+    from carmkin.process import run_guarded
 
     def stage_whose_cleanup_breaks():
         try:

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from carmkin.collision import CollisionChecker
+from carmkin.kinematics.collision import CollisionChecker
 
 DETECTOR_TABLE = "CArm_EndEffector/detector|Table_EndEffector/table_top"
 # At q = 0 the beam axis is vertical with the detector below the isocentre (z = 0.99 m):
@@ -28,8 +28,14 @@ def test_clearance_equals_hand_computed_gap(checker5, cv):
     assert report.pair[0] == DETECTOR_TABLE
 
 
-@pytest.mark.parametrize("cv, first_pair", [(0.05, DETECTOR_TABLE), (0.2, DETECTOR_TABLE),
-                                             (0.46, "CArm_EndEffector/c_segment_00|Table_EndEffector/table_top")])
+@pytest.mark.parametrize(
+    "cv, first_pair",
+    [
+        (0.05, DETECTOR_TABLE),
+        (0.2, DETECTOR_TABLE),
+        (0.46, "CArm_EndEffector/c_segment_00|Table_EndEffector/table_top"),
+    ],
+)
 def test_detector_raised_into_the_table_top_collides(checker5, cv, first_pair):
     """At full height the C itself reaches the table top too; its pair comes first in the pair order."""
     report = checker5.check(np.array([cv, 0, 0, 0, 0]))
@@ -59,8 +65,10 @@ def test_carm_self_contact_is_not_counted(robots, checker5):
     q = np.zeros(5)
     assert pin.computeCollisions(robots[5].model, robots[5].data, geometry, data, q, False)
     assert not checker5.collides(q)
-    assert all(label.split("|")[0].startswith("CArm_") and label.split("|")[1].startswith("Table_")
-               for label in checker5.pair_labels)
+    assert all(
+        label.split("|")[0].startswith("CArm_") and label.split("|")[1].startswith("Table_")
+        for label in checker5.pair_labels
+    )
     assert len(checker5.pair_labels) == 29 * 5
 
 

@@ -7,8 +7,10 @@ import copy
 import pytest
 import yaml
 
-from carmkin.config import compose, get, load_params, validate
+from carmkin.cli.params import check_params
+from carmkin.config import compose, load_params
 from carmkin.errors import ConfigError, UnknownChoiceError
+from carmkin.settings import Params, validate
 from tests.conftest import ROOT
 
 
@@ -20,8 +22,13 @@ def composed() -> dict:
 def test_params_yaml_is_the_composition_of_conf(composed):
     assert yaml.safe_load((ROOT / "params.yaml").read_text()) == composed
     assert composed["profile"]["name"] == "paper"
-    assert composed["generate"]["n_free"] == {"dof5": 7209, "dof6": 20000, "dof7": 41173, "dof8": 96257,
-                                              "dof9": 131229}
+    assert composed["generate"]["n_free"] == {
+        "dof5": 7209,
+        "dof6": 20000,
+        "dof7": 41173,
+        "dof8": 96257,
+        "dof9": 131229,
+    }
 
 
 def test_smoke_profile_overrides_a_few_keys(composed):
@@ -37,7 +44,7 @@ def test_every_param_key_in_dvc_yaml_exists(composed):
     for name, stage in stages.items():
         for dof in composed["dofs"]:
             for key in stage.get("do", stage).get("params", []):
-                get(composed, key.replace("${item}", str(dof)))  # raises ConfigError if absent
+                Params(composed).get(key.replace("${item}", str(dof)))  # raises ConfigError if absent
 
 
 def _broken(composed, key, value):
@@ -50,46 +57,51 @@ def _broken(composed, key, value):
     return params
 
 
-@pytest.mark.parametrize("key, value, message", [
-    ("dofs", [5, 10], "each DoF one of"),
-    ("dofs", [], "non-empty list"),
-    ("generate.n_free.dof5", 0, "integer >= 1"),
-    ("generate.n_free.dof9", -5, "integer >= 1"),
-    ("generate.batch_size", 2.5, "integer >= 1"),
-    ("split.fractions", {"train": 0.7, "val": 0.2, "test": 0.2}, "sum to 1"),
-    ("split.fractions", {"train": 0.7, "test": 0.3}, "exactly the keys"),
-    ("split.domain.test_fraction", 1.5, "strictly between 0 and 1"),
-    ("robot.near_margin_mm", -1, ">= 0"),
-    ("robot.ik.weights.TV", 0, "> 0"),
-    ("robot.ik.preferred.TL", 2.0, r"within \[0, 0.7\] m"),
-    ("tracking.uri", "", "non-empty string"),
-    ("model.gbm.search.max_iter", {"type": "int", "low": 500, "high": 100}, "low <= high"),
-    ("tuning.n_trials.rf", 0, "integer >= 1"),
-    ("train.directions", ["fk", "sideways"], "drawn from"),
-    ("train.cv_folds", 1, "integer >= 2"),
-    ("robustness.sigmas", [0.01, -0.1], "numbers > 0"),
-    ("robustness.repeats", 0, "integer >= 1"),
-    ("interpret.dofs", [4], "drawn from dofs"),
-    ("interpret.tree_component", "tw", "one of tx, ty, tz, rx, ry, rz"),
-    ("revalidate.crosscheck_samples", 0, "integer >= 1"),
-    ("ik_solver.tolerance_mm", 0, "> 0"),
-    ("ik_solver", {"max_iterations": 40}, "exactly the keys"),
-    ("baseline.max_poses", -1, "integer >= 1"),
-])
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("dofs", [5, 10], "each DoF one of"),
+        ("dofs", [], "non-empty list"),
+        ("generate.n_free.dof5", 0, "integer >= 1"),
+        ("generate.n_free.dof9", -5, "integer >= 1"),
+        ("generate.batch_size", 2.5, "integer >= 1"),
+        ("split.fractions", {"train": 0.7, "val": 0.2, "test": 0.2}, "sum to 1"),
+        ("split.fractions", {"train": 0.7, "test": 0.3}, "exactly the keys"),
+        ("split.domain.test_fraction", 1.5, "strictly between 0 and 1"),
+        ("robot.near_margin_mm", -1, ">= 0"),
+        ("robot.ik.weights.TV", 0, "> 0"),
+        ("robot.ik.preferred.TL", 2.0, r"within \[0, 0.7\] m"),
+        ("tracking.uri", "", "non-empty string"),
+        ("model.gbm.search.max_iter", {"type": "int", "low": 500, "high": 100}, "low <= high"),
+        ("tuning.n_trials.rf", 0, "integer >= 1"),
+        ("train.directions", ["fk", "sideways"], "drawn from"),
+        ("train.cv_folds", 1, "integer >= 2"),
+        ("robustness.sigmas", [0.01, -0.1], "numbers > 0"),
+        ("robustness.repeats", 0, "integer >= 1"),
+        ("interpret.dofs", [4], "drawn from dofs"),
+        ("interpret.tree_component", "tw", "one of tx, ty, tz, rx, ry, rz"),
+        ("revalidate.crosscheck_samples", 0, "integer >= 1"),
+        ("ik_solver.tolerance_mm", 0, "> 0"),
+        ("ik_solver", {"max_iterations": 40}, "exactly the keys"),
+        ("baseline.max_poses", -1, "integer >= 1"),
+    ],
+)
 def test_bad_values_are_refused_naming_the_key(composed, key, value, message):
     with pytest.raises(ConfigError, match=message) as info:
-        validate(_broken(composed, key, value))
+        check_params(_broken(composed, key, value))
     assert key.split(".")[0] in str(info.value)
 
 
 def test_unknown_family_lists_the_choices(composed):
-    with pytest.raises(UnknownChoiceError, match="valid choices: ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin"):
-        validate(_broken(composed, "model.svm", {"fixed": {}, "search": {}}))
+    with pytest.raises(
+        UnknownChoiceError, match="valid choices: ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin"
+    ):
+        check_params(_broken(composed, "model.svm", {"fixed": {}, "search": {}}))
 
 
 def test_unknown_joint_in_ik_settings_lists_the_choices(composed):
     with pytest.raises(UnknownChoiceError, match="valid choices: CL, CV, CH, TV, TL, TT"):
-        validate(_broken(composed, "robot.ik.weights.CW", 1.0))
+        check_params(_broken(composed, "robot.ik.weights.CW", 1.0))
 
 
 def test_load_params_reports_a_missing_file(tmp_path):
@@ -100,16 +112,20 @@ def test_load_params_reports_a_missing_file(tmp_path):
 def test_ik_solver_defaults_are_the_configured_ones(composed):
     from dataclasses import asdict
 
-    from carmkin.ik import SolverSettings
+    from carmkin.settings import SolverSettings
 
     assert asdict(SolverSettings()) == composed["ik_solver"]  # carmkin ik without params.yaml agrees
 
 
 def test_train_stage_and_workers_share_one_study_definition(composed):
-    from carmkin.tuning import study_spec
+    from carmkin.learning.tuning import study_spec
+    from carmkin.stages.train import configure
 
-    spec = study_spec(composed, 9, "ik", "mlp", "TL")
-    assert spec.name_prefix == "paper-dof9-ik-mlp-TL" and spec.n_trials == composed["tuning"]["n_trials"]["mlp"]
+    stage = configure(Params(composed), 9)
+    spec = study_spec("paper", 9, "ik", "mlp", "TL", stage.families, stage.tuning, stage.train)
+    assert (
+        spec.name_prefix == "paper-dof9-ik-mlp-TL" and spec.n_trials == composed["tuning"]["n_trials"]["mlp"]
+    )
     assert spec.model_config["fixed"]["max_epochs"] == composed["tuning"]["mlp_max_epochs"]["cv"]
     assert spec.folds == composed["train"]["cv_folds"] and spec.seed == composed["train"]["seed"]
 
@@ -118,7 +134,7 @@ def test_a_sweep_job_is_one_dof_one_direction_and_generates_in_process(tmp_path)
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
-    from carmkin.sweep import job_params
+    from carmkin.stages.sweep import job_params
 
     with initialize_config_dir(version_base="1.3", config_dir=str(ROOT / "conf")):
         cfg = hydra_compose("sweep", overrides=["dof=9", "direction=ik", "model=knn", "profile=smoke"])

@@ -7,16 +7,26 @@ import dataclasses
 import numpy as np
 import pytest
 
-from carmkin.dataset import GenerationSettings, generate, ik_column, read_samples, sample_columns, summarise
+from carmkin.choices import POSE_COMPONENTS
+from carmkin.data.generation import generate, summarise
+from carmkin.data.samples import ik_column, read_samples, sample_columns
 from carmkin.errors import InputDataError
 from carmkin.files import sha256_file, write_parquet
-from carmkin.robot import POSE_COMPONENTS
+from carmkin.settings import GenerationSettings
 from tests.conftest import IK_PREFERRED, IK_WEIGHTS
 
 
 def settings(dof=9, n_free=250, seed=1, workers=1, batch_size=128):
-    return GenerationSettings(dof=dof, n_free=n_free, seed=seed, batch_size=batch_size, near_margin_mm=20.0,
-                              ik_preferred=IK_PREFERRED, ik_weights=IK_WEIGHTS, workers=workers)
+    return GenerationSettings(
+        dof=dof,
+        n_free=n_free,
+        seed=seed,
+        batch_size=batch_size,
+        near_margin_mm=20.0,
+        ik_preferred=IK_PREFERRED,
+        ik_weights=IK_WEIGHTS,
+        workers=workers,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -60,8 +70,10 @@ def test_poses_and_ik_labels_are_consistent(robots, nine_dof):
 def test_same_seed_same_bytes_whatever_the_worker_count(tmp_path, nine_dof):
     again = generate(settings(workers=2), progress=False)
     other_seed = generate(settings(seed=2), progress=False)
-    paths = [write_parquet(tmp_path / f"{name}.parquet", result.frame)
-             for name, result in (("one", nine_dof), ("two", again), ("other", other_seed))]
+    paths = [
+        write_parquet(tmp_path / f"{name}.parquet", result.frame)
+        for name, result in (("one", nine_dof), ("two", again), ("other", other_seed))
+    ]
     hashes = [sha256_file(p) for p in paths]
     assert hashes[0] == hashes[1]
     assert hashes[0] != hashes[2]

@@ -6,9 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from carmkin.encoding import Encoding, Task
+from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
-from carmkin.robot import POSE_COMPONENTS, wrap_degrees
+from carmkin.kinematics.robot import wrap_degrees
+from carmkin.learning.encoding import Task
+from carmkin.settings import Encoding
 
 
 def poses(robot, n=500, seed=0) -> tuple[pd.DataFrame, pd.DataFrame]:

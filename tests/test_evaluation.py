@@ -7,10 +7,10 @@ import pandas as pd
 import pytest
 from scipy.spatial.transform import Rotation
 
+from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import InputDataError
-from carmkin.evaluation import error_metrics, geodesic_deg, task_space
-from carmkin.robot import POSE_COMPONENTS
-from carmkin.stages import check_results_complete
+from carmkin.learning.metrics import error_metrics, geodesic_deg, task_space
+from carmkin.stages.results import check_results_complete
 
 
 def test_error_metrics_known_values():
@@ -42,8 +42,20 @@ def test_task_space_errors(robots):
 
 
 def test_results_completeness_check():
-    rows = [{"profile": "smoke", "dof": 5, "direction": "fk", "family": f, "component": c, "split": "test",
-             "metric": "mae", "value": 1.0} for f in ("ridge", "knn") for c in ("tx", "ty")]
+    rows = [
+        {
+            "profile": "smoke",
+            "dof": 5,
+            "direction": "fk",
+            "family": f,
+            "component": c,
+            "split": "test",
+            "metric": "mae",
+            "value": 1.0,
+        }
+        for f in ("ridge", "knn")
+        for c in ("tx", "ty")
+    ]
     complete = pd.DataFrame(rows)
     check_results_complete(complete)
     with pytest.raises(InputDataError, match="knn lacks"):

@@ -8,9 +8,9 @@ import inspect
 import numpy as np
 import pytest
 
-from carmkin import fcl_engine
-from carmkin.collision import CollisionChecker
-from carmkin.fcl_engine import FclCarmTable
+from carmkin.crosscheck import fcl_engine
+from carmkin.crosscheck.fcl_engine import FclCarmTable
+from carmkin.kinematics.collision import CollisionChecker
 
 
 def test_shares_no_code_with_the_generator_engine():
@@ -20,7 +20,7 @@ def test_shares_no_code_with_the_generator_engine():
             imported |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             imported.add(node.module)
-    assert "pinocchio" not in imported and "carmkin.collision" not in imported
+    assert "pinocchio" not in imported and not any(m.startswith("carmkin.kinematics") for m in imported)
     assert imported & {"fcl"}
 
 

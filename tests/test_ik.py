@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from carmkin.ik import SUCCESS_DEG, SUCCESS_MM, NumericIk, SolverSettings
-from carmkin.collision import CollisionChecker
+from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.ik import SUCCESS_DEG, SUCCESS_MM, NumericIk
+from carmkin.settings import SolverSettings
 
 
 def free_configurations(robot, n, seed):
@@ -56,7 +57,7 @@ def test_assess_reports_exact_labels_as_success_and_clips_raw_predictions(robots
     assert not assessed.within_limits.any() and np.all(assessed.q[:, 0] == robot.upper[0])
 
 
-def test_retries_when_the_first_seed_ends_in_contact(robots):
+def test_retries_solve_the_poses_a_colliding_first_seed_leaves_unsolved(robots):
     robot = robots[9]
     checker = CollisionChecker(robot)
     q = free_configurations(robot, 30, 7)
@@ -65,6 +66,9 @@ def test_retries_when_the_first_seed_ends_in_contact(robots):
     colliding = colliding[checker.check(colliding).collides][:30]
     one_seed = NumericIk(robot, SolverSettings(max_seeds=1)).solve(poses, colliding)
     retried = NumericIk(robot).solve(poses, colliding)
-    assert retried.success.mean() >= one_seed.success.mean()
+    failed = ~one_seed.success
+    assert failed.sum() >= 3  # seeds in contact do leave poses unsolved: the retry has work to do here
+    assert retried.success[failed].all()  # ... and the further seeds solve every one of them
+    assert np.all(retried.iterations[failed] > one_seed.iterations[failed])  # by iterating from more seeds
+    assert np.array_equal(retried.q[~failed], one_seed.q[~failed])  # a solved first seed is kept as it is
     assert retried.success.mean() >= 0.95
-    assert np.all(retried.iterations >= one_seed.iterations)

@@ -8,10 +8,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from carmkin.encoding import Encoding, Task
+from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
-from carmkin.models import KinematicsModel, TorchMLPRegressor, fit_estimator, make_estimator, predict
-from carmkin.robot import POSE_COMPONENTS
+from carmkin.learning.encoding import Task
+from carmkin.learning.mlp import TorchMLPRegressor
+from carmkin.learning.models import KinematicsModel, fit_estimator, make_estimator, predict
+from carmkin.settings import Encoding
 
 HYPER = {
     "ridge": {"alpha": 1e-6},
@@ -19,11 +21,18 @@ HYPER = {
     "knn": {"n_neighbors": 5, "p": 2},
     "rf": {"n_estimators": 20, "max_features": 1.0, "min_samples_leaf": 1, "n_jobs": 1},
     "gbm": {"learning_rate": 0.1, "max_iter": 100, "max_leaf_nodes": 31, "l2_regularization": 0.0},
-    "mlp": {"hidden": [64, 64], "dropout": [0.0], "lr": 3e-3, "batch_size": 64, "max_epochs": 40, "patience": 10,
-            "lr_patience": 5, "lr_factor": 0.9},
-    "mlp_pca": {"hidden": [64, 64], "dropout": [0.0], "lr": 3e-3, "batch_size": 64, "max_epochs": 40,
-                "patience": 10, "lr_patience": 5, "lr_factor": 0.9, "pca_variance": 0.999},
+    "mlp": {
+        "hidden": [64, 64],
+        "dropout": [0.0],
+        "lr": 3e-3,
+        "batch_size": 64,
+        "max_epochs": 40,
+        "patience": 10,
+        "lr_patience": 5,
+        "lr_factor": 0.9,
+    },
 }
+HYPER["mlp_pca"] = {**HYPER["mlp"], "pca_variance": 0.999}
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +52,7 @@ def test_every_family_learns_fk_translation_better_than_the_mean(fk_data, family
     estimator = make_estimator(family, HYPER[family], y.shape[1], seed=0)
     fit_estimator(estimator, x[:2500], y[:2500])
     error = predict(estimator, x[2500:]) - y[2500:]
-    assert np.mean(error ** 2) < 0.2 * np.var(y[2500:]), family
+    assert np.mean(error**2) < 0.2 * np.var(y[2500:]), family
 
 
 def test_informed_ridge_is_exact_for_fk(fk_data):
@@ -62,8 +71,9 @@ def test_informed_ridge_is_exact_for_fk(fk_data):
 def test_mlp_early_stops_and_pickles_for_cpu(fk_data):
     task, joints, pose = fk_data
     x, y = task.features(joints), task.targets(task.components[0], pose)
-    mlp = TorchMLPRegressor(hidden=(16,), dropout=(0.0,), lr=1e-2, batch_size=256, max_epochs=200, patience=3,
-                            lr_patience=2)
+    mlp = TorchMLPRegressor(
+        hidden=(16,), dropout=(0.0,), lr=1e-2, batch_size=256, max_epochs=200, patience=3, lr_patience=2
+    )
     mlp.fit(x[:2000], y[:2000, 0], x[2000:2500], y[2000:2500, 0])
     assert mlp.epochs_ < 200  # stopped early
     again = pickle.loads(pickle.dumps(mlp))

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from carmkin.config import compose
-from carmkin.dataset import sample_columns
+from carmkin.data.samples import sample_columns
 from carmkin.files import sha256_file
 from tests.conftest import ROOT, run_tool
 
@@ -69,7 +69,10 @@ def test_mlflow_holds_every_stage_run(smoke_project):
         artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
         assert f"dof{run.data.tags['dof']}.json" in artifacts and any(a.endswith(".png") for a in artifacts)
         if run.data.tags["stage"] == "generate":
-            assert run.data.metrics["counts.free"] == smoke_params()["generate"]["n_free"][f"dof{run.data.tags['dof']}"]
+            assert (
+                run.data.metrics["counts.free"]
+                == smoke_params()["generate"]["n_free"][f"dof{run.data.tags['dof']}"]
+            )
             assert run.data.metrics["samples_per_s"] > 0 and run.data.params["generate.seed"] == "2026"
 
 
@@ -94,23 +97,49 @@ def expected_cells(direction: str, codes: list[str]) -> set[tuple[str, str, str]
     else:
         cells |= {("task_position", s, m) for s in ("train", "val", "test") for m in spread("mm")}
         cells |= {("task_rotation", s, m) for s in ("train", "val", "test") for m in spread("deg")}
-        cells |= {("task", s, m) for s in ("train", "val", "test") for m in ("within_1mm_1deg", "within_limits")}
+        cells |= {
+            ("task", s, m) for s in ("train", "val", "test") for m in ("within_1mm_1deg", "within_limits")
+        }
     test_cells = {(c, m) for c, s, m in cells if s == "test"}
     sigmas = [0.0, *smoke_params()["robustness"]["sigmas"]]
-    cells |= {(c, "test", f"{m}_noise{sigma:g}{suffix}") for c, m in test_cells for sigma in sigmas
-              for suffix in ("", "_std")}
+    cells |= {
+        (c, "test", f"{m}_noise{sigma:g}{suffix}")
+        for c, m in test_cells
+        for sigma in sigmas
+        for suffix in ("", "_std")
+    }
     cells |= {(c, s, m) for c, m in test_cells for s in ("domain_val", "domain_test")}
     if direction == "ik":
-        cells |= {("revalidate", "test", m) for m in ("within_limits", "collision_free", "fk_consistent", "valid",
-                                                      "position_median_mm", "rotation_median_deg")}
-    return cells | {("runtime", "test", m) for m in ("fit_s", "latency_p50_ms", "latency_p99_ms", "throughput_per_s")}
+        cells |= {
+            ("revalidate", "test", m)
+            for m in (
+                "within_limits",
+                "collision_free",
+                "fk_consistent",
+                "valid",
+                "position_median_mm",
+                "rotation_median_deg",
+            )
+        }
+    return cells | {
+        ("runtime", "test", m) for m in ("fit_s", "latency_p50_ms", "latency_p99_ms", "throughput_per_s")
+    }
 
 
 def test_results_table_is_complete_and_finite(smoke_project):
-    from carmkin.robot import DOF_CONFIGURATIONS
+    from carmkin.choices import DOF_CONFIGURATIONS
 
     results = pd.read_csv(smoke_project / "reports/results.csv")
-    assert list(results.columns) == ["profile", "dof", "direction", "family", "component", "split", "metric", "value"]
+    assert list(results.columns) == [
+        "profile",
+        "dof",
+        "direction",
+        "family",
+        "component",
+        "split",
+        "metric",
+        "value",
+    ]
     assert results["value"].notna().all() and (results["value"].abs() < float("inf")).all()
     assert set(results["profile"]) == {"smoke"}
     families = set(smoke_params()["model"])
@@ -121,12 +150,19 @@ def test_results_table_is_complete_and_finite(smoke_project):
             assert set(part["family"]) == families
             for family, rows in part.groupby("family"):
                 cells = set(zip(rows["component"], rows["split"], rows["metric"]))
-                assert cells == expected_cells(direction, list(DOF_CONFIGURATIONS[dof])), (dof, direction, family)
+                assert cells == expected_cells(direction, list(DOF_CONFIGURATIONS[dof])), (
+                    dof,
+                    direction,
+                    family,
+                )
                 assert not rows.duplicated(["component", "split", "metric"]).any()
     evaluate = json.loads((smoke_project / "reports/metrics/evaluate/dof9.json").read_text())
     assert evaluate["test"]["fk/ridge/overall/mae"] == pytest.approx(
-        results.query("dof == 9 and direction == 'fk' and family == 'ridge' and component == 'overall' "
-                      "and split == 'test' and metric == 'mae'")["value"].item())
+        results.query(
+            "dof == 9 and direction == 'fk' and family == 'ridge' and component == 'overall' "
+            "and split == 'test' and metric == 'mae'"
+        )["value"].item()
+    )
 
 
 def test_mlflow_holds_studies_trials_and_registered_models(smoke_project):
@@ -161,7 +197,7 @@ def test_mlflow_holds_studies_trials_and_registered_models(smoke_project):
 
 
 def test_comparison_report_lists_every_paper_cell(smoke_project):
-    from carmkin.paper import PAPER_CELLS
+    from carmkin.reporting.paper import PAPER_CELLS
 
     text = (smoke_project / "reports/results.md").read_text()
     for cell in PAPER_CELLS:
@@ -177,20 +213,37 @@ def cell(results: pd.DataFrame, **keys) -> float:
 
 
 def test_robustness_noise_free_matches_evaluate_and_noise_hurts(smoke_project):
+    """Without noise, robustness is the evaluation of the same models on the same rows (its own subsample)."""
+    from carmkin.data.samples import learning_data, learning_frames, subsample
+    from carmkin.learning.metrics import evaluate_split
+    from carmkin.learning.models import load_model
+    from carmkin.paths import Paths
+
     results = pd.read_csv(smoke_project / "reports/results.csv")
+    paths, noise = Paths(smoke_project), smoke_params()["robustness"]
     for dof in DOFS:
+        samples, index = learning_data(paths, dof)
         for direction in ("fk", "ik"):
+            rows = subsample(
+                learning_frames(samples, index, direction, "test"), noise["max_rows"], noise["seed"]
+            )
             for family in smoke_params()["model"]:
+                model = load_model(paths.model(dof, direction, family))
+                expected = evaluate_split(model.task, model.predict, *rows)["overall"]["mae"]
                 keys = dict(dof=dof, direction=direction, family=family, component="overall", split="test")
-                assert cell(results, **keys, metric="mae_noise0") == pytest.approx(cell(results, **keys, metric="mae"))
+                assert cell(results, **keys, metric="mae_noise0") == pytest.approx(expected, rel=1e-9)
             for family in ("ridge", "ridge_kin"):  # smooth models: strong noise must hurt
                 keys = dict(dof=dof, direction=direction, family=family, component="overall", split="test")
-                assert cell(results, **keys, metric="mae_noise0.1") > cell(results, **keys, metric="mae_noise0")
+                assert cell(results, **keys, metric="mae_noise0.1") > cell(
+                    results, **keys, metric="mae_noise0"
+                )
                 assert cell(results, **keys, metric="mae_noise0.1_std") > 0
         curves = pd.read_csv(smoke_project / f"reports/plots/robustness/dof{dof}.csv")
         assert curves["sigma"].tolist() == [0, 0.01, 0.05, 0.1] and "ik_gbm" in curves.columns
         for direction in ("fk", "ik"):
-            assert (smoke_project / f"reports/figures/robustness/dof{dof}/{direction}.png").stat().st_size > 20_000
+            assert (
+                smoke_project / f"reports/figures/robustness/dof{dof}/{direction}.png"
+            ).stat().st_size > 20_000
 
 
 def test_revalidation_agrees_with_the_generator_and_with_pinocchio_fk(smoke_project):
@@ -204,8 +257,11 @@ def test_revalidation_agrees_with_the_generator_and_with_pinocchio_fk(smoke_proj
             free = cell(results, **keys, component="revalidate", metric="collision_free")
             assert 0.0 <= cell(results, **keys, component="revalidate", metric="valid") <= free <= 1.0
             # numpy FK (revalidate) and Pinocchio FK (evaluate) of the same clipped predictions
-            assert cell(results, **keys, component="revalidate", metric="position_median_mm") == pytest.approx(
-                cell(results, **keys, component="task_position", metric="median_mm"), rel=1e-6, abs=1e-9)
+            assert cell(
+                results, **keys, component="revalidate", metric="position_median_mm"
+            ) == pytest.approx(
+                cell(results, **keys, component="task_position", metric="median_mm"), rel=1e-6, abs=1e-9
+            )
 
 
 def test_interpretability_tables_and_trees(smoke_project):
@@ -215,10 +271,13 @@ def test_interpretability_tables_and_trees(smoke_project):
     assert set(permutation["family"]) == set(smoke_params()["model"])
     assert len(permutation) == 7 * 6 * 9 and set(permutation["joint"]) == set(joints)
     impurity = table[table["kind"] == "impurity"]
-    assert set(impurity["family"]) == {"rf", "gbm"}
+    # through public API only: RF publishes feature_importances_ and its trees, HistGradientBoosting neither
+    assert set(impurity["family"]) == {"rf"}
     for _, part in impurity.groupby(["family", "component"]):
         assert part["value"].sum() == pytest.approx(1.0) and (part["value"] >= 0).all()
-    for name in ("tree_rf", "tree_gbm", "importance_permutation", "importance_impurity"):
+    figures = {p.stem for p in (smoke_project / "reports/figures/interpret/dof9").glob("*.png")}
+    assert figures == {"tree_rf", "importance_permutation", "importance_impurity"}
+    for name in figures:
         assert (smoke_project / f"reports/figures/interpret/dof9/{name}.png").stat().st_size > 20_000
 
 
@@ -242,8 +301,22 @@ def test_ik_baseline_and_hybrid_cli_on_held_back_poses(smoke_project, tmp_path):
     poses = tmp_path / "poses.csv"
     held_back[["tx", "ty", "tz", "rx", "ry", "rz"]].to_csv(poses, index=False)
     out = tmp_path / "joints.csv"
-    run_tool(["carmkin", "ik", "--dof", "9", "--input", str(poses), "--output", str(out), "--method", "hybrid",
-              "--no-progress"], cwd=smoke_project)
+    run_tool(
+        [
+            "carmkin",
+            "ik",
+            "--dof",
+            "9",
+            "--input",
+            str(poses),
+            "--output",
+            str(out),
+            "--method",
+            "hybrid",
+            "--no-progress",
+        ],
+        cwd=smoke_project,
+    )
     joints = pd.read_csv(out)
     assert len(joints) == len(held_back) >= 50
     assert (joints["pos_err_mm"] < 0.01).all() and (joints["rot_err_deg"] < 0.01).all()
@@ -254,8 +327,15 @@ def test_study_report_links_every_figure(smoke_project):
     import re
 
     text = (smoke_project / "reports/report.md").read_text()
-    for heading in ("## Paper against carmkin", "## Noise robustness", "## Domain-level validation",
-                    "## Revalidation of predicted IK", "## Interpretability", "## Runtime", "## IK baseline"):
+    for heading in (
+        "## Paper against carmkin",
+        "## Noise robustness",
+        "## Domain-level validation",
+        "## Revalidation of predicted IK",
+        "## Interpretability",
+        "## Runtime",
+        "## IK baseline",
+    ):
         assert heading in text
     links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
     assert len(links) == len(DOFS) * 2 * 5 + 4
@@ -290,9 +370,24 @@ def test_mlflow_server_serves_runs_tags_metrics_and_registered_models(smoke_proj
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    server = subprocess.Popen(["mlflow", "server", "--backend-store-uri", f"sqlite:///{smoke_project / 'mlflow.db'}",
-                               "--host", "127.0.0.1", "--port", str(port), "--workers", "1"],
-                              cwd=smoke_project, env=tool_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    server = subprocess.Popen(
+        [
+            "mlflow",
+            "server",
+            "--backend-store-uri",
+            f"sqlite:///{smoke_project / 'mlflow.db'}",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--workers",
+            "1",
+        ],
+        cwd=smoke_project,
+        env=tool_env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     base = f"http://127.0.0.1:{port}"
 
     def call(path: str, body: dict | None = None) -> dict:
@@ -312,23 +407,48 @@ def test_mlflow_server_serves_runs_tags_metrics_and_registered_models(smoke_proj
                 assert time.monotonic() < deadline, "mlflow server did not start within 120 s"
                 time.sleep(0.5)
         experiment = call("/api/2.0/mlflow/experiments/get-by-name?experiment_name=carmkin")["experiment"]
-        found = call("/api/2.0/mlflow/runs/search", {"experiment_ids": [experiment["experiment_id"]],
-                                                     "filter": "tags.stage = 'train' and tags.family = 'gbm' "
-                                                               "and tags.direction = 'ik' and tags.dof = '9'",
-                                                     "max_results": 1000})["runs"]
-        studies = [r for r in found if not any(t["key"] == "optuna_trial" for t in r["data"].get("tags", []))
-                   and any(t["key"] == "optuna_study" for t in r["data"].get("tags", []))]
-        assert {next(t["value"] for t in r["data"]["tags"] if t["key"] == "component") for r in studies} == \
-            {"CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"}
+        found = call(
+            "/api/2.0/mlflow/runs/search",
+            {
+                "experiment_ids": [experiment["experiment_id"]],
+                "filter": "tags.stage = 'train' and tags.family = 'gbm' "
+                "and tags.direction = 'ik' and tags.dof = '9'",
+                "max_results": 1000,
+            },
+        )["runs"]
+        studies = [
+            r
+            for r in found
+            if not any(t["key"] == "optuna_trial" for t in r["data"].get("tags", []))
+            and any(t["key"] == "optuna_study" for t in r["data"].get("tags", []))
+        ]
+        assert {next(t["value"] for t in r["data"]["tags"] if t["key"] == "component") for r in studies} == {
+            "CL",
+            "CV",
+            "CW",
+            "CH",
+            "CT",
+            "CO",
+            "TV",
+            "TL",
+            "TT",
+        }
         assert all(any(m["key"] == "best_cv_mse" for m in r["data"]["metrics"]) for r in studies)
-        evaluated = call("/api/2.0/mlflow/runs/search", {"experiment_ids": [experiment["experiment_id"]],
-                                                         "filter": "tags.stage = 'evaluate' and tags.family = 'ridge_kin'",
-                                                         "max_results": 100})["runs"]
+        evaluated = call(
+            "/api/2.0/mlflow/runs/search",
+            {
+                "experiment_ids": [experiment["experiment_id"]],
+                "filter": "tags.stage = 'evaluate' and tags.family = 'ridge_kin'",
+                "max_results": 100,
+            },
+        )["runs"]
         metrics = {m["key"] for r in evaluated for m in r["data"].get("metrics", [])}
         assert {"test.overall.mae", "test.task_position.median_mm"} <= metrics
         models = call("/api/2.0/mlflow/registered-models/search?max_results=100")["registered_models"]
         assert {m["name"] for m in models} == {f"carmkin-{d}-{n}dof" for d in ("fk", "ik") for n in DOFS}
-        best = call("/api/2.0/mlflow/registered-models/alias?name=carmkin-ik-9dof&alias=best")["model_version"]
+        best = call("/api/2.0/mlflow/registered-models/alias?name=carmkin-ik-9dof&alias=best")[
+            "model_version"
+        ]
         assert any(t["key"] == "family" for t in best["tags"])
     finally:
         server.terminate()
@@ -337,7 +457,11 @@ def test_mlflow_server_serves_runs_tags_metrics_and_registered_models(smoke_proj
 
 def test_dvc_plots_show_renders_the_plot_data(smoke_project):
     shown = json.loads(run_tool(["dvc", "plots", "show", "--json"], cwd=smoke_project).stdout)["data"]
-    assert {"robustness_fk_dof9", "robustness_ik_dof9", "reports/figures/report/heatmap_fk_mae_dof9.png"} <= set(shown)
+    assert {
+        "robustness_fk_dof9",
+        "robustness_ik_dof9",
+        "reports/figures/report/heatmap_fk_mae_dof9.png",
+    } <= set(shown)
     curve = shown["robustness_fk_dof9"][0]["content"]
     assert "sigma" in json.dumps(curve) and "fk_ridge_kin" in json.dumps(curve)
 
@@ -347,8 +471,10 @@ def test_no_pose_is_shared_between_subsets(smoke_project):
         samples = pd.read_parquet(smoke_project / f"data/raw/dof{dof}/samples.parquet")
         index = pd.read_parquet(smoke_project / f"data/splits/dof{dof}/index.parquet")
         poses = samples.set_index("sample")[["tx", "ty", "tz", "rx", "ry", "rz"]].round(9)
-        subsets = {name: set(map(tuple, poses.loc[index.loc[index["split"] == name, "sample"]].to_numpy()))
-                   for name in ("train", "val", "test")}
+        subsets = {
+            name: set(map(tuple, poses.loc[index.loc[index["split"] == name, "sample"]].to_numpy()))
+            for name in ("train", "val", "test")
+        }
         assert sum(map(len, subsets.values())) == len(index)  # no pose twice, even within a subset
         assert not subsets["train"] & subsets["val"] and not subsets["train"] & subsets["test"]
         assert not subsets["val"] & subsets["test"]
@@ -357,7 +483,7 @@ def test_no_pose_is_shared_between_subsets(smoke_project):
 def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
     import joblib
 
-    from carmkin.dataset import learning_frames
+    from carmkin.data.samples import learning_frames
 
     monkeypatch.chdir(smoke_project)
     samples = pd.read_parquet("data/raw/dof9/samples.parquet")
@@ -366,10 +492,21 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
         for family in smoke_params()["model"]:
             model = joblib.load(f"models/dof9/{direction}-{family}.joblib")
             train = model.task.features(learning_frames(samples, index, direction, "train")[0])
-            every = np.vstack([train, *(model.task.features(learning_frames(samples, index, direction, s)[0])
-                                        for s in ("val", "test"))])
+            every = np.vstack(
+                [
+                    train,
+                    *(
+                        model.task.features(learning_frames(samples, index, direction, s)[0])
+                        for s in ("val", "test")
+                    ),
+                ]
+            )
             for estimator in model.estimators.values():
-                scaler = estimator.scaler_ if hasattr(estimator, "scaler_") else estimator[1 if family == "ridge_kin" else 0]
+                scaler = (
+                    estimator.scaler_
+                    if hasattr(estimator, "scaler_")
+                    else estimator[1 if family == "ridge_kin" else 0]
+                )
                 seen = estimator[0].transform(train) if family == "ridge_kin" else train
                 assert np.allclose(scaler.mean_, seen.mean(axis=0), rtol=0, atol=1e-12), (direction, family)
                 if family != "ridge_kin":

@@ -17,9 +17,9 @@ import pandas as pd
 import pytest
 import yaml
 
+from carmkin.cli.sandbox import make_sandbox
 from carmkin.files import sha256_file
-from carmkin.sandbox import make_sandbox
-from carmkin.tuning import optuna_storage
+from carmkin.learning.tuning import optuna_storage
 from tests.conftest import ROOT, run_tool, tool_env
 
 pytestmark = pytest.mark.e2e
@@ -41,8 +41,11 @@ def runs(project, stage: str):
     experiment = client.get_experiment_by_name("carmkin")
     if experiment is None:
         return []
-    return [r for r in client.search_runs([experiment.experiment_id], max_results=50000)
-            if r.data.tags.get("stage") == stage and "mlflow.parentRunId" not in r.data.tags]
+    return [
+        r
+        for r in client.search_runs([experiment.experiment_id], max_results=50000)
+        if r.data.tags.get("stage") == stage and "mlflow.parentRunId" not in r.data.tags
+    ]
 
 
 def start(args, cwd) -> subprocess.Popen:
@@ -50,8 +53,9 @@ def start(args, cwd) -> subprocess.Popen:
     block it once full)."""
     log = cwd / f"{Path(args[0]).stem}.log"
     with open(log, "w") as sink:  # the child keeps its own descriptor
-        process = subprocess.Popen([sys.executable, *args], cwd=cwd, env=tool_env(), stdout=sink,
-                                   stderr=subprocess.STDOUT, text=True)
+        process = subprocess.Popen(
+            [sys.executable, *args], cwd=cwd, env=tool_env(), stdout=sink, stderr=subprocess.STDOUT, text=True
+        )
     process.log = log
     return process
 
@@ -79,7 +83,25 @@ def finished_trials(project) -> int:
         return 0
     try:
         with closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=5)) as db:
-            return db.execute("SELECT COUNT(*) FROM trials WHERE state IN ('COMPLETE', 'PRUNED', 'FAIL')").fetchone()[0]
+            return db.execute(
+                "SELECT COUNT(*) FROM trials WHERE state IN ('COMPLETE', 'PRUNED', 'FAIL')"
+            ).fetchone()[0]
+    except sqlite3.OperationalError:  # no schema yet, or locked for a moment
+        return 0
+
+
+def running_stage_runs(project, stage: str) -> int:
+    """RUNNING MLflow runs tagged ``stage``, read-only from the SQLite store (0 while it is created)."""
+    path = project / "mlflow.db"
+    if not path.exists():
+        return 0
+    query = (
+        "SELECT COUNT(*) FROM runs JOIN tags ON tags.run_uuid = runs.run_uuid AND tags.key = 'stage' "
+        "WHERE runs.status = 'RUNNING' AND tags.value = ?"
+    )
+    try:
+        with closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=5)) as db:
+            return db.execute(query, (stage,)).fetchone()[0]
     except sqlite3.OperationalError:  # no schema yet, or locked for a moment
         return 0
 
@@ -106,8 +128,10 @@ def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_proj
         states = [t.state for t in trials]
         family = summary.study_name.split("-")[3]
         # every study reaches its budget; the trial SIGTERM interrupted is FAIL and not counted
-        assert states.count(optuna.trial.TrialState.COMPLETE) + states.count(optuna.trial.TrialState.PRUNED) \
+        assert (
+            states.count(optuna.trial.TrialState.COMPLETE) + states.count(optuna.trial.TrialState.PRUNED)
             == budget[family]
+        )
         failed += states.count(optuna.trial.TrialState.FAIL)
     assert failed <= 1 and finished_trials(small_project) >= before
 
@@ -116,8 +140,10 @@ def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_reru
     project = make_sandbox(tmp_path / "kill", [*SMALL, "generate.n_free.dof5=100000"], root=ROOT)
     samples = project / "data/raw/dof5/samples.parquet"
     process = start(["pipelines/generate.py", "--dof", "5"], project)
-    wait_for(lambda: (project / "mlflow.db").exists(), 120, "the stage to open its MLflow store", process)
-    time.sleep(3.0)  # the run is open and sampling (it takes about 8 s)
+    wait_for(
+        lambda: running_stage_runs(project, "generate") == 1, 300, "the generate run to be RUNNING", process
+    )
+    wait_for(lambda: "generate 5-DoF:" in output(process), 300, "generation to report progress", process)
     assert process.poll() is None, "generation ended before it could be killed"
     process.kill()
     process.wait(timeout=60)
@@ -135,14 +161,39 @@ def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_reru
 def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_project):
     from mlflow import MlflowClient
 
-    storage = f"journal:{small_project / 'optuna-workers.log'}"  # Optuna's journal file: many processes, one machine
-    created = run_tool(["carmkin", "tune", "--dof", "5", "--direction", "fk", "--family", "knn", "--component",
-                        "tz", "--n-trials", "0", "--storage", storage], cwd=small_project)
+    # Optuna's journal file: many processes, one machine
+    storage = f"journal:{small_project / 'optuna-workers.log'}"
+    created = run_tool(
+        [
+            "carmkin",
+            "tune",
+            "--dof",
+            "5",
+            "--direction",
+            "fk",
+            "--family",
+            "knn",
+            "--component",
+            "tz",
+            "--n-trials",
+            "0",
+            "--storage",
+            storage,
+        ],
+        cwd=small_project,
+    )
     name = json.loads(created.stdout.strip().splitlines()[-1])["study"]
-    workers = [subprocess.Popen(["carmkin", "tune", "--study", name, "--n-trials", "4", "--storage", storage],
-                                cwd=small_project,
-                                env=tool_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-               for _ in range(2)]
+    workers = [
+        subprocess.Popen(
+            ["carmkin", "tune", "--study", name, "--n-trials", "4", "--storage", storage],
+            cwd=small_project,
+            env=tool_env(),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for _ in range(2)
+    ]
     for worker in workers:
         _, err = worker.communicate(timeout=600)
         assert worker.returncode == 0, err[-3000:]
@@ -153,19 +204,37 @@ def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_pr
     experiment = client.get_experiment_by_name("carmkin")
     # stage 'tune': the workers' trials (train@5 of the SIGTERM test logs trials of a same-named study
     # in its own SQLite storage)
-    trials = client.search_runs([experiment.experiment_id], f"tags.optuna_study = '{name}' and "
-                                "tags.optuna_state = 'COMPLETE' and tags.stage = 'tune'", max_results=1000)
+    trials = client.search_runs(
+        [experiment.experiment_id],
+        f"tags.optuna_study = '{name}' and tags.optuna_state = 'COMPLETE' and tags.stage = 'tune'",
+        max_results=1000,
+    )
     assert len(trials) == len([t for t in finished if t.state == optuna.trial.TrialState.COMPLETE])
     assert min(r.data.metrics["cv_mse"] for r in trials) == pytest.approx(study.best_value)
-    mismatch = subprocess.run(["carmkin", "tune", "--study", name[:-10] + "0123456789", "--n-trials", "1",
-                               "--storage", storage],
-                              cwd=small_project, env=tool_env(), capture_output=True, text=True)
+    mismatch = subprocess.run(
+        ["carmkin", "tune", "--study", name[:-10] + "0123456789", "--n-trials", "1", "--storage", storage],
+        cwd=small_project,
+        env=tool_env(),
+        capture_output=True,
+        text=True,
+    )
     assert mismatch.returncode == 2 and "was created from other settings or data" in mismatch.stderr
 
 
 def test_hydra_multirun_sweep_prints_a_summary_of_every_job(small_project):
-    proc = run_tool([sys.executable, "pipelines/sweep.py", "-m", "dof=5,9", "model=ridge,knn", "direction=fk,ik",
-                     "profile=smoke"], cwd=small_project, timeout=900)
+    proc = run_tool(
+        [
+            sys.executable,
+            "pipelines/sweep.py",
+            "-m",
+            "dof=5,9",
+            "model=ridge,knn",
+            "direction=fk,ik",
+            "profile=smoke",
+        ],
+        cwd=small_project,
+        timeout=900,
+    )
     assert "sweep summary" in proc.stdout
     table = pd.read_csv(next((small_project / "build/sweeps").glob("*/summary.csv")))
     assert len(table) == 8 and set(table["dof"]) == {5, 9} and set(table["family"]) == {"ridge", "knn"}
@@ -177,11 +246,35 @@ def test_hydra_multirun_sweep_prints_a_summary_of_every_job(small_project):
 def test_the_same_grid_through_the_dvc_queue(tmp_path):
     project = make_sandbox(tmp_path / "queue", SMALL, root=ROOT)
     for family in ("ridge", "knn"):
-        run_tool(["dvc", "exp", "run", "--queue", "-S", "profile=smoke", "-S", "dofs=[5]", "-S", "interpret.dofs=[5]",
-                  "-S", f"model={family}", "-n", f"grid-{family}", "evaluate@5"], cwd=project)
+        run_tool(
+            [
+                "dvc",
+                "exp",
+                "run",
+                "--queue",
+                "-S",
+                "profile=smoke",
+                "-S",
+                "dofs=[5]",
+                "-S",
+                "interpret.dofs=[5]",
+                "-S",
+                f"model={family}",
+                "-n",
+                f"grid-{family}",
+                "evaluate@5",
+            ],
+            cwd=project,
+        )
     run_tool(["dvc", "queue", "start", "-j", "2"], cwd=project)
-    wait_for(lambda: "Running" not in (q := run_tool(["dvc", "queue", "status"], cwd=project).stdout)
-             and "Queued" not in q, 900, "the queue to drain")
+    wait_for(
+        lambda: (
+            "Running" not in (q := run_tool(["dvc", "queue", "status"], cwd=project).stdout)
+            and "Queued" not in q
+        ),
+        900,
+        "the queue to drain",
+    )
     shown = json.loads(run_tool(["dvc", "exp", "show", "--json"], cwd=project).stdout)
     experiments = {e["name"]: e for rev in shown for e in (rev.get("experiments") or [])}
     for family in ("ridge", "knn"):

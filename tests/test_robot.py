@@ -6,8 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof
 from carmkin.errors import UnknownChoiceError
-from carmkin.robot import DOF_CONFIGURATIONS, JOINT_CODES, CarmTable, check_dof, wrap_degrees
+from carmkin.kinematics.robot import CarmTable, wrap_degrees
 
 PI = np.pi
 # The chain of the robot description, restated independently of the URDF:
@@ -29,15 +30,26 @@ CHAIN = [
     ("prismatic", "Table_Longitudinal", "Table_Transverse", (0, 0, 0.05), (PI / 2, 0, 0), "TT"),
     ("fixed", "Table_Transverse", "Table_EndEffector", (0.075, 0, 0), (-PI / 2, 0, 0), None),
 ]
-LIMITS = {"CL": (-0.5, 0.5), "CV": (0, 0.46), "CW": (-10, 10), "CH": (0, 0.15), "CT": (-90, 270),
-          "CO": (-100, 100), "TV": (0, 0.36), "TL": (0, 0.7), "TT": (-0.13, 0.13)}
+LIMITS = {
+    "CL": (-0.5, 0.5),
+    "CV": (0, 0.46),
+    "CW": (-10, 10),
+    "CH": (0, 0.15),
+    "CT": (-90, 270),
+    "CO": (-100, 100),
+    "TV": (0, 0.36),
+    "TL": (0, 0.7),
+    "TT": (-0.13, 0.13),
+}
 
 
 def _rot(axis: str, angle: float) -> np.ndarray:
     c, s = np.cos(angle), np.sin(angle)
-    return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
-            "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
-            "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+    return {
+        "x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+        "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+        "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]),
+    }[axis]
 
 
 def _transform(xyz, rpy) -> np.ndarray:
@@ -81,7 +93,9 @@ def test_zero_configuration_matches_the_robot_description(robots):
 def test_fk_matches_independent_numpy_chain(robots, dof):
     robot = robots[dof]
     rng = np.random.default_rng(dof)
-    corners = np.array([robot.lower, robot.upper, np.where(np.arange(robot.nq) % 2, robot.lower, robot.upper)])
+    corners = np.array(
+        [robot.lower, robot.upper, np.where(np.arange(robot.nq) % 2, robot.lower, robot.upper)]
+    )
     q = np.vstack([corners, robot.sample_uniform(rng, 60)])
     pose = robot.fk(q)
     for i, qi in enumerate(q):
@@ -110,7 +124,13 @@ def test_rpy_matches_pinocchio_and_is_wrapped(robots):
     assert np.all((rpy >= -180) & (rpy < 180))
     quat = pose.quaternion_xyzw()
     assert np.allclose(np.linalg.norm(quat, axis=1), 1.0)
-    assert list(wrap_degrees(np.array([180.0, -180.0, 190.0, -190.0, 540.0]))) == [-180, -180, -170, 170, -180]
+    assert list(wrap_degrees(np.array([180.0, -180.0, 190.0, -190.0, 540.0]))) == [
+        -180,
+        -180,
+        -170,
+        170,
+        -180,
+    ]
 
 
 def test_locked_joints_sit_at_zero(robots):
@@ -138,9 +158,12 @@ def test_translation_jacobian_matches_finite_differences(robots):
     robot = robots[9]
     q = robot.sample_uniform(np.random.default_rng(11), 1)[0]
     eps = 1e-6
-    numeric = np.column_stack([
-        (robot.fk(q + eps * e).translation[0] - robot.fk(q - eps * e).translation[0]) / (2 * eps)
-        for e in np.eye(9)])
+    numeric = np.column_stack(
+        [
+            (robot.fk(q + eps * e).translation[0] - robot.fk(q - eps * e).translation[0]) / (2 * eps)
+            for e in np.eye(9)
+        ]
+    )
     assert np.allclose(robot.translation_jacobian(q), numeric, atol=1e-8)
 
 

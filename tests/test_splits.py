@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from carmkin.data.splits import SUBSETS, domain_split, stratified_split, stratum_deviation
 from carmkin.files import sha256_file, write_parquet
-from carmkin.splits import SUBSETS, domain_split, stratified_split, stratum_deviation
 
 FRACTIONS = {"train": 0.70, "val": 0.15, "test": 0.15}
 
@@ -45,8 +45,14 @@ def test_same_seed_same_bytes(tmp_path):
     def index_file(seed, name):
         strata, subset = stratified_split(translation, FRACTIONS, 6, seed)
         clusters, domain = domain_split(translation, 6, 0.15, 0.15, seed)
-        frame = pd.DataFrame({"stratum": strata, "split": subset.astype(str), "domain_cluster": clusters,
-                              "domain_split": domain.astype(str)})
+        frame = pd.DataFrame(
+            {
+                "stratum": strata,
+                "split": subset.astype(str),
+                "domain_cluster": clusters,
+                "domain_split": domain.astype(str),
+            }
+        )
         return sha256_file(write_parquet(tmp_path / name, frame))
 
     assert index_file(3, "a.parquet") == index_file(3, "b.parquet")
@@ -54,7 +60,9 @@ def test_same_seed_same_bytes(tmp_path):
 
 
 def test_domain_split_withholds_whole_clusters():
-    clusters, subset = domain_split(workspace(3000), n_clusters=8, test_fraction=0.15, val_fraction=0.15, seed=2)
+    clusters, subset = domain_split(
+        workspace(3000), n_clusters=8, test_fraction=0.15, val_fraction=0.15, seed=2
+    )
     test_clusters = set(clusters[subset == "test"])
     assert test_clusters and test_clusters.isdisjoint(set(clusters[subset != "test"]))
     assert (subset == "test").mean() >= 0.15

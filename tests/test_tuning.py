@@ -8,17 +8,21 @@ import optuna
 import pytest
 
 from carmkin.errors import ConfigError
-from carmkin.tuning import StudySpec, check_search_space, optuna_storage, run_study
+from carmkin.learning.tuning import StudySpec, optuna_storage, run_study
+from carmkin.settings import check_search_space
 
 RIDGE = {"fixed": {}, "search": {"alpha": {"type": "float", "low": 1e-6, "high": 1.0, "log": True}}}
 
 
-@pytest.mark.parametrize("space, message", [
-    ({"alpha": {"type": "float", "low": 2.0, "high": 1.0}}, "low <= high"),
-    ({"alpha": {"type": "float", "low": 0.0, "high": 1.0, "log": True}}, "> 0 for a log-scale"),
-    ({"alpha": {"type": "normal", "low": 0.0, "high": 1.0}}, "one of"),
-    ({"k": {"type": "categorical", "choices": []}}, "non-empty list"),
-])
+@pytest.mark.parametrize(
+    "space, message",
+    [
+        ({"alpha": {"type": "float", "low": 2.0, "high": 1.0}}, "low <= high"),
+        ({"alpha": {"type": "float", "low": 0.0, "high": 1.0, "log": True}}, "> 0 for a log-scale"),
+        ({"alpha": {"type": "normal", "low": 0.0, "high": 1.0}}, "one of"),
+        ({"k": {"type": "categorical", "choices": []}}, "non-empty list"),
+    ],
+)
 def test_malformed_search_space_is_refused_naming_the_key(space, message):
     with pytest.raises(ConfigError, match=message) as info:
         check_search_space("ridge", space)
@@ -30,15 +34,18 @@ def test_study_logs_nested_trials_and_resumes(tmp_path, kind):
     rng = np.random.default_rng(0)
     x = rng.normal(size=(200, 3))
     y = (x @ np.array([1.0, -2.0, 0.5]))[:, None] + rng.normal(scale=0.01, size=(200, 1))
-    storage = f"sqlite:///{tmp_path / 'optuna.db'}" if kind == "sqlite" else f"journal:{tmp_path / 'optuna.log'}"
+    storage = (
+        f"sqlite:///{tmp_path / 'optuna.db'}" if kind == "sqlite" else f"journal:{tmp_path / 'optuna.log'}"
+    )
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow.set_experiment("tuning-test")
     tags = {"stage": "train", "family": "ridge", "component": "tx"}
     with mlflow.start_run(run_name="stage") as parent:
         best, mse, n = run_study(StudySpec("t-ridge", "ridge", RIDGE, 3, None, 5, 0), x, y, storage, tags)
         assert n == 3 and mse < 1e-3 and best["alpha"] > 0
-        best_again, mse_again, n_again = run_study(StudySpec("t-ridge", "ridge", RIDGE, 5, None, 5, 0), x, y, storage,
-                                                   tags)
+        best_again, mse_again, n_again = run_study(
+            StudySpec("t-ridge", "ridge", RIDGE, 5, None, 5, 0), x, y, storage, tags
+        )
     assert n_again == 5 and mse_again <= mse  # two more trials, not five new ones
     studies = optuna.get_all_study_summaries(optuna_storage(storage))
     assert len(studies) == 1 and studies[0].n_trials == 5

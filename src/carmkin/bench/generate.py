@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 
-from carmkin.collision import CollisionChecker
-from carmkin.config import compose, validate
-from carmkin.dataset import generate
-from carmkin.redundancy import RedundancyResolver
-from carmkin.robot import CarmTable
-from carmkin.stages import generate_settings
+from carmkin import settings
+from carmkin.config import compose
+from carmkin.data.generation import generate
+from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.redundancy import RedundancyResolver
+from carmkin.kinematics.robot import CarmTable
 
 
 def _rate(n: int, fn) -> float:
@@ -31,11 +31,11 @@ def _rate(n: int, fn) -> float:
     return n / (time.perf_counter() - start)
 
 
-def step_rates(params: dict, n: int, seed: int = 0) -> dict[str, float]:
+def step_rates(rule: settings.IkRule, n: int, seed: int = 0) -> dict[str, float]:
     """Samples per second of FK, contact test, clearance and IK labelling (one process, 9-DoF)."""
     robot = CarmTable(9)
     checker = CollisionChecker(robot)
-    resolver = RedundancyResolver(robot, params["robot"]["ik"]["preferred"], params["robot"]["ik"]["weights"])
+    resolver = RedundancyResolver(robot, rule.preferred, rule.weights)
     q = robot.sample_uniform(np.random.default_rng(seed), n)
     free = q[~np.array([checker.collides(qi) for qi in q])]
     return {
@@ -47,25 +47,29 @@ def step_rates(params: dict, n: int, seed: int = 0) -> dict[str, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--profile", default="paper", help="profile of conf/profile to time (default: paper)")
     parser.add_argument("--steps", type=int, default=20000, help="configurations for the per-step rates")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: generate.workers)")
     args = parser.parse_args()
-    params = compose([f"profile={args.profile}"])
-    validate(params)
+    params = settings.Params(compose([f"profile={args.profile}"]))
     print(f"machine: {os.cpu_count()} CPUs; profile {args.profile}")
-    for step, rate in step_rates(params, args.steps).items():
+    for step, rate in step_rates(settings.ik_rule(params), args.steps).items():
         print(f"  {step:<30} {rate:>12,.0f} samples/s  ({1e6 / rate:7.1f} us each, one process)")
     total_start = time.perf_counter()
-    for dof in params["dofs"]:
-        settings = generate_settings(params, dof)
+    settings.validate(params.raw)
+    for dof in settings.dofs(params):
+        chosen = settings.generation(params, dof)
         if args.workers:
-            settings = dataclasses.replace(settings, workers=args.workers)
-        result = generate(settings)
+            chosen = dataclasses.replace(chosen, workers=args.workers)
+        result = generate(chosen)
         n = len(result.frame)
-        print(f"  {dof}-DoF: {settings.n_free:>7,} free of {n:>7,} drawn in {result.duration_s:6.1f} s "
-              f"({n / result.duration_s:,.0f} samples/s, {settings.workers} workers)")
+        print(
+            f"  {dof}-DoF: {chosen.n_free:>7,} free of {n:>7,} drawn in {result.duration_s:6.1f} s "
+            f"({n / result.duration_s:,.0f} samples/s, {chosen.workers} workers)"
+        )
     print(f"all datasets of profile {args.profile}: {time.perf_counter() - total_start:.1f} s wall time")
 
 

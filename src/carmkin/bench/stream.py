@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from carmkin.robot import POSE_COMPONENTS, CarmTable
+from carmkin.choices import POSE_COMPONENTS
+from carmkin.kinematics.robot import CarmTable
 
 
 def write_inputs(folder: Path, rows: int, seed: int = 0) -> tuple[Path, Path]:
@@ -33,21 +34,27 @@ def write_inputs(folder: Path, rows: int, seed: int = 0) -> tuple[Path, Path]:
     for start in range(0, rows, 100_000):
         q = robot.sample_uniform(rng, min(100_000, rows - start))
         header = start == 0
-        pd.DataFrame(robot.from_si(q), columns=list(robot.codes)).to_csv(joints, mode="a", header=header, index=False)
+        pd.DataFrame(robot.from_si(q), columns=list(robot.codes)).to_csv(
+            joints, mode="a", header=header, index=False
+        )
         pd.DataFrame(robot.fk(q).as_components(), columns=list(POSE_COMPONENTS)).to_csv(
-            poses, mode="a", header=header, index=False)
+            poses, mode="a", header=header, index=False
+        )
     return joints, poses
 
 
-CHILD = ("import json, resource, sys\nfrom carmkin.cli import main\nmain(sys.argv[1:])\n"
-         "print(json.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss))")
+CHILD = (
+    "import json, resource, sys\nfrom carmkin.cli.main import main\nmain(sys.argv[1:])\n"
+    "print(json.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss))"
+)
 
 
 def measure(args: list[str]) -> dict[str, float]:
     """Wall time and peak RSS (MiB, the child's own ``ru_maxrss``) of ``carmkin ARGS`` in a fresh process."""
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, "-c", CHILD, *args, "--no-progress"], check=True, capture_output=True,
-                          text=True)
+    done = subprocess.run(
+        [sys.executable, "-c", CHILD, *args, "--no-progress"], check=True, capture_output=True, text=True
+    )
     wall = time.perf_counter() - start
     return {"wall_s": wall, "peak_rss_mib": int(done.stdout.strip().splitlines()[-1]) / 1024}
 
@@ -63,16 +70,38 @@ def main(argv: list[str] | None = None) -> dict:
         if args.ik_rows < args.rows:
             pd.read_csv(poses, nrows=args.ik_rows).to_csv(folder / "ik_poses.csv", index=False)
             poses = folder / "ik_poses.csv"
-        results = {"fk": {"rows": args.rows, **measure(["fk", "--dof", "9", "--input", str(joints), "--output",
-                                                        str(folder / "fk_out.csv")])},
-                   "ik_numeric": {"rows": args.ik_rows, **measure(["ik", "--dof", "9", "--input", str(poses),
-                                                                   "--output", str(folder / "ik_out.csv"),
-                                                                   "--method", "numeric", "--params",
-                                                                   str(folder / "none.yaml")])}}
+        results = {
+            "fk": {
+                "rows": args.rows,
+                **measure(
+                    ["fk", "--dof", "9", "--input", str(joints), "--output", str(folder / "fk_out.csv")]
+                ),
+            },
+            "ik_numeric": {
+                "rows": args.ik_rows,
+                **measure(
+                    [
+                        "ik",
+                        "--dof",
+                        "9",
+                        "--input",
+                        str(poses),
+                        "--output",
+                        str(folder / "ik_out.csv"),
+                        "--method",
+                        "numeric",
+                        "--params",
+                        str(folder / "none.yaml"),
+                    ]
+                ),
+            },
+        }
     for name, r in results.items():
         r["rows_per_s"] = r["rows"] / r["wall_s"]
-        print(f"{name:11s} {r['rows']:>9,d} rows  {r['wall_s']:8.1f} s  {r['rows_per_s']:9,.0f} rows/s  "
-              f"peak RSS {r['peak_rss_mib']:.0f} MiB")
+        print(
+            f"{name:11s} {r['rows']:>9,d} rows  {r['wall_s']:8.1f} s  {r['rows_per_s']:9,.0f} rows/s  "
+            f"peak RSS {r['peak_rss_mib']:.0f} MiB"
+        )
     print(json.dumps(results))
     return results
 

@@ -1,0 +1,82 @@
+"""The named choices every layer shares: joint codes, DoF configurations, pose components,
+directions, model families, encodings, and the URDF's frame and link names.
+
+Pure data (no imports beyond the error types), so that checking a setting never loads a model
+or a library, and so that the independent engine (:mod:`carmkin.crosscheck`) can share the
+names without sharing any kinematics code.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from carmkin.errors import UnknownChoiceError
+
+#: Joint codes in file column order, with their URDF joint names.
+JOINT_URDF_NAMES: dict[str, str] = {
+    "CL": "CArm_Lateral_jnt",
+    "CV": "CArm_Vertical_jnt",
+    "CW": "CArm_WigWag_jnt",
+    "CH": "CArm_Horizontal_jnt",
+    "CT": "CArm_Tilt_jnt",
+    "CO": "CArm_Orbital_jnt",
+    "TV": "Table_Vertical_jnt",
+    "TL": "Table_Longitudinal_jnt",
+    "TT": "Table_Transverse_jnt",
+}
+JOINT_CODES: tuple[str, ...] = tuple(JOINT_URDF_NAMES)
+
+#: Active joints of each DoF configuration (Jaheen et al. 2026, section 3.1); the others are locked at 0.
+DOF_CONFIGURATIONS: dict[int, tuple[str, ...]] = {
+    5: ("CV", "CW", "CH", "CT", "CO"),
+    6: ("CL", "CV", "CW", "CH", "CT", "CO"),
+    7: ("CL", "CV", "CW", "CH", "CT", "CO", "TT"),
+    8: ("CL", "CV", "CW", "CH", "CT", "CO", "TV", "TT"),
+    9: ("CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"),
+}
+
+#: The learned pose: translation in m, roll-pitch-yaw in degrees (R = Rz(rz) Ry(ry) Rx(rx)).
+POSE_COMPONENTS: tuple[str, ...] = ("tx", "ty", "tz", "rx", "ry", "rz")
+TRANSLATION_COMPONENTS = POSE_COMPONENTS[:3]
+ROTATION_COMPONENTS = POSE_COMPONENTS[3:]
+
+DIRECTIONS = ("fk", "ik")
+REVOLUTE_ENCODINGS = ("sincos", "degrees")
+ROTATION_ENCODINGS = ("matrix", "sincos", "euler")
+
+FAMILY_LABELS = {
+    "ridge": "Ridge",
+    "knn": "k-nearest neighbours (distance-weighted)",
+    "rf": "Random Forest",
+    "gbm": "Gradient boosting (scikit-learn HistGradientBoostingRegressor)",
+    "mlp": "MLP (torch)",
+    "mlp_pca": "MLP with PCA on the inputs (torch)",
+    "ridge_kin": "kinematics-informed Ridge (carmkin: sin/cos features, polynomial degree 3)",
+}
+PAPER_FAMILIES = ("ridge", "knn", "rf", "gbm", "mlp", "mlp_pca")
+#: The result components summarised in DVC metrics and registry tags: one number per (direction, family).
+HEADLINE_COMPONENTS = ("overall", "rotation_geodesic", "task_position", "task_rotation", "task")
+
+
+def check_dof(dof: object) -> int:
+    """Return ``dof`` as an int if it names a DoF configuration, else raise UnknownChoiceError."""
+    try:
+        value = int(dof)  # type: ignore[call-overload]
+    except (TypeError, ValueError):
+        value = None
+    if value is None or value not in DOF_CONFIGURATIONS or str(dof).strip() != str(value):
+        raise UnknownChoiceError("DoF configuration", dof, DOF_CONFIGURATIONS)
+    return value
+
+
+#: Names in the project's URDF (``carmkin/data/carm_table.urdf``).
+CARM_EE_FRAME = "CArm_EndEffector"
+TABLE_TOP_FRAME = "Table_EndEffector"
+CARM_LINK_PREFIX = "CArm_"
+TABLE_LINK_PREFIX = "Table_"
+
+
+def urdf_path() -> Path:
+    """Path of the URDF shipped inside the package."""
+    return Path(str(resources.files("carmkin") / "data" / "carm_table.urdf"))

@@ -1,0 +1,1 @@
+"""The ``carmkin`` command line (:mod:`carmkin.cli.main`), one module per verb."""

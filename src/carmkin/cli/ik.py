@@ -1,0 +1,95 @@
+"""``carmkin ik``: joints for the poses of a CSV file by ml, numeric or hybrid IK (see
+carmkin.kinematics.ik)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from carmkin.choices import POSE_COMPONENTS, check_dof
+from carmkin.cli.csvfiles import IK_CHUNK_ROWS, read_checked
+from carmkin.config import load_params
+from carmkin.errors import CarmkinError
+from carmkin.files import atomic_path
+from carmkin.kinematics.ik import OUTPUT_EXTRAS, NumericIk, check_method
+from carmkin.kinematics.robot import CarmTable
+from carmkin.settings import Params, SolverSettings, tracking
+from carmkin.settings import solver as solver_settings
+from carmkin.tracking.runs import tracking_uri
+
+
+def load_ik_model(dof: int, uri: str | None, params_path: Path):
+    """The MLflow model behind ``--model`` (default ``models:/carmkin-ik-<dof>dof@best``) as a
+    KinematicsModel."""
+    import mlflow
+    from mlflow.exceptions import MlflowException
+
+    uri = uri or f"models:/carmkin-ik-{dof}dof@best"
+    if params_path.is_file():
+        mlflow.set_tracking_uri(tracking_uri(tracking(Params(load_params(params_path)))))
+    try:
+        model = mlflow.pyfunc.load_model(uri).unwrap_python_model().model
+    except (MlflowException, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise CarmkinError(
+            f"model {uri!r} cannot be loaded from the MLflow store {mlflow.get_tracking_uri()} "
+            f"({first}); run `make repro` to train and register models, or pass --model "
+            "with an existing models:/NAME@ALIAS, models:/NAME/VERSION or runs:/ URI"
+        ) from None
+    if getattr(model, "direction", None) != "ik" or getattr(model, "dof", None) != dof:
+        raise CarmkinError(
+            f"model {uri!r} is a {getattr(model, 'dof', '?')}-DoF {getattr(model, 'direction', '?')} "
+            f"model; --dof {dof} needs a {dof}-DoF ik model"
+        )
+    return model
+
+
+def ik_command(
+    dof: int | str,
+    input_path: Path,
+    output_path: Path,
+    method: str,
+    model_uri: str | None = None,
+    params_path: Path = Path("params.yaml"),
+    progress: bool = True,
+) -> int:
+    """Solve every pose of ``input_path`` and write the joints and flags to ``output_path``; return the
+    rows."""
+    dof, method = check_dof(dof), check_method(method)
+    expected, what, units = list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg"
+    n_rows = sum(
+        len(chunk) for _, chunk, _ in read_checked(input_path, expected, what, units)
+    )  # checked first
+    model = load_ik_model(dof, model_uri, params_path) if method != "numeric" else None
+    settings = (
+        solver_settings(Params(load_params(params_path))) if params_path.is_file() else SolverSettings()
+    )
+    robot = CarmTable(dof)
+    solver = NumericIk(robot, settings)
+    rows = 0
+    with (
+        atomic_path(output_path) as tmp,
+        tqdm(total=n_rows, desc=f"carmkin ik ({method})", unit="poses", disable=not progress) as bar,
+    ):
+        for _, chunk, poses in read_checked(input_path, expected, what, units, chunk_rows=IK_CHUNK_ROWS):
+            seeds, seed_us = None, None
+            if model is not None:
+                start = time.perf_counter()
+                predicted = model.predict(pd.DataFrame(poses, columns=expected))
+                seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
+                seeds = robot.to_si(predicted[list(robot.codes)].to_numpy())
+            if method == "ml":
+                solved = solver.assess(poses, seeds, seed_us)
+            else:
+                solved = solver.solve(poses, seeds, seed_time_us=seed_us)
+            out = pd.DataFrame(robot.from_si(solved.q), columns=list(robot.codes))
+            for column in OUTPUT_EXTRAS:
+                out[column] = getattr(solved, column)
+            out.to_csv(tmp, mode="a", header=rows == 0, index=False, float_format="%.10g")
+            rows += len(chunk)
+            bar.update(len(chunk))
+    return rows

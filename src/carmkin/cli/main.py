@@ -1,0 +1,154 @@
+"""The ``carmkin`` command line: one module per verb. Errors in the user's input exit with code 2 and one
+message; the verbs' modules are imported only when their verb runs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from carmkin.process import run_guarded
+
+
+def _file_arguments(verb: argparse.ArgumentParser, input_help: str) -> None:
+    """--dof, --input, --output and --no-progress of the file-to-file verbs."""
+    verb.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+    verb.add_argument("--input", required=True, type=Path, help=input_help)
+    verb.add_argument(
+        "--output", required=True, type=Path, help="CSV to write (only written if every row is valid)"
+    )
+    verb.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="carmkin",
+        description="Kinematics of a C-arm fluoroscope on an operating table: models, data and checks.",
+        epilog="Bad input exits with code 2 and a message naming the file, row, column and allowed range.",
+    )
+    verbs = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
+    fk = verbs.add_parser(
+        "fk",
+        help="forward kinematics + collision check of joint rows in a CSV file",
+        description="Read joint columns by code (CL CV CW CH CT CO TV TL TT; prismatic in m, "
+        "revolute in deg) and write the same rows plus tx ty tz (m), rx ry rz (deg, "
+        "R = Rz(rz) Ry(ry) Rx(rx), C-arm isocentre in the table-top frame), collides "
+        "and clearance_mm (empty when colliding).",
+    )
+    _file_arguments(fk, "CSV with exactly the DoF's joint columns")
+    ik = verbs.add_parser(
+        "ik",
+        help="joints for the poses of a CSV file: ml, numeric or hybrid inverse kinematics",
+        description="Read tx ty tz (m) and rx ry rz (deg) per row and write the DoF's joint codes "
+        "(m, deg) plus pos_err_mm, rot_err_deg (FK of the joints against the pose), "
+        "converged, within_limits, collides, iterations and time_us. ml: the registered "
+        "model's prediction (clipped to the limits); numeric: Levenberg-Marquardt on "
+        "Pinocchio Jacobians from mid-range; hybrid: the prediction as its seed. numeric "
+        "and hybrid retry from further seeds when a solution collides or misses the pose.",
+    )
+    _file_arguments(ik, "CSV with exactly the columns tx ty tz rx ry rz")
+    ik.add_argument("--method", default="hybrid", help="ml, numeric or hybrid (default hybrid)")
+    ik.add_argument(
+        "--model", default=None, help="MLflow model URI (default models:/carmkin-ik-<dof>dof@best)"
+    )
+    ik.add_argument(
+        "--params",
+        type=Path,
+        default=Path("params.yaml"),
+        help="params file for the MLflow store and ik_solver settings (default params.yaml)",
+    )
+    tune = verbs.add_parser(
+        "tune",
+        help="an Optuna worker: run more trials of one study in a shared storage",
+        description="Run --n-trials more trials of one of the train stage's studies in the "
+        "Optuna storage --storage (default: params.yaml tuning.storage). Start the "
+        "same command on several processes or machines to share the study; each "
+        "adds its own trials. Name the study (--study, as in `optuna studies` or "
+        "MLflow's optuna_study tag) or give --dof --direction --family --component; "
+        "--n-trials 0 only creates it and prints its name.",
+    )
+    tune.add_argument(
+        "--study", default=None, help="study name <profile>-dof<N>-<direction>-<family>-<component>-<hash>"
+    )
+    tune.add_argument(
+        "--dof", default=None, help="with --direction, --family, --component instead of --study"
+    )
+    tune.add_argument("--direction", default=None, help="fk or ik")
+    tune.add_argument("--family", default=None, help="model family, e.g. gbm")
+    tune.add_argument("--component", default=None, help="pose component (fk) or joint code (ik)")
+    tune.add_argument("--n-trials", type=int, required=True, help="trials this worker adds (0: create only)")
+    tune.add_argument("--storage", default=None, help="Optuna storage URL (sqlite:///..., postgresql://...)")
+    tune.add_argument(
+        "--params", type=Path, default=Path("params.yaml"), help="params file (default params.yaml)"
+    )
+    params = verbs.add_parser(
+        "params",
+        help="compose conf/ into params.yaml (the file every stage reads)",
+        description="Compose conf/config.yaml with Hydra (plus optional overrides such "
+        "as profile=smoke) and write it to params.yaml, or --check it.",
+    )
+    params.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. profile=smoke generate.seed=7")
+    params.add_argument(
+        "--output", type=Path, default=Path("params.yaml"), help="file to write (default params.yaml)"
+    )
+    params.add_argument(
+        "--check", action="store_true", help="exit 1 if the file differs from the composition"
+    )
+    sandbox = verbs.add_parser(
+        "sandbox",
+        help="copy the project to a folder and compose its params there",
+        description="Copy the project (git-tracked and unignored files) to DEST as a new "
+        "git repository with params.yaml composed from the overrides, e.g. "
+        "`carmkin sandbox build/smoke profile=smoke`; then run `dvc repro` in DEST. "
+        "The working copy, its outputs and its MLflow store are not touched.",
+    )
+    sandbox.add_argument("dest", type=Path, help="folder to create (replaced if it exists)")
+    sandbox.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. profile=smoke")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    status = 0
+
+    def action() -> None:
+        nonlocal status
+        if args.verb == "fk":
+            from carmkin.cli.fk import fk_command
+
+            rows = fk_command(args.dof, args.input, args.output, progress=not args.no_progress)
+            print(f"wrote {rows} rows to {args.output}")
+        elif args.verb == "ik":
+            from carmkin.cli.ik import ik_command
+
+            rows = ik_command(
+                args.dof,
+                args.input,
+                args.output,
+                args.method,
+                args.model,
+                args.params,
+                progress=not args.no_progress,
+            )
+            print(f"wrote {rows} rows to {args.output}")
+        elif args.verb == "tune":
+            from carmkin.cli.tune import tune_main
+
+            print(json.dumps(tune_main(args), sort_keys=True))
+        elif args.verb == "params":
+            from carmkin.cli.params import params_command
+
+            status = params_command(args.overrides, args.output, args.check)
+        elif args.verb == "sandbox":
+            from carmkin.cli.sandbox import sandbox_command
+
+            sandbox_command(args.dest, args.overrides)
+
+    run_guarded(action)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

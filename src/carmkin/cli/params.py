@@ -1,0 +1,41 @@
+"""``carmkin params``: compose conf/ into params.yaml (the file every stage reads), or check it."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import yaml
+
+from carmkin.choices import DOF_CONFIGURATIONS
+from carmkin.config import compose, dump
+from carmkin.files import write_atomic
+from carmkin.kinematics.redundancy import check_ik_rule
+from carmkin.kinematics.robot import CarmTable
+from carmkin.settings import Params, ik_rule, validate
+
+
+def check_params(raw: object) -> None:
+    """Every section's settings, and the redundancy rule against the robot's joints and limits."""
+    validate(raw)
+    check_ik_rule(ik_rule(Params(raw)), CarmTable(max(DOF_CONFIGURATIONS)))  # type: ignore[arg-type]
+
+
+def params_command(overrides: Sequence[str], output: Path, check: bool) -> int:
+    """Write ``output`` composed from conf/ with ``overrides``, or (``check``) exit 1 if it differs."""
+    composed = compose(overrides)
+    check_params(composed)
+    if check:
+        current = yaml.safe_load(output.read_text()) if output.is_file() else None
+        if current != composed:
+            print(
+                f"{output} differs from conf/ composed with {list(overrides)}; run `carmkin params`",
+                file=sys.stderr,
+            )
+            return 1
+        print(f"{output} matches conf/")
+        return 0
+    write_atomic(output, lambda tmp: tmp.write_text(dump(composed)))
+    print(f"wrote {output}")
+    return 0

@@ -1,0 +1,61 @@
+"""``carmkin sandbox``: a throw-away copy of the project: run another profile without touching the working
+copy.
+
+``make smoke`` and the end-to-end tests use it: the project's files (tracked, plus
+untracked files git does not ignore) are copied to a fresh folder, made a git repository
+of their own (DVC needs one), and ``params.yaml`` there is composed with the overrides.
+The copy has its own ``mlflow.db``, DVC cache and outputs.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+
+from carmkin.cli.params import check_params
+from carmkin.config import compose, dump, project_root
+
+GIT_IDENTITY = ["-c", "user.name=carmkin", "-c", "user.email=carmkin@localhost", "-c", "commit.gpgsign=false"]
+
+
+def project_files(root: Path) -> list[Path]:
+    """Files git tracks in ``root`` plus untracked files it does not ignore (that exist)."""
+    listed = subprocess.run(
+        ["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"],
+        cwd=root,
+        capture_output=True,
+        check=True,
+    ).stdout.decode()
+    return [Path(p) for p in sorted(set(listed.split("\0"))) if p and (root / p).is_file()]
+
+
+def make_sandbox(dest: Path, overrides: Sequence[str] = (), root: Path | None = None) -> Path:
+    """Copy the project to ``dest`` (replaced if present), compose params.yaml with ``overrides``, commit."""
+    root = (root or project_root()).resolve()
+    dest = Path(dest).resolve()
+    if dest == root or root in dest.parents and not dest.is_relative_to(root / "build"):
+        raise ValueError(f"sandbox {dest} must lie outside the project (or under its build/ folder)")
+    if dest.exists():
+        shutil.rmtree(dest)
+    for rel in project_files(root):
+        target = dest / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(root / rel, target)
+    params = compose(overrides, conf_dir=dest / "conf")
+    check_params(params)
+    (dest / "params.yaml").write_text(dump(params))
+    for command in (["init", "-q"], ["add", "-A"], ["commit", "-q", "-m", f"sandbox: {' '.join(overrides)}"]):
+        subprocess.run(["git", *GIT_IDENTITY, *command], cwd=dest, check=True, capture_output=True)
+    return dest
+
+
+def sandbox_command(dest: Path, overrides: Sequence[str]) -> Path:
+    """Make the sandbox and say where it is and how to run it."""
+    made = make_sandbox(dest, overrides)
+    print(
+        f"project copied to {made} with params composed from {list(overrides)}; "
+        f"run `dvc repro` there (MLflow store: {made / 'mlflow.db'})"
+    )
+    return made

@@ -1,0 +1,1 @@
+"""Datasets: seeded generation, the sample and split file schema, stratified and domain splits; the URDF."""

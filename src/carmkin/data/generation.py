@@ -1,0 +1,180 @@
+"""Collision-annotated datasets: seeded uniform sampling, labels, poses and IK labels.
+
+Every drawn configuration is kept with its label, so the collision-free learning set is
+a filter, not a loss:
+
+- ``colliding``: some C-arm shape touches a table shape;
+- ``near``: collision-free, but closer than the margin (default 20 mm);
+- ``free``: clearance of at least the margin. Only these are learned from.
+
+Batch ``b`` of DoF ``d`` draws from ``numpy.random.default_rng([seed, d, b])``, and batches
+are consumed in order until the target count of ``free`` samples is reached (the last
+batch is cut at that sample). The bytes therefore depend on the seed, the batch size and
+the target, never on the number of worker processes.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS
+from carmkin.data.samples import IK_STATUSES, LABELS, ik_column
+from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.redundancy import RedundancyResolver
+from carmkin.kinematics.robot import CarmTable
+from carmkin.settings import GenerationSettings
+
+
+class _Labeller:
+    """Per-process robot, collision checker and resolver for one DoF."""
+
+    def __init__(self, settings: GenerationSettings):
+        self.settings = settings
+        self.robot = CarmTable(settings.dof)
+        self.checker = CollisionChecker(self.robot)
+        self.resolver = RedundancyResolver(self.robot, settings.ik_preferred, settings.ik_weights)
+
+    def label(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Labels, clearance (mm) and pair for configurations q (SI)."""
+        report = self.checker.check(q)
+        clearance_mm = report.clearance_m * 1000.0
+        labels = np.where(
+            report.collides,
+            "colliding",
+            np.where(clearance_mm < self.settings.near_margin_mm, "near", "free"),
+        )
+        return labels, clearance_mm, report.pair
+
+    def batch(self, index: int) -> pd.DataFrame:
+        s = self.settings
+        rng = np.random.default_rng([s.seed, s.dof, index])
+        self.checker.reset()  # a batch's results must not depend on the batch before it
+        q = self.robot.sample_uniform(rng, s.batch_size)
+        labels, clearance_mm, pair = self.label(q)
+        poses = self.robot.fk(q).as_components()
+
+        free = labels == "free"
+        q_ik = np.full_like(q, np.nan)
+        status = np.full(len(q), "", dtype=object)
+        resolved, ok = self.resolver.resolve(q[free])
+        moved = ok & ~np.all(np.isclose(resolved, q[free], rtol=0.0, atol=1e-12), axis=1)
+        ik_labels = np.full(len(resolved), "free", dtype=object)
+        if moved.any():
+            ik_labels[moved] = self.label(resolved[moved])[0]
+        status_free = np.where(
+            ~ok,
+            "unresolved",
+            np.where(ik_labels == "colliding", "collides", np.where(ik_labels == "near", "near", "ok")),
+        )
+        status[free] = status_free
+        good = np.flatnonzero(free)[status_free == "ok"]
+        q_ik[good] = resolved[status_free == "ok"]
+
+        frame = pd.DataFrame(self.robot.from_si(q), columns=list(self.robot.codes))
+        frame[list(POSE_COMPONENTS)] = poses
+        frame["label"] = labels.astype(str)
+        frame["clearance_mm"] = clearance_mm
+        frame["pair"] = pair.astype(str)
+        frame["ik_status"] = status.astype(str)
+        q_ik_file = self.robot.from_si(q_ik)
+        for i, code in enumerate(self.robot.codes):
+            frame[ik_column(code)] = q_ik_file[:, i]
+        return frame
+
+
+_WORKER: _Labeller | None = None
+
+
+def _init_worker(settings: GenerationSettings) -> None:
+    global _WORKER
+    _WORKER = _Labeller(settings)
+
+
+def _worker_batch(index: int) -> pd.DataFrame:
+    assert _WORKER is not None
+    return _WORKER.batch(index)
+
+
+@dataclass
+class GenerationResult:
+    frame: pd.DataFrame
+    n_batches: int
+    duration_s: float
+
+
+def generate(settings: GenerationSettings, progress: bool = True) -> GenerationResult:
+    """Draw batches until ``settings.n_free`` free samples exist; return every drawn sample."""
+    start = time.perf_counter()
+    batches: list[pd.DataFrame] = []
+    n_free, next_index = 0, 0
+    bar = tqdm(
+        total=settings.n_free,
+        desc=f"generate {settings.dof}-DoF",
+        unit="free",
+        disable=not progress,
+        leave=False,
+    )
+    if settings.workers > 1:
+        pool = multiprocessing.get_context("fork").Pool(settings.workers, _init_worker, (settings,))
+        run_wave = pool.imap
+    else:
+        local = _Labeller(settings)
+        pool, run_wave = None, lambda fn, indices: map(lambda i: local.batch(i), indices)
+    try:
+        while n_free < settings.n_free:
+            rate = (n_free / (next_index * settings.batch_size)) if next_index else 0.5
+            needed = math.ceil((settings.n_free - n_free) / max(rate, 0.05) / settings.batch_size)
+            wave = range(next_index, next_index + max(needed, settings.workers))
+            for frame in run_wave(_worker_batch, wave):
+                next_index += 1
+                free_here = int((frame["label"] == "free").sum())
+                if n_free + free_here >= settings.n_free:
+                    cut = np.flatnonzero(frame["label"].to_numpy() == "free")[settings.n_free - n_free - 1]
+                    frame = frame.iloc[: cut + 1]
+                    free_here = settings.n_free - n_free
+                batches.append(frame)
+                n_free += free_here
+                bar.update(free_here)
+                if n_free >= settings.n_free:
+                    break
+    finally:
+        bar.close()
+        if pool is not None:
+            pool.terminate()
+    frame = pd.concat(batches, ignore_index=True)
+    frame.insert(0, "sample", np.arange(len(frame), dtype=np.int64))
+    return GenerationResult(frame, next_index, time.perf_counter() - start)
+
+
+def summarise(result: GenerationResult, settings: GenerationSettings) -> dict:
+    """Counts, rates and throughput of one generated dataset (JSON-ready)."""
+    frame = result.frame
+    counts = {label: int((frame["label"] == label).sum()) for label in LABELS}
+    free = frame[frame["label"] == "free"]
+    ik_counts = {status: int((free["ik_status"] == status).sum()) for status in IK_STATUSES}
+    n = len(frame)
+    return {
+        "dof": settings.dof,
+        "joints": list(DOF_CONFIGURATIONS[settings.dof]),
+        "seed": settings.seed,
+        "target_free": settings.n_free,
+        "n_drawn": n,
+        "n_batches": result.n_batches,
+        "counts": counts,
+        "collision_rate": counts["colliding"] / n,
+        "near_rate": counts["near"] / n,
+        "ik": {
+            "resolved": ik_counts["ok"],
+            "failed": {k: v for k, v in ik_counts.items() if k != "ok"},
+            "failure_rate": 1.0 - ik_counts["ok"] / max(len(free), 1),
+        },
+        "duration_s": result.duration_s,
+        "samples_per_s": n / result.duration_s,
+    }

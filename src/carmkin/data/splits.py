@@ -1,0 +1,87 @@
+"""Stratified train/val/test splits over the workspace, and a split that withholds whole clusters.
+
+Stratified split (rule): strata are k-means clusters (``n_strata``, seeded) of the
+standardized end-effector translation (tx, ty, tz). Samples are put in a random order
+(seeded) grouped by stratum, then dealt out along that order so that after every sample
+each subset's count is as close as possible to its fraction of the samples dealt so far
+(largest deficit first). Totals are within one sample of the fractions, and every
+stratum is split in the same proportions to within two samples.
+
+Domain split: other k-means clusters (``domain.n_clusters``) of the same features; whole
+clusters, taken in a seeded random order, are withheld as ``test`` until they hold at
+least ``domain.test_fraction`` of the samples; the rest is dealt into train/val the same
+way, stratified by cluster.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from sklearn.cluster import KMeans
+
+SUBSETS = ("train", "val", "test")
+
+
+def workspace_clusters(translation: np.ndarray, n_clusters: int, seed: int) -> np.ndarray:
+    """k-means labels (0..n_clusters-1) of the standardized translations, relabelled by cluster size."""
+    n_clusters = min(n_clusters, len(translation))
+    features = (translation - translation.mean(axis=0)) / translation.std(axis=0)
+    labels = KMeans(n_clusters=n_clusters, n_init=4, random_state=seed).fit_predict(features)
+    sizes = np.bincount(labels, minlength=n_clusters)
+    rank = np.empty(n_clusters, dtype=np.int64)
+    rank[np.lexsort((np.arange(n_clusters), -sizes))] = np.arange(n_clusters)
+    return rank[labels]
+
+
+def deal(groups: np.ndarray, fractions: Mapping[str, float], rng: np.random.Generator) -> np.ndarray:
+    """Assign each sample a subset name: random order within groups, largest-deficit dealing (module doc)."""
+    names = list(fractions)
+    shares = np.array([fractions[n] for n in names], dtype=float)
+    permutation = rng.permutation(len(groups))
+    order = permutation[np.argsort(groups[permutation], kind="stable")]
+    counts = np.zeros(len(names))
+    dealt = np.empty(len(groups), dtype=np.int64)
+    for position, sample in enumerate(order):
+        choice = int(np.argmax(shares * (position + 1) - counts))
+        counts[choice] += 1
+        dealt[sample] = choice
+    return np.array(names, dtype=object)[dealt]
+
+
+def stratified_split(
+    translation: np.ndarray, fractions: Mapping[str, float], n_strata: int, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(stratum, subset) per sample for the stratified split."""
+    strata = workspace_clusters(translation, n_strata, seed)
+    return strata, deal(strata, fractions, np.random.default_rng([seed, 1]))
+
+
+def domain_split(
+    translation: np.ndarray, n_clusters: int, test_fraction: float, val_fraction: float, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(cluster, subset) per sample, ``test`` being whole withheld clusters."""
+    clusters = workspace_clusters(translation, n_clusters, seed + 1)
+    rng = np.random.default_rng([seed, 2])
+    withheld: list[int] = []
+    for cluster in rng.permutation(int(clusters.max()) + 1):
+        if np.isin(clusters, withheld).mean() >= test_fraction:
+            break
+        withheld.append(int(cluster))
+    test = np.isin(clusters, withheld)
+    if test.all():
+        raise ValueError(f"withholding clusters for test_fraction={test_fraction} leaves no training data")
+    subset = np.full(len(clusters), "test", dtype=object)
+    subset[~test] = deal(clusters[~test], {"train": 1.0 - val_fraction, "val": val_fraction}, rng)
+    return clusters, subset
+
+
+def stratum_deviation(strata: np.ndarray, subset: np.ndarray) -> float:
+    """Largest |share of a stratum in a subset - its share overall|, in percentage points."""
+    worst = 0.0
+    overall = np.bincount(strata, minlength=strata.max() + 1) / len(strata)
+    for name in np.unique(subset):
+        part = strata[subset == name]
+        share = np.bincount(part, minlength=len(overall)) / len(part)
+        worst = max(worst, float(np.abs(share - overall).max()))
+    return 100.0 * worst

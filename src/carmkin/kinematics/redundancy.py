@@ -1,0 +1,128 @@
+"""Redundancy resolution: one joint vector per pose, so that inverse kinematics is a function.
+
+In the table-relative pose, CL/TL, CV/TV and CH/TT translate along (nearly) shared
+directions, so from 7 DoF up many joint vectors reach the same pose. The rule:
+
+    q_ik = argmin  sum_i w_i (q_i - p_i)^2   over prismatic joints i
+           subject to  FK(q_ik) = pose,  lower <= q_ik <= upper
+
+with a preferred posture p and weights w from the config (table joints weighted higher:
+moving the patient is less welcome than moving the C-arm).
+
+Why this is exact and cheap here: the rotation of the pose depends only on the revolute
+joints CW, CT, CO, a Z-Y-X sequence whose only other Euler branch needs CW + 180 deg,
+outside the CW limits; so the revolute joints are fixed by the pose (away from the
+measure-zero gimbal lock at CT = +-90 deg). With them fixed, the translation is affine in
+the prismatic joints x: t = c + M x, with M the (3, n) translation Jacobian from
+Pinocchio. The problem is then a strictly convex quadratic program with a unique
+minimiser, found exactly by enumerating the faces of the joint-limit box on which it can
+lie (at most n - 3 bounds active) and keeping the cheapest feasible face optimum.
+With 3 or fewer prismatic joints (5 and 6 DoF) the pose fixes every joint and q_ik = q.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from itertools import combinations, product
+
+import numpy as np
+
+from carmkin.choices import JOINT_CODES
+from carmkin.errors import ConfigError, UnknownChoiceError
+from carmkin.kinematics.robot import CarmTable
+from carmkin.settings import IkRule
+
+#: Tolerance (m) for a face optimum to count as within the joint limits.
+FEASIBILITY_TOL = 1e-9
+
+
+def check_ik_rule(rule: IkRule, robot: CarmTable) -> None:
+    """An entry for every prismatic joint of ``robot`` (and no other), the preferred posture within the
+    limits."""
+    prismatic = {j.code: j for j in robot.joints if not j.is_revolute}
+    for table, values in (("preferred", rule.preferred), ("weights", rule.weights)):
+        key = f"robot.ik.{table}"
+        for code in values:
+            if code not in prismatic:
+                choices = [c for c in JOINT_CODES if c in prismatic]
+                raise UnknownChoiceError(f"prismatic joint code in {key}", code, choices)
+        missing = [c for c in prismatic if c not in values]
+        if missing:
+            raise ConfigError(key, dict(values), f"an entry for every prismatic joint; missing {missing}")
+    for code, value in rule.preferred.items():
+        joint = prismatic[code]
+        if not joint.lower <= value <= joint.upper:
+            raise ConfigError(f"robot.ik.preferred.{code}", value, f"a value within {joint.describe_range()}")
+
+
+def _faces(n: int, max_active: int) -> Iterator[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """(joint indices held at a bound, which bound: 0 lower / 1 upper) for every face up to max_active."""
+    for k in range(max_active + 1):
+        for held in combinations(range(n), k):
+            for side in product((0, 1), repeat=k):
+                yield held, side
+
+
+class RedundancyResolver:
+    """Resolves configurations of one :class:`CarmTable` to the rule's q_ik (all SI)."""
+
+    def __init__(self, robot: CarmTable, preferred: Mapping[str, float], weights: Mapping[str, float]):
+        self.robot = robot
+        self.prismatic = [i for i, j in enumerate(robot.joints) if not j.is_revolute]
+        codes = [robot.joints[i].code for i in self.prismatic]
+        for name, table in (("ik.preferred", preferred), ("ik.weights", weights)):
+            missing = [c for c in codes if c not in table]
+            if missing:
+                raise UnknownChoiceError(f"{name} entry for joint", missing[0], codes)
+        self.preferred = np.array([float(preferred[c]) for c in codes])
+        self.weights = np.array([float(weights[c]) for c in codes])
+        if np.any(self.weights <= 0):
+            raise ValueError(f"ik.weights must be positive, got {dict(zip(codes, self.weights))}")
+        self.lower = robot.lower[self.prismatic]
+        self.upper = robot.upper[self.prismatic]
+        self.redundancy = len(self.prismatic) - 3
+        self.faces = list(_faces(len(self.prismatic), self.redundancy)) if self.redundancy > 0 else []
+
+    def cost(self, q: np.ndarray) -> np.ndarray:
+        """(N,) weighted squared displacement of the prismatic joints from the preferred posture."""
+        x = np.atleast_2d(q)[:, self.prismatic]
+        return np.sum(self.weights * (x - self.preferred) ** 2, axis=1)
+
+    def resolve(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For (N, nq) configurations, return (q_ik, ok): the resolved joints and where a solution exists."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        if self.redundancy <= 0 or len(q) == 0:
+            return q.copy(), np.ones(len(q), dtype=bool)
+        jac = np.stack([self.robot.translation_jacobian(qi)[:, self.prismatic] for qi in q])
+        target = np.einsum("nij,nj->ni", jac, q[:, self.prismatic])  # = t - c(revolute joints)
+        x, ok = self._minimise(jac, target)
+        q_ik = q.copy()
+        q_ik[:, self.prismatic] = np.where(ok[:, None], x, np.nan)
+        return q_ik, ok
+
+    def _minimise(self, jac: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        n_samples, n = len(jac), len(self.prismatic)
+        best = np.full((n_samples, n), np.nan)
+        best_cost = np.full(n_samples, np.inf)
+        bounds = np.stack([self.lower, self.upper])
+        for held, side in self.faces:
+            free = [i for i in range(n) if i not in held]
+            x = np.broadcast_to(self.preferred, (n_samples, n)).copy()
+            if held:
+                x[:, held] = bounds[list(side), list(held)]
+            m_free = jac[:, :, free]
+            w_inv = 1.0 / self.weights[free]
+            residual = target - np.einsum("nij,nj->ni", jac, x)
+            gram = np.einsum("nik,k,njk->nij", m_free, w_inv, m_free)
+            regular = np.abs(np.linalg.det(gram)) > 1e-12
+            gram[~regular] = np.eye(3)
+            lam = np.linalg.solve(gram, residual[..., None])[..., 0]
+            x[:, free] += w_inv * np.einsum("nik,ni->nk", m_free, lam)
+            feasible = regular & np.all(
+                (x >= self.lower - FEASIBILITY_TOL) & (x <= self.upper + FEASIBILITY_TOL), axis=1
+            )
+            cost = np.sum(self.weights * (x - self.preferred) ** 2, axis=1)
+            better = feasible & (cost < best_cost)
+            best[better], best_cost[better] = x[better], cost[better]
+        ok = np.isfinite(best_cost)
+        return np.clip(best, self.lower, self.upper), ok

@@ -1,0 +1,1 @@
+"""Learning: encodings, the model families, Optuna tuning, metrics in physical units, importances."""

@@ -1,0 +1,52 @@
+"""Which joints each FK pose component depends on: permutation importance (every family) and impurity
+importance (tree ensembles that publish it), both through scikit-learn's public API."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from sklearn.frozen import FrozenEstimator
+from sklearn.inspection import permutation_importance
+
+from carmkin.learning.metrics import evaluate_split
+from carmkin.learning.models import KinematicsModel
+
+
+def permutation_importances(
+    model: KinematicsModel, inputs: pd.DataFrame, outputs: pd.DataFrame, repeats: int, seed: int
+) -> pd.DataFrame:
+    """Increase of each output component's test MAE (mm / deg) when one input column (a joint, in file units)
+    is permuted: ``sklearn.inspection.permutation_importance`` with one MAE scorer per component.
+
+    Rows: ``component``, ``joint``, ``value`` (mean over ``repeats``), ``std``.
+    """
+    task = model.task
+
+    def negative_mae(estimator, x: pd.DataFrame, y: pd.DataFrame) -> dict[str, float]:
+        metrics = evaluate_split(task, estimator.predict, x, y)
+        return {c: -metrics[c]["mae"] for c in task.output_columns}
+
+    scores = permutation_importance(
+        FrozenEstimator(model), inputs, outputs, scoring=negative_mae, n_repeats=repeats, random_state=seed
+    )
+    return pd.DataFrame(
+        [
+            {
+                "component": c,
+                "joint": joint,
+                "value": float(scores[c].importances_mean[k]),
+                "std": float(scores[c].importances_std[k]),
+            }
+            for c in task.output_columns
+            for k, joint in enumerate(inputs.columns)
+        ]
+    )
+
+
+def impurity_importance(estimator) -> np.ndarray | None:
+    """Normalised impurity decrease per feature of a fitted pipeline whose last step publishes
+    ``feature_importances_`` (Random Forest, ``GradientBoostingRegressor``); None for the others
+    (``HistGradientBoostingRegressor`` publishes none)."""
+    final = estimator[-1] if hasattr(estimator, "steps") else estimator
+    importances = getattr(final, "feature_importances_", None)
+    return None if importances is None else np.asarray(importances, dtype=float)

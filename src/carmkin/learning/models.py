@@ -1,0 +1,188 @@
+"""The model families: the paper's five (Ridge, KNN, Random Forest, gradient boosting, MLP,
+the MLP also with PCA, in :mod:`carmkin.learning.mlp`) plus carmkin's kinematics-informed Ridge.
+One estimator per component.
+
+Every estimator scales its inputs itself (StandardScaler, and PCA for ``mlp_pca``), so the
+scaling is always fit on the rows the estimator is fit on: the training subset, or a CV fold.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from sklearn.base import BaseEstimator
+from sklearn.ensemble import HistGradientBoostingRegressor, RandomForestRegressor
+from sklearn.linear_model import Ridge
+from sklearn.multioutput import MultiOutputRegressor
+from sklearn.neighbors import KNeighborsRegressor
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import PolynomialFeatures, StandardScaler
+from threadpoolctl import ThreadpoolController
+
+from carmkin.choices import FAMILY_LABELS
+from carmkin.errors import UnknownChoiceError
+
+
+def make_estimator(
+    family: str, hyperparameters: Mapping[str, object], n_outputs: int, seed: int
+) -> BaseEstimator:
+    """A fresh estimator of ``family`` with the given hyperparameters (fixed + tuned)."""
+    hp = dict(hyperparameters)
+    if family == "ridge":
+        return make_pipeline(StandardScaler(), Ridge(alpha=float(hp["alpha"])))
+    if family == "ridge_kin":
+        return make_pipeline(
+            PolynomialFeatures(degree=int(hp["degree"]), include_bias=False),
+            StandardScaler(),
+            Ridge(alpha=float(hp["alpha"])),
+        )
+    if family == "knn":
+        return make_pipeline(
+            StandardScaler(),
+            KNeighborsRegressor(
+                n_neighbors=int(hp["n_neighbors"]), weights="distance", p=int(hp.get("p", 2))
+            ),
+        )
+    if family == "rf":
+        return make_pipeline(
+            StandardScaler(),
+            RandomForestRegressor(
+                n_estimators=int(hp["n_estimators"]),
+                max_features=float(hp["max_features"]),
+                min_samples_leaf=int(hp["min_samples_leaf"]),
+                max_leaf_nodes=hp.get("max_leaf_nodes"),
+                max_samples=hp.get("max_samples"),
+                n_jobs=int(hp.get("n_jobs", 1)),
+                random_state=seed,
+            ),
+        )
+    if family == "gbm":
+        booster = HistGradientBoostingRegressor(
+            learning_rate=float(hp["learning_rate"]),
+            max_iter=int(hp["max_iter"]),
+            max_leaf_nodes=int(hp["max_leaf_nodes"]),
+            l2_regularization=float(hp["l2_regularization"]),
+            early_stopping=False,
+            random_state=seed,
+        )
+        return make_pipeline(StandardScaler(), MultiOutputRegressor(booster) if n_outputs > 1 else booster)
+    if family in ("mlp", "mlp_pca"):
+        from carmkin.learning.mlp import TorchMLPRegressor  # torch is imported only where an MLP is built
+
+        return TorchMLPRegressor(
+            hidden=tuple(hp["hidden"]),
+            dropout=tuple(hp["dropout"]),
+            lr=float(hp["lr"]),
+            batch_size=int(hp["batch_size"]),
+            max_epochs=int(hp["max_epochs"]),
+            patience=int(hp["patience"]),
+            lr_patience=int(hp["lr_patience"]),
+            lr_factor=float(hp["lr_factor"]),
+            pca_variance=float(hp.get("pca_variance", 1.0)),
+            seed=seed,
+        )
+    raise UnknownChoiceError("model family", family, FAMILY_LABELS)
+
+
+@functools.cache
+def _openmp() -> ThreadpoolController:
+    """One controller per process: ``threadpool_limits()`` rescans the loaded libraries (~1 ms a call)."""
+    return ThreadpoolController()
+
+
+def fit_estimator(
+    estimator: BaseEstimator, x: np.ndarray, y: np.ndarray, x_val=None, y_val=None, on_epoch=None
+) -> float:
+    """Fit (MLPs early-stop on the validation rows when given); return the fit time in s.
+
+    scikit-learn runs with one OpenMP thread (Random Forest still uses ``n_jobs`` threads):
+    its OpenMP runtime and the one Pinocchio loads spin against each other otherwise, which
+    made gradient boosting 30x slower on small data here, for a 15% gain on large data.
+    """
+    start = time.perf_counter()
+    y = y[:, 0] if y.shape[1] == 1 else y
+    if getattr(estimator, "fits_with_validation", False):  # the torch MLP: early stopping on x_val, y_val
+        estimator.fit(x, y, x_val, y_val, on_epoch=on_epoch)
+    else:
+        with _openmp().limit(limits=1, user_api="openmp"):
+            estimator.fit(x, y)
+    return time.perf_counter() - start
+
+
+def predict(estimator: BaseEstimator, x: np.ndarray) -> np.ndarray:
+    """(N, k) predictions (one OpenMP thread for scikit-learn, as in :func:`fit_estimator`)."""
+    with _openmp().limit(limits=1, user_api="openmp"):
+        out = np.asarray(estimator.predict(x), dtype=float)
+    return out.reshape(len(x), -1)
+
+
+class KinematicsModel:
+    """A fitted mapping for one DoF and direction: one estimator per component, decoded to file units.
+
+    ``predict`` takes the input columns (joints for FK, tx..rz for IK) and returns the
+    output columns (tx..rz for FK, joint codes for IK) in m and degrees.
+    """
+
+    def __init__(
+        self,
+        dof: int,
+        direction: str,
+        encoding,
+        family: str,
+        estimators: dict[str, BaseEstimator],
+        details: dict[str, dict],
+    ):
+        self.dof, self.direction, self.encoding, self.family = dof, direction, encoding, family
+        self.estimators, self.details = estimators, details
+        self._task = None
+
+    @property
+    def task(self):
+        if self._task is None:
+            from carmkin.kinematics.robot import CarmTable
+            from carmkin.learning.encoding import Task
+
+            self._task = Task(CarmTable(self.dof), self.direction, self.encoding)
+        return self._task
+
+    def __sklearn_is_fitted__(self) -> bool:
+        """Built from fitted estimators (for scikit-learn's inspection tools)."""
+        return True
+
+    def single_threaded(self) -> KinematicsModel:
+        """Predict in one thread (``n_jobs = 1``, e.g. the Random Forest's): one row costs about 10x less
+        without the thread pool, batches about the same. Returns self."""
+        for estimator in self.estimators.values():
+            for _, step in getattr(estimator, "steps", [(None, estimator)]):
+                if getattr(step, "n_jobs", None) not in (None, 1):
+                    step.n_jobs = 1
+        return self
+
+    def predict(self, inputs: pd.DataFrame) -> pd.DataFrame:
+        return self.predict_features(self.task.features(inputs), inputs.index)
+
+    def predict_features(self, x: np.ndarray, index) -> pd.DataFrame:
+        """Decoded predictions (file units) from already encoded features."""
+        return pd.DataFrame(
+            {c.name: self.task.decode(c, predict(self.estimators[c.name], x)) for c in self.task.components},
+            index=index,
+        )
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_task"] = None  # rebuilt from the URDF on first use
+        return state
+
+
+def load_model(path: Path) -> KinematicsModel:
+    """A model bundle written by the ``train`` stage, set to predict in one thread."""
+    import joblib
+
+    import carmkin.learning.mlp  # noqa: F401  a bundle may hold its estimators: imported where DVC deps see it
+
+    return joblib.load(path).single_threaded()

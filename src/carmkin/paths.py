@@ -1,0 +1,82 @@
+"""Every file the pipeline reads or writes under ``data/``, ``models/`` and ``reports/``, in one place.
+
+Paths are relative to the project root (stages run there, as DVC runs them), so that the
+paths written into summaries and MLflow artifacts are the same on every machine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Paths:
+    """The project's file layout below ``root`` (default: the current folder)."""
+
+    root: Path = Path()
+
+    # data/ and models/
+    def samples(self, dof: int) -> Path:
+        return self.root / "data/raw" / f"dof{dof}" / "samples.parquet"
+
+    def split_index(self, dof: int) -> Path:
+        return self.root / "data/splits" / f"dof{dof}" / "index.parquet"
+
+    def model(self, dof: int, direction: str, family: str) -> Path:
+        return self.root / "models" / f"dof{dof}" / f"{direction}-{family}.joblib"
+
+    def training_summary(self, dof: int) -> Path:
+        return self.root / "models" / f"dof{dof}" / "training.json"
+
+    # reports/
+    def metrics(self, stage: str, dof: int) -> Path:
+        """``reports/metrics/<stage>/dof<N>.json``: a stage's DVC metrics file."""
+        return self.root / "reports/metrics" / stage / f"dof{dof}.json"
+
+    @property
+    def registry_summary(self) -> Path:
+        """``reports/metrics/results.json``: the registered best family per DoF and direction."""
+        return self.root / "reports/metrics/results.json"
+
+    def table(self, stage: str, dof: int) -> Path:
+        """``reports/<stage>/dof<N>.csv``: a stage's tidy table (``results`` for the evaluate stage)."""
+        return self.root / "reports" / stage / f"dof{dof}.csv"
+
+    def crosscheck(self, dof: int) -> Path:
+        return self.root / "reports/revalidate" / f"crosscheck_dof{dof}.csv"
+
+    def robustness_plot(self, dof: int) -> Path:
+        """Wide table of overall MAE against sigma, the data of the DVC plot."""
+        return self.root / "reports/plots/robustness" / f"dof{dof}.csv"
+
+    @property
+    def results(self) -> Path:
+        return self.root / "reports/results.csv"
+
+    @property
+    def results_markdown(self) -> Path:
+        return self.root / "reports/results.md"
+
+    @property
+    def report_markdown(self) -> Path:
+        return self.root / "reports/report.md"
+
+    @property
+    def figures(self) -> Path:
+        return self.root / "reports/figures"
+
+    def figure(self, name: str, dof: int) -> Path:
+        """``reports/figures/<name>_dof<N>.png`` (generate, split)."""
+        return self.figures / f"{name}_dof{dof}.png"
+
+    def stage_figures(self, stage: str, dof: int | None = None) -> Path:
+        """``reports/figures/<stage>[/dof<N>]``: one figure folder per stage (and DoF)."""
+        folder = self.figures / stage
+        return folder / f"dof{dof}" if dof is not None else folder
+
+    def stage_figure(self, stage: str, dof: int, name: str) -> Path:
+        return self.stage_figures(stage, dof) / f"{name}.png"
+
+
+PATHS = Paths()

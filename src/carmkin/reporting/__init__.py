@@ -1,0 +1,1 @@
+"""Reporting: figures, the paper's numbers and the Markdown reports."""

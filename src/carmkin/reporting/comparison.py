@@ -1,0 +1,170 @@
+"""``reports/results.md`` (stage ``compare``): the paper's numbers beside carmkin's for the same cells,
+carmkin's 9-DoF targets, and what the paper did not measure."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from carmkin.choices import FAMILY_LABELS, PAPER_FAMILIES
+from carmkin.reporting.markdown import cell_values, table_rows, value_range, worst
+from carmkin.reporting.paper import PAPER_CELLS, PRISMATIC_9DOF, REVOLUTE_9DOF, ROTATIONS, TRANSLATIONS
+
+
+def _targets(results: pd.DataFrame) -> list[str]:
+    """carmkin's own 9-DoF targets (issue: training), worst component against the target."""
+    if not (results["dof"] == 9).any():
+        return []
+    paper = [f for f in PAPER_FAMILIES if (results["family"] == f).any()]
+    fk = {
+        f: (worst(results, 9, "fk", f, TRANSLATIONS, "mae"), worst(results, 9, "fk", f, ROTATIONS, "mae"))
+        for f in paper
+    }
+    best_fk = min(fk, key=lambda f: fk[f][0] + fk[f][1])
+    ik = {
+        f: (
+            worst(results, 9, "ik", f, PRISMATIC_9DOF, "mae"),
+            worst(results, 9, "ik", f, REVOLUTE_9DOF, "mae"),
+            worst(results, 9, "ik", f, "task_position", "median_mm"),
+        )
+        for f in results["family"].unique()
+    }
+    best_ik = min(ik, key=lambda f: ik[f][2])
+    rows = [
+        (
+            "FK, best of the paper's families, translation MAE",
+            "<= 0.02 mm",
+            f"{fk[best_fk][0]:.3g} mm ({best_fk})",
+        ),
+        (
+            "FK, best of the paper's families, rotation MAE",
+            "<= 0.005 deg",
+            f"{fk[best_fk][1]:.3g} deg ({best_fk})",
+        ),
+        (
+            "FK, informed Ridge, translation MAE",
+            "<= 0.001 mm",
+            f"{worst(results, 9, 'fk', 'ridge_kin', TRANSLATIONS, 'mae'):.3g} mm",
+        ),
+        ("IK, prismatic joint MAE", "<= 1 mm", f"{ik[best_ik][0]:.3g} mm ({best_ik})"),
+        ("IK, revolute joint MAE", "<= 0.05 deg", f"{ik[best_ik][1]:.3g} deg ({best_ik})"),
+        ("IK, task-space position error, median", "<= 1 mm", f"{ik[best_ik][2]:.3g} mm ({best_ik})"),
+    ]
+    return [
+        "",
+        "## carmkin's 9-DoF targets (worst component, test)",
+        "",
+        "| target | goal | reached |",
+        "|---|---|---|",
+        *[f"| {a} | {b} | {c} |" for a, b, c in rows],
+    ]
+
+
+def paper_cell_lines(results: pd.DataFrame) -> list[str]:
+    """Markdown table: each of the paper's cells beside carmkin's same family and best family."""
+    lines = [
+        "| cell | metric | paper | carmkin (same family) | carmkin, best family |",
+        "|---|---|---|---|---|",
+    ]
+    for cell in PAPER_CELLS:
+        ours = cell_values(results, cell.dof, cell.direction, cell.family, cell.components, cell.metric)
+        families = results[(results["dof"] == cell.dof) & (results["direction"] == cell.direction)][
+            "family"
+        ].unique()
+        per_family = {
+            f: cell_values(results, cell.dof, cell.direction, f, cell.components, cell.metric)
+            for f in families
+        }
+        pick = (max if cell.metric == "r2" else min)(per_family, key=lambda f: per_family[f].mean())
+        paper = f"{cell.low:g}" if cell.low == cell.high else f"{cell.low:g} - {cell.high:g}"
+        unit = f" {cell.unit}" if cell.unit else ""
+        lines.append(
+            f"| {cell.dof}-DoF {cell.what} | {cell.metric.upper()} | {paper}{unit} | "
+            f"{value_range(ours)}{unit} | {value_range(per_family[pick])}{unit} ({pick}) |"
+        )
+    return lines
+
+
+def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, commit: str) -> str:
+    """The comparison report as Markdown text."""
+    profile = ", ".join(sorted(set(results["profile"])))
+    lines = [
+        "# carmkin results beside Jaheen et al. 2026",
+        "",
+        f"Profile `{profile}`, commit `{commit}`, produced by `{command}` (stage `compare`, from "
+        "`reports/results.csv`). Test split; mm for translations and prismatic joints, degrees for angles "
+        "(angle errors wrapped).",
+        "",
+        "## The paper's cells",
+        "",
+        *paper_cell_lines(results),
+    ]
+    lines += _targets(results)
+    lines += [
+        "",
+        "Ranges are over the components of the cell. IK is not compared like for like: the paper's joint",
+        "labels came from its own redundancy resolution (closest to the preceding state), carmkin's from",
+        "the minimal weighted displacement rule (README), so joint-space errors measure different targets.",
+        "",
+        "## Inverse kinematics in task space (not reported by the paper)",
+        "",
+        "FK of the predicted joints, clipped to the limits, against the requested pose.",
+        "",
+        "| DoF | family | position median (mm) | position p95 (mm) | rotation median (deg) | within "
+        "1 mm and 1 deg | raw prediction within limits |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    test = results[results["split"] == "test"]
+    lines += table_rows(
+        test[test["direction"] == "ik"],
+        ["dof", "family"],
+        lambda v: [
+            f"{v['task_position', 'median_mm']:.3g}",
+            f"{v['task_position', 'p95_mm']:.3g}",
+            f"{v['task_rotation', 'median_deg']:.3g}",
+            f"{100 * v['task', 'within_1mm_1deg']:.1f}%",
+            f"{100 * v['task', 'within_limits']:.1f}%",
+        ],
+    )
+    lines += [
+        "",
+        "## Forward kinematics: every family (test MAE, max over components)",
+        "",
+        "| DoF | family | translation MAE (mm) | rotation MAE (deg) | geodesic median (deg) |",
+        "|---|---|---|---|---|",
+    ]
+    lines += table_rows(
+        test[test["direction"] == "fk"],
+        ["dof", "family"],
+        lambda v: [
+            f"{max(v[c, 'mae'] for c in TRANSLATIONS):.3g}",
+            f"{max(v[c, 'mae'] for c in ROTATIONS):.3g}",
+            f"{v['rotation_geodesic', 'median_deg']:.3g}",
+        ],
+    )
+    lines += [
+        "",
+        "## Runtime (test split; fit time summed over the component models)",
+        "",
+        "| DoF | direction | family | fit (s) | latency p50 (ms) | latency p99 (ms) | batch "
+        "throughput (/s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    lines += table_rows(
+        test[test["component"] == "runtime"],
+        ["dof", "direction", "family"],
+        lambda v: [
+            f"{v['runtime', m]:.3g}"
+            for m in ("fit_s", "latency_p50_ms", "latency_p99_ms", "throughput_per_s")
+        ],
+    )
+    lines += [
+        "",
+        "## Registered models (best family per DoF and direction)",
+        "",
+        "| model | family | version | score |",
+        "|---|---|---|---|",
+    ]
+    for name, entry in sorted(registered.items()):
+        lines.append(f"| {name} | {entry['family']} | {entry['version']} | {entry['score']:.4g} |")
+    lines += ["", "Families: " + "; ".join(f"`{k}` {v}" for k, v in FAMILY_LABELS.items()) + ".", ""]
+    return "\n".join(lines)

@@ -1,0 +1,136 @@
+"""A PNG of the MLflow UI's run comparison view, taken with headless Chromium from a real `mlflow server`.
+
+    python -m carmkin.reporting.screenshot --store sqlite:///mlflow.db --out reports/mlflow_compare.png
+
+Starts `mlflow server` on a free localhost port, picks the `evaluate` runs of one DoF and
+direction (every family), opens `#/compare-runs` for them in Chromium (`/usr/bin/chromium`,
+Debian's package) and saves the page. Used for the README's screenshot (`make screenshot`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import socket
+import subprocess
+import tempfile
+import time
+import urllib.parse
+import urllib.request
+from pathlib import Path
+
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+]
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def wait_for_server(base: str, server: subprocess.Popen, timeout: float = 120) -> None:
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            urllib.request.urlopen(base + "/health", timeout=5)
+            return
+        except OSError:
+            if server.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"mlflow server at {base} did not start") from None
+            time.sleep(0.5)
+
+
+def compare_url(base: str, dof: int, direction: str) -> str:
+    """The UI address comparing the ``evaluate`` runs of one DoF and direction."""
+    body = json.dumps({"experiment_ids": [], "max_results": 1}).encode()
+    experiment = json.loads(
+        urllib.request.urlopen(
+            base + "/api/2.0/mlflow/experiments/get-by-name?experiment_name=carmkin", timeout=30
+        ).read()
+    )["experiment"]
+    body = json.dumps(
+        {
+            "experiment_ids": [experiment["experiment_id"]],
+            "max_results": 50,
+            "filter": f"tags.stage = 'evaluate' and tags.dof = '{dof}' and tags.direction = '{direction}'",
+        }
+    ).encode()
+    request = urllib.request.Request(
+        base + "/api/2.0/mlflow/runs/search", data=body, headers={"Content-Type": "application/json"}
+    )
+    runs = [
+        r["info"]["run_id"] for r in json.loads(urllib.request.urlopen(request, timeout=30).read())["runs"]
+    ]
+    if not runs:
+        raise RuntimeError(f"no evaluate runs for {dof}-DoF {direction} in the store")
+    query = urllib.parse.urlencode(
+        {"runs": json.dumps(runs), "experiments": json.dumps([experiment["experiment_id"]])}
+    )
+    return f"{base}/#/compare-runs?{query}"
+
+
+def main(argv: list[str] | None = None) -> Path:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--store", default="sqlite:///mlflow.db", help="MLflow backend store URI")
+    parser.add_argument("--out", type=Path, default=Path("reports/mlflow_compare.png"))
+    parser.add_argument("--dof", type=int, default=9)
+    parser.add_argument("--direction", default="ik")
+    args = parser.parse_args(argv)
+    chromium = shutil.which("chromium") or "/usr/bin/chromium"
+    port = free_port()
+    base = f"http://127.0.0.1:{port}"
+    server = subprocess.Popen(
+        [
+            "mlflow",
+            "server",
+            "--backend-store-uri",
+            args.store,
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--workers",
+            "1",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        wait_for_server(base, server)
+        url = compare_url(base, args.dof, args.direction)
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory() as profile:
+            subprocess.run(
+                [
+                    chromium,
+                    *CHROMIUM_FLAGS,
+                    f"--user-data-dir={profile}",
+                    "--window-size=1600,1400",
+                    "--virtual-time-budget=20000",
+                    f"--screenshot={args.out.resolve()}",
+                    url,
+                ],
+                check=True,
+                capture_output=True,
+                timeout=180,
+            )
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+    print(f"wrote {args.out}")
+    return args.out
+
+
+if __name__ == "__main__":
+    main()

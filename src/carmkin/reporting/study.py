@@ -1,0 +1,268 @@
+"""``reports/report.md`` (stage ``report``): every table and figure of the study, as Markdown."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from carmkin.paths import PATHS
+from carmkin.reporting import plots
+from carmkin.reporting.comparison import paper_cell_lines
+from carmkin.reporting.markdown import image, table_rows
+
+REPORT_FIGURES = PATHS.stage_figures("report")
+HEATMAP_METRICS = ("mae", "rmse", "r2")
+SPLITS = ("train", "val", "test")
+
+
+def _component_tables(results: pd.DataFrame, dof: int, direction: str) -> list[str]:
+    part = results[
+        (results["dof"] == dof)
+        & (results["direction"] == direction)
+        & results["split"].isin(SPLITS)
+        & results["metric"].isin(["mae", "r2"])
+    ]
+    components = [c for c in dict.fromkeys(part["component"]) if c not in ("overall",)] + ["overall"]
+    lines = [f"| family | split | {' | '.join(components)} |", "|---|---|" + "---|" * len(components)]
+    for (family, split), rows in part.groupby(["family", "split"], sort=False):
+        values = rows.set_index(["component", "metric"])["value"]
+        lines.append(
+            f"| {family} | {split} | "
+            + " | ".join(f"{values[c, 'mae']:.3g} / {values[c, 'r2']:.4f}" for c in components)
+            + " |"
+        )
+    return lines
+
+
+def _heatmap_figures(results: pd.DataFrame, dof: int, direction: str, folder: Path) -> list[str]:
+    lines = []
+    for metric in HEATMAP_METRICS:
+        part = results[
+            (results["dof"] == dof)
+            & (results["direction"] == direction)
+            & (results["metric"] == metric)
+            & results["split"].isin(SPLITS)
+            & (results["component"] != "overall")
+        ]
+        path = plots.heatmaps(
+            part,
+            SPLITS,
+            f"{dof}-DoF {direction.upper()} {metric.upper()} (mm / deg)",
+            folder / f"heatmap_{direction}_{metric}_dof{dof}.png",
+        )
+        lines.append(image(path, f"{metric} heatmap"))
+    return lines
+
+
+def _noise_lines(results: pd.DataFrame, sigmas: list[float]) -> list[str]:
+    header = " | ".join(f"sigma {s:g}" for s in sigmas)
+    lines = [f"| DoF | direction | family | {header} |", "|---|---|---|" + "---|" * len(sigmas)]
+    overall = results[(results["component"] == "overall") & (results["split"] == "test")]
+    return lines + table_rows(
+        overall,
+        ["dof", "direction", "family"],
+        lambda v: [
+            f"{v['overall', f'mae_noise{s:g}']:.3g} +- {v['overall', f'mae_noise{s:g}_std']:.2g}"
+            for s in sigmas
+        ],
+    )
+
+
+def _domain_lines(results: pd.DataFrame) -> list[str]:
+    lines = [
+        "| DoF | direction | family | test (stratified) | domain_val (held-in clusters) | "
+        "domain_test (withheld clusters) |",
+        "|---|---|---|---|---|---|",
+    ]
+    overall = results[(results["component"] == "overall") & (results["metric"] == "mae")]
+    for (dof, direction, family), part in overall.groupby(["dof", "direction", "family"]):
+        values = part.set_index("split")["value"]
+        lines.append(
+            f"| {dof} | {direction} | {family} | "
+            + " | ".join(f"{values[s]:.3g}" for s in ("test", "domain_val", "domain_test"))
+            + " |"
+        )
+    return lines
+
+
+def _revalidate_lines(results: pd.DataFrame, dofs: list[int]) -> list[str]:
+    part = results[results["component"] == "revalidate"]
+    lines = ["| family | " + " | ".join(f"{d}-DoF" for d in dofs) + " |", "|---|" + "---|" * len(dofs)]
+    for family, rows in part.groupby("family", sort=False):
+        values = rows.set_index(["dof", "metric"])["value"]
+        lines.append(
+            f"| {family} | "
+            + " | ".join(
+                f"{100 * values[d, 'collision_free']:.2f}% ({100 * values[d, 'valid']:.1f}% valid)"
+                for d in dofs
+            )
+            + " |"
+        )
+    lines += [
+        "",
+        "Cross-check of python-fcl against coal (the generator's engine) on uniform configurations:",
+        "",
+        "| DoF | configurations | agreement | disagreements | collision rate (coal / fcl) |",
+        "|---|---|---|---|---|",
+    ]
+    for dof in dofs:
+        check = json.loads(PATHS.metrics("revalidate", dof).read_text())
+        lines.append(
+            f"| {dof} | {check['n']} | {100 * check['agreement']:.3f}% | {check['disagreements']} | "
+            f"{100 * check['collision_rate_coal']:.1f}% / {100 * check['collision_rate_fcl']:.1f}% |"
+        )
+    return lines
+
+
+def _baseline_lines(dofs: list[int]) -> list[str]:
+    lines = [
+        "| DoF | method | model | poses | success | p50 (us) | p99 (us) | iterations (mean) | collides |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    fk = [
+        "| DoF | FK | latency p50 (us) | latency p99 (us) | batch throughput (/s) | test MAE overall |",
+        "|---|---|---|---|---|---|",
+    ]
+    for dof in dofs:
+        summary = json.loads(PATHS.metrics("baseline", dof).read_text())
+        for method, row in summary["ik"].items():
+            lines.append(
+                f"| {dof} | {method} | {row['model_family'] or '-'} | {row['n']} | "
+                f"{100 * row['success']:.2f}% | "
+                f"{row['time_us_p50']:.0f} | {row['time_us_p99']:.0f} | {row['iterations_mean']:.2f} | "
+                f"{100 * row['collides']:.2f}% |"
+            )
+        for name, row in summary["fk"].items():
+            mae = f"{row['mae_overall']:.3g}" if "mae_overall" in row else "exact (reference)"
+            fk.append(
+                f"| {dof} | {name} | {row['latency_p50_us']:.1f} | {row['latency_p99_us']:.1f} | "
+                f"{row['throughput_per_s']:.3g} | {mae} |"
+            )
+    return lines + ["", *fk]
+
+
+@dataclass(frozen=True)
+class StudyScope:
+    """What the report covers: the profile, DoFs and directions, and the review stages' settings it quotes."""
+
+    profile: str
+    dofs: tuple[int, ...]
+    directions: tuple[str, ...]
+    sigmas: tuple[float, ...]
+    noise_repeats: int
+    domain_train_rows: int
+    interpret_dofs: tuple[int, ...]
+
+
+#: ``(dof, direction, family, figure path) -> path``: draws the registered model's predictions against the
+#: truth.
+PredictedFigure = Callable[[int, str, str, Path], Path]
+
+
+def study_markdown(
+    scope: StudyScope, results: pd.DataFrame, registered: dict, commit: str, predicted_figure: PredictedFigure
+) -> str:
+    """``reports/report.md``: every table and figure of the study (writes the report figures)."""
+    dofs = list(scope.dofs)
+    folder = REPORT_FIGURES
+    lines = [
+        "# carmkin study report",
+        "",
+        f"Profile `{scope.profile}`, commit `{commit}`, generated by the `report` stage of "
+        "`make repro` from `reports/results.csv` and the stage tables under `reports/`. Units: mm for "
+        "translations and prismatic joints, degrees for angles (wrapped). Every number below is in "
+        "`reports/results.csv` or the stage's table; every figure is also an MLflow artifact of the "
+        "`report` run.",
+        "",
+        "## Paper against carmkin, same cells",
+        "",
+        *paper_cell_lines(results),
+        "",
+        "## Registered models (best family per DoF and direction)",
+        "",
+        "| model | family | score |",
+        "|---|---|---|",
+        *[f"| {name} | {e['family']} | {e['score']:.4g} |" for name, e in sorted(registered.items())],
+        "",
+    ]
+    for dof in dofs:
+        lines += [f"## {dof}-DoF", ""]
+        for direction in scope.directions:
+            family = registered[f"carmkin-{direction}-{dof}dof"]["family"]
+            lines += [
+                f"### {dof}-DoF {direction.upper()}: MAE / R2 per family, split and component",
+                "",
+                *_component_tables(results, dof, direction),
+                "",
+                *_heatmap_figures(results, dof, direction, folder),
+                "",
+                f"Predicted against true for the registered model ({family}):",
+                "",
+                image(
+                    predicted_figure(dof, direction, family, folder / f"predicted_{direction}_dof{dof}.png"),
+                    "predicted vs true",
+                ),
+                "",
+                image(PATHS.stage_figure("robustness", dof, direction), "noise curves"),
+                "",
+            ]
+    sigmas = [0.0, *scope.sigmas]
+    lines += [
+        "## Noise robustness (test, overall MAE, mean +- std over repeats)",
+        "",
+        f"Gaussian noise of std sigma (in training standard deviations of each encoded feature), "
+        f"{scope.noise_repeats} repeats per sigma.",
+        "",
+        *_noise_lines(results, sigmas),
+        "",
+        "## Domain-level validation (overall MAE)",
+        "",
+        "Each family refit with its tuned hyperparameters on the domain split's training clusters "
+        f"(at most {scope.domain_train_rows} rows), beside the stratified test split of the "
+        "main models.",
+        "",
+        *_domain_lines(results),
+        "",
+        "## Revalidation of predicted IK configurations (python-fcl, numpy FK; the paper's Table 7)",
+        "",
+        "Collision-free share of every predicted test configuration (valid = within limits, collision-free "
+        "and FK within 1 mm and 1 deg of the pose). The paper: 100% at 9-DoF for all models; 5-DoF linear "
+        "99.48%, RF/GBM 99.82%.",
+        "",
+        *_revalidate_lines(results, dofs),
+        "",
+        "## Interpretability (FK)",
+        "",
+    ]
+    for dof in scope.interpret_dofs:
+        figures = PATHS.stage_figures("interpret", dof)
+        lines += [
+            f"{dof}-DoF. The paper's GBM impurity importance: CL 0.566, TL 0.280, CW 0.153, the rest near 0.",
+            "",
+            *[image(p, p.stem) for p in sorted(figures.glob("*.png"))],
+            "",
+        ]
+    lines += [
+        "## Runtime (test split; fit time summed over the component models)",
+        "",
+        "| DoF | direction | family | fit (s) | latency p50 (ms) | batch throughput (/s) |",
+        "|---|---|---|---|---|---|",
+        *table_rows(
+            results[(results["split"] == "test") & (results["component"] == "runtime")],
+            ["dof", "direction", "family"],
+            lambda v: [f"{v['runtime', m]:.3g}" for m in ("fit_s", "latency_p50_ms", "throughput_per_s")],
+        ),
+        "",
+        "## IK baseline: ml, numeric and hybrid on test poses",
+        "",
+        "Success: FK within 0.01 mm and 0.01 deg of the pose, within the limits, collision-free. Times per "
+        "solve include the model's batch prediction divided by the poses (ml, hybrid).",
+        "",
+        *_baseline_lines(dofs),
+        "",
+    ]
+    return "\n".join(lines)

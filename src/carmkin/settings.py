@@ -1,0 +1,519 @@
+"""Typed, frozen settings: one object per section of the composed ``params.yaml``, checked once.
+
+A stage reads its settings through :class:`Params` at its entry point and hands these objects
+down; no module below the stages sees the raw dictionary. :class:`Params` records every key it
+is asked for, so a test can compare what each stage reads with its ``params:`` list in
+``dvc.yaml``. Errors name the key, its value and what is allowed.
+
+This module sits at the bottom of the package (only :mod:`carmkin.choices` and
+:mod:`carmkin.errors` below it), so that every layer can take these types. Checks that need
+the robot model (a preferred posture within the joint limits) are made where the robot is
+built: :func:`carmkin.kinematics.redundancy.check_ik_rule`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from carmkin.choices import (
+    DIRECTIONS,
+    DOF_CONFIGURATIONS,
+    FAMILY_LABELS,
+    POSE_COMPONENTS,
+    REVOLUTE_ENCODINGS,
+    ROTATION_ENCODINGS,
+)
+from carmkin.errors import ConfigError, UnknownChoiceError
+
+SPLIT_NAMES = ("train", "val", "test")
+PARAM_TYPES = ("float", "int", "categorical")
+#: Keys that change how a stage runs, never what it writes; deliberately in no stage's ``params:``.
+OUTPUT_NEUTRAL_KEYS = ("generate.workers", "tuning.storage", "tracking.uri", "tracking.experiment")
+
+
+class Params:
+    """The composed params as a stage reads them: dotted keys, each read recorded in ``read``."""
+
+    def __init__(self, raw: Mapping):
+        if not isinstance(raw, Mapping):
+            raise ConfigError("params", raw, "a mapping composed from conf/")
+        self.raw = raw
+        self.read: set[str] = set()
+
+    def get(self, key: str) -> object:
+        """Value at a dotted key, or ConfigError if it is absent."""
+        node: object = self.raw
+        for part in key.split("."):
+            if not isinstance(node, Mapping) or part not in node:
+                raise ConfigError(key, None, "this key is required")
+            node = node[part]
+        self.read.add(key)
+        return node
+
+    def integer(self, key: str, minimum: int = 1) -> int:
+        value = self.get(key)
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise ConfigError(key, value, f"an integer >= {minimum}")
+        return value
+
+    def number(self, key: str, allow_zero: bool = False) -> float:
+        value = self.get(key)
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or value < 0
+            or (value == 0 and not allow_zero)
+        ):
+            raise ConfigError(key, value, "a number >= 0" if allow_zero else "a number > 0")
+        return float(value)
+
+    def fraction(self, key: str) -> float:
+        value = self.get(key)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value < 1.0:
+            raise ConfigError(key, value, "a number strictly between 0 and 1")
+        return float(value)
+
+    def text(self, key: str) -> str:
+        value = self.get(key)
+        if not isinstance(value, str) or not value.strip():
+            raise ConfigError(key, value, "a non-empty string")
+        return value
+
+    def mapping(self, key: str, allowed: str) -> dict:
+        value = self.get(key)
+        if not isinstance(value, Mapping):
+            raise ConfigError(key, value, allowed)
+        return dict(value)
+
+
+# ---- the pipeline --------------------------------------------------------------------------------
+
+
+def dofs(params: Params) -> list[int]:
+    """``dofs``: the DoF configurations the pipeline runs."""
+    values = params.get("dofs")
+    if not isinstance(values, list) or not values or len(set(map(str, values))) != len(values):
+        raise ConfigError(
+            "dofs", values, f"a non-empty list without repeats, drawn from {list(DOF_CONFIGURATIONS)}"
+        )
+    for dof in values:
+        if dof not in DOF_CONFIGURATIONS:
+            raise ConfigError("dofs", dof, f"each DoF one of {list(DOF_CONFIGURATIONS)}")
+    return list(values)
+
+
+def profile(params: Params) -> str:
+    """``profile.name``: written into every result table and MLflow run."""
+    return params.text("profile.name")
+
+
+@dataclass(frozen=True)
+class TrackingSettings:
+    """Where a stage logs (``tracking``) and what tags its runs (profile; fingerprint of the whole params)."""
+
+    uri: str
+    experiment: str
+    profile: str
+    params_fingerprint: str = ""
+
+
+def tracking(params: Params) -> TrackingSettings:
+    """The MLflow store (``MLFLOW_TRACKING_URI`` still wins, see :mod:`carmkin.tracking.runs`)."""
+    return TrackingSettings(
+        params.text("tracking.uri"),
+        params.text("tracking.experiment"),
+        profile(params),
+        json.dumps(params.raw, sort_keys=True),
+    )
+
+
+# ---- generate ------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class IkRule:
+    """``robot.ik``: the redundancy rule's preferred posture and weights per prismatic joint (m)."""
+
+    preferred: Mapping[str, float]
+    weights: Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class GenerationSettings:
+    """What determines a dataset's bytes, plus how many processes compute it."""
+
+    dof: int
+    n_free: int
+    seed: int
+    batch_size: int
+    near_margin_mm: float
+    ik_preferred: Mapping[str, float] = field(default_factory=dict)
+    ik_weights: Mapping[str, float] = field(default_factory=dict)
+    workers: int = 1
+
+
+def ik_rule(params: Params) -> IkRule:
+    """``robot.ik``: numbers per joint code (which codes and ranges: :func:`check_ik_rule` with the robot)."""
+    tables = {}
+    for table in ("preferred", "weights"):
+        key = f"robot.ik.{table}"
+        values = params.mapping(key, "a mapping from prismatic joint code to number")
+        for code, value in values.items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"{key}.{code}", value, "a number")
+        tables[table] = {code: float(v) for code, v in values.items()}
+    for code, weight in tables["weights"].items():
+        if weight <= 0:
+            raise ConfigError(f"robot.ik.weights.{code}", weight, "a number > 0")
+    return IkRule(tables["preferred"], tables["weights"])
+
+
+def near_margin_mm(params: Params) -> float:
+    margin = params.get("robot.near_margin_mm")
+    if isinstance(margin, bool) or not isinstance(margin, (int, float)) or margin < 0:
+        raise ConfigError("robot.near_margin_mm", margin, "a number >= 0 (millimetres)")
+    return float(margin)
+
+
+def generation(params: Params, dof: int) -> GenerationSettings:
+    """``generate`` (seed, batch size, target of one DoF, workers) and ``robot`` for one DoF."""
+    rule = ik_rule(params)
+    return GenerationSettings(
+        dof=dof,
+        n_free=params.integer(f"generate.n_free.dof{dof}"),
+        seed=params.integer("generate.seed", minimum=0),
+        batch_size=params.integer("generate.batch_size"),
+        near_margin_mm=near_margin_mm(params),
+        ik_preferred=rule.preferred,
+        ik_weights=rule.weights,
+        workers=params.integer("generate.workers"),
+    )
+
+
+# ---- split ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SplitSettings:
+    """``split``: the stratified 70/15/15 split and the domain split that withholds whole clusters."""
+
+    seed: int
+    fractions: Mapping[str, float]
+    n_strata: int
+    domain_clusters: int
+    domain_test_fraction: float
+    domain_val_fraction: float
+
+
+def split(params: Params) -> SplitSettings:
+    fractions = params.get("split.fractions")
+    if not isinstance(fractions, Mapping) or sorted(fractions) != sorted(SPLIT_NAMES):
+        raise ConfigError(
+            "split.fractions", fractions, f"a mapping with exactly the keys {list(SPLIT_NAMES)}"
+        )
+    shares = {name: params.fraction(f"split.fractions.{name}") for name in fractions}
+    if not math.isclose(sum(shares.values()), 1.0, abs_tol=1e-9):
+        raise ConfigError("split.fractions", fractions, "fractions that sum to 1")
+    return SplitSettings(
+        params.integer("split.seed", minimum=0),
+        shares,
+        params.integer("split.n_strata"),
+        params.integer("split.domain.n_clusters", minimum=2),
+        params.fraction("split.domain.test_fraction"),
+        params.fraction("split.domain.val_fraction"),
+    )
+
+
+# ---- train ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Encoding:
+    """``train.encoding``: how revolute joints and rotations are fed to and learned by the models."""
+
+    revolute: str = "sincos"
+    rotation: str = "matrix"
+
+    def __post_init__(self):
+        if self.revolute not in REVOLUTE_ENCODINGS:
+            raise UnknownChoiceError("train.encoding.revolute", self.revolute, REVOLUTE_ENCODINGS)
+        if self.rotation not in ROTATION_ENCODINGS:
+            raise UnknownChoiceError("train.encoding.rotation", self.rotation, ROTATION_ENCODINGS)
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """``train``: directions, seed, encoding, cross-validation and torch threads."""
+
+    directions: tuple[str, ...]
+    seed: int
+    encoding: Encoding
+    cv_folds: int
+    cv_rows: int
+    torch_threads: int
+
+
+def directions(params: Params) -> tuple[str, ...]:
+    values = params.get("train.directions")
+    if not isinstance(values, list) or not values or any(d not in DIRECTIONS for d in values):
+        raise ConfigError("train.directions", values, f"a non-empty list drawn from {list(DIRECTIONS)}")
+    return tuple(values)
+
+
+def seed(params: Params) -> int:
+    """``train.seed``: models, CV rows and every seeded subsample of the learning stages."""
+    return params.integer("train.seed", minimum=0)
+
+
+def training(params: Params) -> TrainSettings:
+    return TrainSettings(
+        directions(params),
+        seed(params),
+        Encoding(**params.mapping("train.encoding", "a mapping with revolute and rotation")),
+        params.integer("train.cv_folds", minimum=2),
+        params.integer("train.cv_rows", minimum=10),
+        params.integer("train.torch_threads"),
+    )
+
+
+@dataclass(frozen=True)
+class FamilySettings:
+    """``model.<family>``: hyperparameters held fixed, and the Optuna search space of the others."""
+
+    name: str
+    fixed: Mapping[str, object]
+    search: Mapping[str, Mapping]
+
+
+def check_search_space(family: str, space: Mapping[str, Mapping]) -> None:
+    """Refuse a malformed search space, naming the key."""
+    for name, spec in space.items():
+        key = f"model.{family}.search.{name}"
+        kind = spec.get("type") if isinstance(spec, Mapping) else None
+        if kind not in PARAM_TYPES:
+            raise ConfigError(f"{key}.type", kind, f"one of {list(PARAM_TYPES)}")
+        if kind == "categorical":
+            if not spec.get("choices"):
+                raise ConfigError(f"{key}.choices", spec.get("choices"), "a non-empty list")
+            continue
+        low, high = spec.get("low"), spec.get("high")
+        if not isinstance(low, (int, float)) or not isinstance(high, (int, float)) or low > high:
+            raise ConfigError(key, {"low": low, "high": high}, "numbers with low <= high")
+        if spec.get("log") and low <= 0:
+            raise ConfigError(f"{key}.low", low, "a number > 0 for a log-scale range")
+
+
+def families(params: Params) -> dict[str, FamilySettings]:
+    """``model``: the trained families, each with its fixed settings and search space."""
+    models = params.get("model")
+    if not isinstance(models, Mapping) or not models:
+        raise ConfigError("model", models, f"a mapping of one or more families from {list(FAMILY_LABELS)}")
+    out = {}
+    for family, spec in models.items():
+        if family not in FAMILY_LABELS:
+            raise UnknownChoiceError("model family (config group model/)", family, FAMILY_LABELS)
+        spec = dict(spec or {})
+        search = dict(spec.get("search", {}))
+        check_search_space(family, search)
+        out[family] = FamilySettings(family, dict(spec.get("fixed", {})), search)
+    return out
+
+
+@dataclass(frozen=True)
+class TuningSettings:
+    """``tuning``: where studies live, their budgets, and the MLP epoch caps in CV and in the refit."""
+
+    storage: str
+    timeout_s: float | None
+    n_trials: Mapping[str, int]
+    cv_epochs: int
+    refit_epochs: int
+
+
+def tuning(params: Params, trained: Mapping[str, FamilySettings]) -> TuningSettings:
+    budgets = params.get("tuning.n_trials")
+    for family in trained:
+        if not isinstance(budgets, Mapping) or family not in budgets:
+            raise ConfigError(f"tuning.n_trials.{family}", None, "a trial budget for every trained family")
+    n_trials = {family: params.integer(f"tuning.n_trials.{family}") for family in trained}
+    timeout = params.get("tuning.timeout_s")
+    if timeout is not None:
+        timeout = params.number("tuning.timeout_s")
+    return TuningSettings(
+        params.text("tuning.storage"),
+        timeout,
+        n_trials,
+        params.integer("tuning.mlp_max_epochs.cv"),
+        params.integer("tuning.mlp_max_epochs.refit"),
+    )
+
+
+# ---- evaluation and the review stages ------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class EvaluateSettings:
+    """``evaluate``: rows per split for the metrics, single-sample predictions timed."""
+
+    max_rows: int
+    latency_samples: int
+
+
+def evaluate(params: Params) -> EvaluateSettings:
+    return EvaluateSettings(params.integer("evaluate.max_rows"), params.integer("evaluate.latency_samples"))
+
+
+@dataclass(frozen=True)
+class RobustnessSettings:
+    """``robustness``: noise levels (training standard deviations), draws per level, seed, test rows."""
+
+    sigmas: tuple[float, ...]
+    repeats: int
+    seed: int
+    max_rows: int
+
+
+def sigmas(params: Params) -> tuple[float, ...]:
+    values = params.get("robustness.sigmas")
+    if (
+        not isinstance(values, list)
+        or not values
+        or any(isinstance(v, bool) or not isinstance(v, (int, float)) or v <= 0 for v in values)
+    ):
+        raise ConfigError(
+            "robustness.sigmas", values, "a non-empty list of numbers > 0 (feature standard deviations)"
+        )
+    return tuple(float(v) for v in values)
+
+
+def robustness(params: Params) -> RobustnessSettings:
+    return RobustnessSettings(
+        sigmas(params),
+        params.integer("robustness.repeats"),
+        params.integer("robustness.seed", minimum=0),
+        params.integer("robustness.max_rows"),
+    )
+
+
+@dataclass(frozen=True)
+class DomainSettings:
+    """``domain``: refit rows from the training clusters, rows per evaluated subset."""
+
+    max_train_rows: int
+    max_rows: int
+
+
+def domain(params: Params) -> DomainSettings:
+    return DomainSettings(params.integer("domain.max_train_rows"), params.integer("domain.max_rows"))
+
+
+@dataclass(frozen=True)
+class InterpretSettings:
+    """``interpret``: which DoFs, test rows and permutations, and the drawn tree."""
+
+    dofs: tuple[int, ...]
+    max_rows: int
+    repeats: int
+    tree_component: str
+    tree_depth: int
+
+
+def interpret_dofs(params: Params, pipeline_dofs: list[int]) -> tuple[int, ...]:
+    values = params.get("interpret.dofs")
+    if not isinstance(values, list) or not values or any(d not in pipeline_dofs for d in values):
+        raise ConfigError("interpret.dofs", values, f"a non-empty list drawn from dofs = {pipeline_dofs}")
+    return tuple(values)
+
+
+def interpret(params: Params) -> InterpretSettings:
+    """``interpret`` (that its DoFs are drawn from ``dofs`` is checked by :func:`validate`)."""
+    component = params.get("interpret.tree_component")
+    if component not in POSE_COMPONENTS:
+        raise ConfigError("interpret.tree_component", component, f"one of {', '.join(POSE_COMPONENTS)}")
+    values = params.get("interpret.dofs")
+    return InterpretSettings(
+        tuple(values),  # type: ignore[arg-type]
+        params.integer("interpret.max_rows"),
+        params.integer("interpret.repeats"),
+        str(component),
+        params.integer("interpret.tree_depth"),
+    )
+
+
+@dataclass(frozen=True)
+class RevalidateSettings:
+    """``revalidate``: uniform configurations per DoF checked by both collision engines, and their seed."""
+
+    crosscheck_samples: int
+    seed: int
+
+
+def revalidate(params: Params) -> RevalidateSettings:
+    return RevalidateSettings(
+        params.integer("revalidate.crosscheck_samples"), params.integer("revalidate.seed", minimum=0)
+    )
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """``ik_solver``: Levenberg-Marquardt settings of ``carmkin ik`` and the baseline stage."""
+
+    max_iterations: int = 40  # per seed
+    tolerance_mm: float = 1e-4  # stop when the position error is below this ...
+    tolerance_deg: float = 1e-4  # ... and the rotation error below this
+    damping: float = 1e-6  # lambda in (J^T J + lambda I) dq = J^T e
+    max_seeds: int = 8  # seeds tried per pose before giving up
+    seed: int = 2026  # of the uniform retry seeds (rng([seed, pose index]))
+
+
+def solver(params: Params) -> SolverSettings:
+    section = params.get("ik_solver")
+    allowed = list(SolverSettings.__dataclass_fields__)
+    if not isinstance(section, Mapping) or sorted(section) != sorted(allowed):
+        raise ConfigError("ik_solver", section, f"a mapping with exactly the keys {allowed}")
+    return SolverSettings(
+        max_iterations=params.integer("ik_solver.max_iterations"),
+        tolerance_mm=params.number("ik_solver.tolerance_mm"),
+        tolerance_deg=params.number("ik_solver.tolerance_deg"),
+        damping=params.number("ik_solver.damping", allow_zero=True),
+        max_seeds=params.integer("ik_solver.max_seeds"),
+        seed=params.integer("ik_solver.seed", minimum=0),
+    )
+
+
+@dataclass(frozen=True)
+class BaselineSettings:
+    """``baseline``: test poses solved per DoF, single-configuration FK calls timed."""
+
+    max_poses: int
+    fk_latency_samples: int
+
+
+def baseline(params: Params) -> BaselineSettings:
+    return BaselineSettings(
+        params.integer("baseline.max_poses"), params.integer("baseline.fk_latency_samples")
+    )
+
+
+def validate(raw: object) -> None:
+    """Build every section once; raise ConfigError (key, value, what is allowed) on the first problem."""
+    params = Params(raw)  # type: ignore[arg-type]
+    pipeline_dofs = dofs(params)
+    for dof in pipeline_dofs:
+        generation(params, dof)
+    split(params)
+    trained = families(params)
+    tuning(params, trained)
+    training(params)
+    evaluate(params)
+    robustness(params)
+    domain(params)
+    interpret_dofs(params, pipeline_dofs)
+    interpret(params)
+    revalidate(params)
+    solver(params)
+    baseline(params)
+    tracking(params)

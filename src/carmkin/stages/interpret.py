@@ -1,0 +1,93 @@
+"""Stage ``interpret``: which joints each FK pose component depends on. Permutation importance for every
+family, impurity importance where the estimator publishes it, and the first tree of those ensembles drawn."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mlflow
+import pandas as pd
+
+from carmkin import settings
+from carmkin.data.samples import learning_data, learning_frames, subsample
+from carmkin.errors import ConfigError
+from carmkin.files import write_csv
+from carmkin.learning.importance import impurity_importance, permutation_importances
+from carmkin.learning.models import load_model
+from carmkin.paths import PATHS
+from carmkin.reporting import plots
+from carmkin.tracking.runs import stage_run
+
+COLUMNS = ["family", "component", "joint", "kind", "value", "std"]
+
+
+@dataclass(frozen=True)
+class InterpretStage:
+    tracking: settings.TrackingSettings
+    interpret: settings.InterpretSettings
+    seed: int
+    families: tuple[str, ...]
+
+
+def configure(params: settings.Params, dof: int) -> InterpretStage:
+    chosen = settings.interpret(params)
+    if dof not in chosen.dofs:
+        raise ConfigError(
+            "interpret.dofs", list(chosen.dofs), f"a list that includes the requested DoF {dof}"
+        )
+    return InterpretStage(
+        settings.tracking(params), chosen, settings.seed(params), tuple(settings.families(params))
+    )
+
+
+def run(stage: InterpretStage, dof: int) -> pd.DataFrame:
+    chosen, seed = stage.interpret, stage.seed
+    samples, index = learning_data(PATHS, dof)
+    test_in, test_out = subsample(learning_frames(samples, index, "fk", "test"), chosen.max_rows, seed)
+    parts = []
+    with stage_run(stage.tracking, "interpret", dof):
+        for family in stage.families:
+            model = load_model(PATHS.model(dof, "fk", family))
+            task = model.task
+            permutation = permutation_importances(model, test_in, test_out, chosen.repeats, seed)
+            parts.append(permutation.assign(family=family, kind="permutation"))
+            for component in task.output_columns:
+                importance = impurity_importance(model.estimators[component])
+                if importance is not None:
+                    per_joint = pd.Series(importance, index=task.feature_joints()).groupby(level=0).sum()
+                    parts.append(
+                        pd.DataFrame(
+                            {
+                                "family": family,
+                                "component": component,
+                                "joint": list(task.robot.codes),
+                                "kind": "impurity",
+                                "value": per_joint[list(task.robot.codes)].to_numpy(),
+                                "std": 0.0,
+                            }
+                        )
+                    )
+            pipeline = model.estimators[chosen.tree_component]
+            tree = plots.first_tree(pipeline)
+            if tree is not None:
+                path = plots.draw_tree(
+                    pipeline,
+                    tree,
+                    task.feature_names(),
+                    chosen.tree_depth,
+                    f"{dof}-DoF FK {chosen.tree_component}: first tree of {family} "
+                    f"(depth <= {chosen.tree_depth})",
+                    PATHS.stage_figure("interpret", dof, f"tree_{family}"),
+                )
+                mlflow.log_artifact(str(path))
+        table = pd.concat(parts, ignore_index=True)[COLUMNS]
+        write_csv(PATHS.table("interpret", dof), table)
+        for kind, part in table.groupby("kind"):
+            path = plots.importance_bars(
+                part,
+                f"{dof}-DoF FK: {kind} importance of each joint per pose component",
+                PATHS.stage_figure("interpret", dof, f"importance_{kind}"),
+            )
+            mlflow.log_artifact(str(path))
+        mlflow.log_artifact(str(PATHS.table("interpret", dof)))
+    return table

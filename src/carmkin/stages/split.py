@@ -1,0 +1,85 @@
+"""Stage ``split``: stratified 70/15/15 and domain split of the free samples of one DoF."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import mlflow
+import numpy as np
+import pandas as pd
+
+from carmkin import settings
+from carmkin.choices import TRANSLATION_COMPONENTS
+from carmkin.data import splits
+from carmkin.data.samples import read_samples
+from carmkin.files import sha256_file, write_json, write_parquet
+from carmkin.paths import PATHS
+from carmkin.reporting import plots
+from carmkin.tracking.runs import flatten, log_numbers, stage_run
+
+
+@dataclass(frozen=True)
+class SplitStage:
+    tracking: settings.TrackingSettings
+    split: settings.SplitSettings
+
+
+def configure(params: settings.Params, dof: int) -> SplitStage:
+    return SplitStage(settings.tracking(params), settings.split(params))
+
+
+def run(stage: SplitStage, dof: int) -> dict:
+    chosen = stage.split
+    start = time.perf_counter()
+    with stage_run(stage.tracking, "split", dof):
+        mlflow.log_params({"dof": dof, **flatten({"split": asdict(chosen)})})
+        samples = read_samples(PATHS.samples(dof), dof)
+        free = samples[samples["label"] == "free"].reset_index(drop=True)
+        translation = free[list(TRANSLATION_COMPONENTS)].to_numpy()
+        strata, subset = splits.stratified_split(
+            translation, dict(chosen.fractions), chosen.n_strata, chosen.seed
+        )
+        clusters, domain = splits.domain_split(
+            translation,
+            chosen.domain_clusters,
+            chosen.domain_test_fraction,
+            chosen.domain_val_fraction,
+            chosen.seed,
+        )
+        index = pd.DataFrame(
+            {
+                "sample": free["sample"].to_numpy(),
+                "stratum": strata.astype(np.int64),
+                "split": subset.astype(str),
+                "domain_cluster": clusters.astype(np.int64),
+                "domain_split": domain.astype(str),
+            }
+        )
+        out = write_parquet(PATHS.split_index(dof), index)
+        ik_ok = free["ik_status"].to_numpy() == "ok"
+        summary = {
+            "dof": dof,
+            "n": len(index),
+            "counts": {name: int((subset == name).sum()) for name in splits.SUBSETS},
+            "fractions": {name: float((subset == name).mean()) for name in splits.SUBSETS},
+            "ik_counts": {name: int(((subset == name) & ik_ok).sum()) for name in splits.SUBSETS},
+            "max_stratum_deviation_pp": splits.stratum_deviation(strata, subset),
+            "domain": {
+                "withheld_clusters": sorted(int(c) for c in np.unique(clusters[domain == "test"])),
+                "counts": {name: int((domain == name).sum()) for name in splits.SUBSETS},
+                "test_share": float((domain == "test").mean()),
+            },
+            "duration_s": time.perf_counter() - start,
+            "file": str(out),
+            "sha256": sha256_file(out),
+        }
+        summary_file = write_json(PATHS.metrics("split", dof), summary)
+        figure = plots.scatter_groups(
+            free, subset, plots.SUBSET_COLOURS, f"{dof}-DoF stratified split", PATHS.figure("split", dof)
+        )
+        log_numbers(summary)
+        mlflow.set_tag("sha256", summary["sha256"])
+        mlflow.log_artifact(str(summary_file))
+        mlflow.log_artifact(str(figure))
+    return summary

@@ -1,0 +1,115 @@
+"""Hydra multirun sweeps (``pipelines/sweep.py``): each job runs one DoF and direction through the
+same generate, split, train and evaluate stages as ``dvc repro``, in its own folder.
+
+The MLflow store and the Optuna storage stay the project's (relative SQLite paths are made
+absolute against the directory the sweep was started from; ``MLFLOW_TRACKING_URI`` still
+wins). Each job writes ``summary.json``; at the end of a multirun :class:`SummaryCallback`
+prints one table of every job's test metrics and writes it to ``summary.csv`` in the sweep folder.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+from carmkin.choices import DIRECTIONS, check_dof
+from carmkin.errors import UnknownChoiceError
+from carmkin.files import write_csv, write_json
+from carmkin.settings import Params, validate
+
+SUMMARY_METRICS = {
+    "fk": [("overall", "mae"), ("overall", "r2"), ("rotation_geodesic", "median_deg")],
+    "ik": [("overall", "mae"), ("task_position", "median_mm"), ("task_rotation", "median_deg")],
+}
+
+
+def _absolute_sqlite(uri: str, root: Path) -> str:
+    prefix = "sqlite:///"
+    if uri.startswith(prefix) and not uri[len(prefix) :].startswith("/"):
+        return prefix + str((root / uri[len(prefix) :]).resolve())
+    return uri
+
+
+def job_params(cfg: DictConfig, root: Path) -> tuple[dict, int, str]:
+    """The pipeline params of one sweep job (checked like params.yaml), its DoF and direction."""
+    params = OmegaConf.to_container(cfg, resolve=True)
+    dof, direction = check_dof(params.pop("dof")), params.pop("direction")
+    if direction not in DIRECTIONS:
+        raise UnknownChoiceError("direction", direction, DIRECTIONS)
+    params["dofs"] = [dof]
+    params["interpret"]["dofs"] = [dof]  # must be drawn from dofs; a sweep job does not run interpret
+    params["train"]["directions"] = [direction]
+    # Generation in this process, not in a pool: dataset.generate forks its workers, and a fork of a
+    # sweep process whose earlier jobs started threads (MLflow, torch, SQLAlchemy) can hang on a copied
+    # lock. One process gives the same bytes (see generate.workers).
+    params["generate"]["workers"] = 1
+    params["tracking"]["uri"] = _absolute_sqlite(str(params["tracking"]["uri"]), root)
+    params["tuning"]["storage"] = _absolute_sqlite(str(params["tuning"]["storage"]), root)
+    validate(params)
+    return params, dof, direction
+
+
+def run_job(cfg: DictConfig, root: Path) -> dict:
+    """Generate, split, train and evaluate one (DoF, direction) in the current folder; return its summary."""
+    from carmkin.stages import evaluate, generate, split, train
+
+    params, dof, direction = job_params(cfg, root)
+    generate.run(generate.configure(Params(params), dof), dof, progress=False)
+    split.run(split.configure(Params(params), dof), dof)
+    training = train.run(train.configure(Params(params), dof), dof, progress=False)
+    results = evaluate.run(evaluate.configure(Params(params), dof), dof)
+    test = results[results["split"] == "test"].set_index(["family", "component", "metric"])["value"]
+    summary = {
+        "profile": params["profile"]["name"],
+        "dof": dof,
+        "direction": direction,
+        "train_s": training["duration_s"],
+        "families": {},
+    }
+    for family in params["model"]:
+        summary["families"][family] = {
+            f"{c}.{m}": float(test[family, c, m]) for c, m in SUMMARY_METRICS[direction]
+        }
+    write_json("summary.json", summary)
+    return summary
+
+
+def summary_table(sweep_dir: Path) -> pd.DataFrame:
+    """One row per (job, family) from the jobs' summary.json files."""
+    rows = []
+    for path in sorted(
+        sweep_dir.glob("*/summary.json"),
+        key=lambda p: int(p.parent.name) if p.parent.name.isdigit() else p.parent.name,
+    ):
+        job = json.loads(path.read_text())
+        for family, metrics in job["families"].items():
+            rows.append(
+                {
+                    "job": path.parent.name,
+                    "profile": job["profile"],
+                    "dof": job["dof"],
+                    "direction": job["direction"],
+                    "family": family,
+                    **metrics,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+class SummaryCallback(Callback):
+    """At the end of a multirun: print every job's test metrics as one table and save it as summary.csv."""
+
+    def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        table = summary_table(sweep_dir)
+        if table.empty:
+            print(f"sweep {sweep_dir}: no job wrote a summary")
+            return
+        write_csv(sweep_dir / "summary.csv", table)
+        with pd.option_context("display.width", 200, "display.max_columns", 20):
+            print(f"\nsweep summary ({sweep_dir / 'summary.csv'}; test split, mm / deg):")
+            print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))

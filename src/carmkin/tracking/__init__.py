@@ -1,0 +1,1 @@
+"""MLflow: one run per stage, the pyfunc wrapper of a fitted model."""

@@ -1,0 +1,157 @@
+"""MLflow tracking: one run per stage and DoF, tagged so that the UI lines runs up.
+
+Tags on every run: ``stage``, ``dof``, ``profile``, ``git_commit``, ``pipeline_id``, and
+``host`` / ``pid`` of the stage process (used to close the runs of a killed process).
+``pipeline_id`` groups the runs of one pipeline execution: it is a hash of the composed
+params and the git commit, so every stage of one ``dvc repro`` carries the same value.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import socket
+import threading
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+
+import mlflow
+import numpy as np
+
+from carmkin.errors import Terminated, interruption
+from carmkin.provenance import git_commit
+from carmkin.settings import TrackingSettings
+
+
+def tracking_uri(settings: TrackingSettings) -> str:
+    """``MLFLOW_TRACKING_URI`` from the environment if set, else ``tracking.uri`` of the params."""
+    return os.environ.get("MLFLOW_TRACKING_URI") or settings.uri
+
+
+def pipeline_id(params_fingerprint: str, commit: str) -> str:
+    """Short hash shared by all runs of one configuration at one commit (the dirty flag is ignored:
+    ``dvc repro`` itself rewrites dvc.lock between stages)."""
+    blob = params_fingerprint + commit.removesuffix("-dirty")
+    return hashlib.sha256(blob.encode()).hexdigest()[:12]
+
+
+def flatten(mapping: Mapping, prefix: str = "") -> dict[str, object]:
+    """{"a": {"b": 1}} -> {"a.b": 1}; lists become their JSON text."""
+    flat: dict[str, object] = {}
+    for key, value in mapping.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, f"{name}."))
+        else:
+            flat[name] = json.dumps(value) if isinstance(value, list) else value
+    return flat
+
+
+def _terminate_handler(owner: int):
+    """SIGTERM handler for the stage process ``owner``; forked children (worker pools) just terminate."""
+
+    def handler(signum, frame):
+        if os.getpid() != owner:
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        raise Terminated(f"terminated by signal {signum}")
+
+    return handler
+
+
+def close_orphaned_runs(client, experiment_id: str) -> list[str]:
+    """Mark KILLED the RUNNING runs whose stage process (tags ``host``, ``pid``) no longer exists on this
+    host, and their nested runs: what a SIGKILL leaves behind. Returns the run ids closed."""
+    host = socket.gethostname()
+    running = client.search_runs([experiment_id], "attributes.status = 'RUNNING'", max_results=50000)
+    dead = {
+        r.info.run_id
+        for r in running
+        if r.data.tags.get("host") == host and "pid" in r.data.tags and not _alive(int(r.data.tags["pid"]))
+    }
+    closed: set[str] = set()
+    while dead - closed:
+        closed |= dead
+        dead |= {r.info.run_id for r in running if r.data.tags.get("mlflow.parentRunId") in closed}
+    for run_id in closed:
+        client.set_terminated(run_id, status="KILLED")
+    return sorted(closed)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@contextmanager
+def stage_run(settings: TrackingSettings, stage: str, dof: int | None = None) -> Iterator[object]:
+    """Open an MLflow run for one stage (and DoF) with the standard tags.
+
+    The run ends FINISHED, FAILED if the body raises, or KILLED on SIGTERM / Ctrl-C (SIGTERM is
+    turned into an exception for the run's duration). Runs left RUNNING by a killed process
+    (SIGKILL) are marked KILLED when the next stage run starts.
+    """
+    mlflow.set_tracking_uri(tracking_uri(settings))
+    experiment = mlflow.set_experiment(settings.experiment)
+    close_orphaned_runs(mlflow.MlflowClient(), experiment.experiment_id)
+    commit = git_commit()
+    tags = {
+        "stage": stage,
+        "profile": settings.profile,
+        "git_commit": commit,
+        "pipeline_id": pipeline_id(settings.params_fingerprint, commit),
+        "host": socket.gethostname(),
+        "pid": str(os.getpid()),
+    }
+    if dof is not None:
+        tags["dof"] = str(dof)
+    name = f"{stage}-{dof}dof" if dof is not None else stage
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate_handler(os.getpid())) if main_thread else None
+    run = mlflow.start_run(run_name=name, tags=tags)
+    try:
+        yield run
+    except BaseException as exc:
+        _end_all_runs("KILLED" if interruption(exc) else "FAILED")
+        raise
+    else:
+        mlflow.end_run("FINISHED")
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _end_all_runs(status: str) -> None:
+    """End the active run and any nested runs still open above it."""
+    while mlflow.active_run() is not None:
+        mlflow.end_run(status)
+
+
+def log_numbers(summary: Mapping) -> None:
+    """Every number of a (nested) summary as an MLflow metric, except the ``dof`` and ``seed`` keys."""
+    numbers = {
+        k: float(v)
+        for k, v in flatten(summary).items()
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and k not in ("dof", "seed")
+    }
+    mlflow.log_metrics(numbers)
+
+
+def log_table(table, prefix: str = "") -> None:
+    """The finite values of a tidy result table as metrics
+    ``<direction>.<family>.<split>.<component>.<metric>``."""
+    mlflow.log_metrics(
+        {
+            f"{prefix}{r.direction}.{r.family}.{r.split}.{r.component}.{r.metric}": float(r.value)
+            for r in table.itertuples()
+            if np.isfinite(r.value)
+        }
+    )
