@@ -15,11 +15,13 @@ from tests.conftest import ROOT, run_tool
 
 # every test here shares the one smoke sandbox; `make test` (--dist loadfile) runs a module on one worker
 pytestmark = pytest.mark.e2e
-DOFS = (5, 6, 7, 8, 9)
 
 
 def smoke_params() -> dict:
     return compose(["profile=smoke"], conf_dir=ROOT / "conf")
+
+
+DOFS = tuple(smoke_params()["dofs"])
 
 
 def test_generate_outputs(smoke_project):
@@ -60,7 +62,9 @@ def test_mlflow_holds_every_stage_run(smoke_project):
     every_run = client.search_runs([experiment.experiment_id], max_results=50000)
     runs = [r for r in every_run if r.data.tags["stage"] in ("generate", "split")]
     seen = {(r.data.tags["stage"], int(r.data.tags["dof"])) for r in runs}
-    assert seen == {(stage, dof) for stage in ("generate", "split") for dof in DOFS} and len(runs) == 10
+    assert seen == {(stage, dof) for stage in ("generate", "split") for dof in DOFS} and len(runs) == 2 * len(
+        DOFS
+    )
     assert {r.info.status for r in every_run} == {"FINISHED"}
     top_level = [r for r in every_run if "mlflow.parentRunId" not in r.data.tags]
     assert len({r.data.tags["pipeline_id"] for r in top_level}) == 1

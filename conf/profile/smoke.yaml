@@ -1,8 +1,10 @@
 # @package _global_
-# A few hundred samples per DoF: the whole pipeline in seconds (CI, `make smoke`).
+# A few hundred samples per DoF: every stage, family and direction in minutes (CI, `make smoke`).
+# Two DoFs, the extremes: 5 (no redundancy, the pose over-determines the prismatic joints) and 9
+# (every joint, three redundant). Every DoF: `carmkin sandbox build/all profile=smoke 'dofs=[5,6,7,8,9]'`.
 profile:
   name: smoke
-dofs: [5, 6, 7, 8, 9]
+dofs: [5, 9]
 generate:
   batch_size: 512
   n_free: {dof5: 300, dof6: 300, dof7: 300, dof8: 300, dof9: 400}
