@@ -342,7 +342,8 @@ def test_study_report_links_every_figure(smoke_project):
     ):
         assert heading in text
     links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
-    assert len(links) == len(DOFS) * 2 * 5 + 4
+    # five per DoF and direction, and the three interpretability figures of 9-DoF (tree_rf, two importances)
+    assert len(links) == len(DOFS) * 2 * 5 + 3
     for link in links:
         assert (smoke_project / "reports" / link).stat().st_size > 5_000, link
     assert len(list((smoke_project / "reports/figures/report").glob("heatmap_*.png"))) == len(DOFS) * 2 * 3
@@ -517,3 +518,31 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
                     assert not np.allclose(scaler.mean_, every.mean(axis=0), rtol=0, atol=1e-9)
                 if getattr(estimator, "pca_", None) is not None:
                     assert np.allclose(estimator.pca_.mean_, scaler.transform(train).mean(axis=0), atol=1e-9)
+
+
+def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, tmp_path):
+    """A fresh sandbox with the same smoke params, beside ``smoke_project`` (itself run from scratch): the
+    same bytes for data and splits (5- and 9-DoF), and the same 5-DoF metrics."""
+    from carmkin.cli.sandbox import make_sandbox
+
+    second = make_sandbox(tmp_path / "second", ["profile=smoke"], root=ROOT)
+    run_tool(["dvc", "repro", "evaluate@5", "split@9"], cwd=second)
+    for dof in (5, 9):
+        for stage, name in (
+            ("generate", "data/raw/dof{}/samples.parquet"),
+            ("split", "data/splits/dof{}/index.parquet"),
+        ):
+            hashes = [sha256_file(p / name.format(dof)) for p in (smoke_project, second)]
+            recorded = [
+                json.loads((p / f"reports/metrics/{stage}/dof{dof}.json").read_text())["sha256"]
+                for p in (smoke_project, second)
+            ]
+            assert hashes[0] == hashes[1] and recorded == hashes
+    results = [pd.read_csv(p / "reports/results/dof5.csv") for p in (smoke_project, second)]
+    keys = ["direction", "family", "component", "split", "metric"]
+    merged = results[0].merge(results[1], on=keys, suffixes=("_first", "_second"))
+    assert len(merged) == len(results[0]) == len(results[1]) > 0
+    accuracy = merged[merged["component"] != "runtime"]  # runtimes are measured, not computed
+    # stated tolerance: 1e-9 relative (same seeds, same single-threaded fits; torch on CPU is
+    # deterministic here)
+    assert np.allclose(accuracy["value_first"], accuracy["value_second"], rtol=1e-9, atol=1e-12)

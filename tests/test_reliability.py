@@ -137,7 +137,7 @@ def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_proj
 
 
 def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_rerun(tmp_path):
-    project = make_sandbox(tmp_path / "kill", [*SMALL, "generate.n_free.dof5=100000"], root=ROOT)
+    project = make_sandbox(tmp_path / "kill", [*SMALL, "generate.n_free.dof5=40000"], root=ROOT)
     samples = project / "data/raw/dof5/samples.parquet"
     process = start(["pipelines/generate.py", "--dof", "5"], project)
     wait_for(
@@ -155,7 +155,7 @@ def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_reru
     samples.unlink()
     run_tool([sys.executable, "pipelines/generate.py", "--dof", "5"], cwd=project)
     assert sha256_file(samples) == first
-    assert (pd.read_parquet(samples)["label"] == "free").sum() == 100000
+    assert (pd.read_parquet(samples)["label"] == "free").sum() == 40000
 
 
 def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_project):

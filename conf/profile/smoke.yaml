@@ -15,6 +15,7 @@ split:
 train:
   cv_rows: 300
   cv_folds: 3            # the paper profile uses 5
+  torch_threads: 1       # CI runs two test workers on two cores
 tuning:
   timeout_s: 60
   n_trials: {ridge: 2, ridge_kin: 1, knn: 1, rf: 1, gbm: 1, mlp: 1, mlp_pca: 1}

@@ -9,6 +9,7 @@ stale one. Each study is an MLflow run with one nested run per trial.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from collections.abc import Mapping
@@ -123,16 +124,18 @@ def cv_row_index(n: int, rows: int, seed: int) -> np.ndarray:
 JOURNAL_PREFIX = "journal:"
 
 
+@functools.cache
 def optuna_storage(url: str):
     """An Optuna storage from ``tuning.storage``: an SQLAlchemy URL (``sqlite:///optuna.db``,
-    ``postgresql://...``) as is, or ``journal:PATH`` for Optuna's journal file (one machine, many
-    processes)."""
+    ``postgresql://...``), or ``journal:PATH`` for Optuna's journal file (one machine, many
+    processes). One object per URL and process: building an RDB storage checks its schema, which
+    cost about 40 ms for every study when the URL was handed to Optuna each time."""
     if url.startswith(JOURNAL_PREFIX):
         from optuna.storages import JournalStorage
         from optuna.storages.journal import JournalFileBackend
 
         return JournalStorage(JournalFileBackend(url[len(JOURNAL_PREFIX) :]))
-    return url
+    return optuna.storages.get_storage(url)
 
 
 def run_study(
