@@ -16,6 +16,12 @@ IK_PREFERRED = {"CL": 0.0, "CV": 0.23, "CH": 0.075, "TV": 0.18, "TL": 0.35, "TT"
 IK_WEIGHTS = {"CL": 1.0, "CV": 1.0, "CH": 1.0, "TV": 10.0, "TL": 10.0, "TT": 10.0}
 
 
+def pytest_collection_modifyitems(items):
+    """The smoke pipeline's module first: under `--dist loadfile` it is the longest unit of work, so the
+    other worker runs every other module beside it."""
+    items.sort(key=lambda item: item.path.name != "test_pipeline.py")
+
+
 @pytest.fixture(scope="session")
 def robots() -> dict[int, CarmTable]:
     return {dof: CarmTable(dof) for dof in (5, 6, 7, 8, 9)}

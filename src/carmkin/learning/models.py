@@ -181,8 +181,6 @@ class KinematicsModel:
 
 def load_model(path: Path) -> KinematicsModel:
     """A model bundle written by the ``train`` stage, set to predict in one thread."""
-    import joblib
-
-    import carmkin.learning.mlp  # noqa: F401  a bundle may hold its estimators: imported where DVC deps see it
+    import joblib  # a bundle of an MLP family imports carmkin.learning.mlp (and torch) as it unpickles
 
     return joblib.load(path).single_threaded()
