@@ -47,8 +47,34 @@ def run_tool(args: list[str], cwd: Path, timeout: float = 1800) -> subprocess.Co
     return proc
 
 
+#: What the second from-scratch run reproduces (tests/test_pipeline.py compares it with smoke_project).
+SECOND_RUN_TARGETS = ["evaluate@5", "split@9"]
+
+
 @pytest.fixture(scope="session")
-def smoke_project(tmp_path_factory) -> Path:
+def second_run(tmp_path_factory) -> dict:
+    """A second fresh smoke sandbox whose `dvc repro` of SECOND_RUN_TARGETS starts in the background,
+    so that it runs beside the smoke pipeline (on the CPU the other test worker leaves idle)."""
+    from carmkin.cli.sandbox import make_sandbox
+
+    project = make_sandbox(tmp_path_factory.mktemp("second") / "project", ["profile=smoke"], root=ROOT)
+    log = project.parent / "dvc-repro.log"
+    with open(log, "w") as sink:
+        process = subprocess.Popen(
+            ["dvc", "repro", *SECOND_RUN_TARGETS],
+            cwd=project,
+            env=tool_env(),
+            stdout=sink,
+            stderr=subprocess.STDOUT,
+        )
+    yield {"project": project, "process": process, "log": log}
+    if process.poll() is None:
+        process.kill()
+        process.wait()
+
+
+@pytest.fixture(scope="session")
+def smoke_project(tmp_path_factory, second_run) -> Path:
     """A sandbox copy of the project on the smoke profile after a real `dvc repro`.
 
     ``CARMKIN_SMOKE_PROJECT=/path`` reuses such a copy (made by `carmkin sandbox DEST profile=smoke`

@@ -143,6 +143,20 @@ def test_no_module_below_the_stages_takes_the_raw_params():
     assert offenders == []
 
 
+def test_no_import_cycle_between_any_two_modules():
+    """Module level, across the whole package (the import contracts check layers and sibling packages)."""
+    import grimp
+
+    graph = grimp.build_graph("carmkin")
+    cycles = [
+        (module, imported)
+        for module in graph.modules
+        for imported in graph.find_modules_directly_imported_by(module)
+        if graph.chain_exists(importer=imported, imported=module)
+    ]
+    assert cycles == []
+
+
 if __name__ == "__main__":  # `python -m tests.test_architecture`: the code deps each stage must list
     for stage_name, body in dvc_stages().items():
         needed = closure(entry_script(body))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import subprocess
 
 import numpy as np
 import pandas as pd
@@ -520,13 +521,16 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
                     assert np.allclose(estimator.pca_.mean_, scaler.transform(train).mean(axis=0), atol=1e-9)
 
 
-def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, tmp_path):
-    """A fresh sandbox with the same smoke params, beside ``smoke_project`` (itself run from scratch): the
-    same bytes for data and splits (5- and 9-DoF), and the same 5-DoF metrics."""
-    from carmkin.cli.sandbox import make_sandbox
-
-    second = make_sandbox(tmp_path / "second", ["profile=smoke"], root=ROOT)
-    run_tool(["dvc", "repro", "evaluate@5", "split@9"], cwd=second)
+def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, second_run):
+    """A second fresh sandbox with the same smoke params (its `dvc repro evaluate@5 split@9` ran beside
+    ``smoke_project``'s, itself from scratch): the same bytes for data and splits (5- and 9-DoF), and the
+    same 5-DoF metrics."""
+    second, process = second_run["project"], second_run["process"]
+    try:
+        process.wait(timeout=1800)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"the second run did not finish in 30 min:\n{second_run['log'].read_text()[-4000:]}")
+    assert process.returncode == 0, second_run["log"].read_text()[-4000:]
     for dof in (5, 9):
         for stage, name in (
             ("generate", "data/raw/dof{}/samples.parquet"),
