@@ -30,6 +30,15 @@ class Paths:
         return self.root / "models" / f"dof{dof}" / "training.json"
 
     # reports/
+    @property
+    def reports(self) -> Path:
+        """``reports/``: the folder the Markdown reports link from."""
+        return self.root / "reports"
+
+    @property
+    def mlflow_screenshot(self) -> Path:
+        return self.root / "reports/mlflow_compare.png"
+
     def metrics(self, stage: str, dof: int) -> Path:
         """``reports/metrics/<stage>/dof<N>.json``: a stage's DVC metrics file."""
         return self.root / "reports/metrics" / stage / f"dof{dof}.json"

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from carmkin.paths import PATHS
+
 
 def value_range(values: pd.Series, digits: int = 3) -> str:
     if values.empty:
@@ -44,6 +46,6 @@ def worst(results: pd.DataFrame, dof, direction, family, components, metric) -> 
     return float(values.max()) if not values.empty else float("nan")
 
 
-def image(path: Path, alt: str, relative_to: Path = Path("reports")) -> str:
+def image(path: Path, alt: str, relative_to: Path = PATHS.reports) -> str:
     """A Markdown image of ``path``, relative to the report's folder."""
     return f"![{alt}]({path.relative_to(relative_to).as_posix()})"

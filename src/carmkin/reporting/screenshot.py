@@ -20,6 +20,8 @@ import urllib.parse
 import urllib.request
 from pathlib import Path
 
+from carmkin.paths import PATHS
+
 CHROMIUM_FLAGS = [
     "--headless",
     "--no-sandbox",
@@ -83,7 +85,7 @@ def compare_url(base: str, dof: int, direction: str) -> str:
 def main(argv: list[str] | None = None) -> Path:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--store", default="sqlite:///mlflow.db", help="MLflow backend store URI")
-    parser.add_argument("--out", type=Path, default=Path("reports/mlflow_compare.png"))
+    parser.add_argument("--out", type=Path, default=PATHS.mlflow_screenshot)
     parser.add_argument("--dof", type=int, default=9)
     parser.add_argument("--direction", default="ik")
     args = parser.parse_args(argv)
