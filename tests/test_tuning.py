@@ -10,6 +10,7 @@ import pytest
 from carmkin.errors import ConfigError
 from carmkin.learning.tuning import StudySpec, optuna_storage, run_study
 from carmkin.settings import check_search_space
+from tests.conftest import ROOT
 
 RIDGE = {"fixed": {}, "search": {"alpha": {"type": "float", "low": 1e-6, "high": 1.0, "log": True}}}
 
@@ -74,3 +75,45 @@ def test_add_trials_runs_exactly_that_many_more(tmp_path):
     spec = StudySpec("t-add", "ridge", RIDGE, 2, None, 3, 0)
     assert run_study(spec, x, y, storage, {})[2] == 2
     assert run_study(spec, x, y, storage, {}, add_trials=3)[2] == 5  # a worker adds its own, budget or not
+
+
+def closed_port() -> int:
+    """A localhost port nothing listens on (bound, then released)."""
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.mark.parametrize(
+    "url, problem",
+    [
+        ("postgresql//optuna:secret@db", "not a storage URL"),
+        ("nosuchdialect://optuna:secret@db/carmkin", "not a storage URL"),
+        ("mysql://optuna:secret@127.0.0.1/carmkin", "driver 'MySQLdb' is not installed"),
+        ("postgresql://optuna:secret@127.0.0.1:{port}/carmkin", "cannot be opened"),
+        ("postgresql+psycopg://optuna:secret@127.0.0.1:{port}/carmkin", "cannot be opened"),
+    ],
+)
+def test_a_storage_that_cannot_be_opened_is_named_with_its_password_masked(url, problem):
+    from carmkin.errors import CarmkinError
+
+    url = url.format(port=closed_port())
+    with pytest.raises(CarmkinError, match=problem) as info:
+        optuna_storage(url)
+    assert "optuna:***@" in str(info.value) and "secret" not in str(info.value)
+
+
+def test_tune_refuses_an_unreachable_storage_before_any_work(tmp_path, monkeypatch, capsys):
+    from carmkin.cli.main import main
+
+    monkeypatch.chdir(tmp_path)  # the MLflow store and any SQLite file would be created here
+    storage = f"postgresql://optuna:secret@127.0.0.1:{closed_port()}/carmkin"
+    args = ["tune", "--dof", "5", "--direction", "fk", "--family", "ridge", "--component", "tx"]
+    with pytest.raises(SystemExit) as exit_info:
+        main([*args, "--n-trials", "1", "--storage", storage, "--params", str(ROOT / "params.yaml")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "optuna:***@127.0.0.1" in err and "secret" not in err
+    assert list(tmp_path.iterdir()) == []  # nothing created: no MLflow store, no study

@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -19,7 +20,7 @@ import numpy as np
 import optuna
 from sklearn.model_selection import KFold
 
-from carmkin.errors import UnknownChoiceError
+from carmkin.errors import CarmkinError, UnknownChoiceError
 from carmkin.learning.models import fit_estimator, make_estimator, predict
 from carmkin.settings import FamilySettings, TrainSettings, TuningSettings
 
@@ -124,18 +125,47 @@ def cv_row_index(n: int, rows: int, seed: int) -> np.ndarray:
 JOURNAL_PREFIX = "journal:"
 
 
+def masked_url(url: str) -> str:
+    """``url`` with its password shown as ``***`` (for messages and logs)."""
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    try:
+        return make_url(url).render_as_string(hide_password=True)
+    except ArgumentError:  # not a URL SQLAlchemy can parse: hide whatever stands between ':' and '@'
+        return re.sub(r"(//[^:/@]*:)[^@]*@", r"\1***@", url)
+
+
 @functools.cache
 def optuna_storage(url: str):
     """An Optuna storage from ``tuning.storage``: an SQLAlchemy URL (``sqlite:///optuna.db``,
     ``postgresql://...``), or ``journal:PATH`` for Optuna's journal file (one machine, many
     processes). One object per URL and process: building an RDB storage checks its schema, which
-    cost about 40 ms for every study when the URL was handed to Optuna each time."""
+    cost about 40 ms for every study when the URL was handed to Optuna each time.
+
+    Raises CarmkinError, naming the URL with its password masked, when the storage cannot be
+    opened: a malformed URL, an unknown dialect, a driver that is not installed, a server that
+    cannot be reached or refuses the credentials."""
     if url.startswith(JOURNAL_PREFIX):
         from optuna.storages import JournalStorage
         from optuna.storages.journal import JournalFileBackend
 
         return JournalStorage(JournalFileBackend(url[len(JOURNAL_PREFIX) :]))
-    return optuna.storages.get_storage(url)
+    from sqlalchemy.exc import ArgumentError, NoSuchModuleError, OperationalError
+
+    try:
+        return optuna.storages.get_storage(url)
+    except ImportError as exc:  # Optuna re-raises the driver's ModuleNotFoundError as a plain ImportError
+        missing = getattr(exc.__cause__ or exc.__context__, "name", None) or str(exc)
+        problem = f"its database driver {missing!r} is not installed"
+    except (ArgumentError, NoSuchModuleError) as exc:
+        problem = f"not a storage URL ({str(exc).splitlines()[0]})"
+    except OperationalError as exc:
+        problem = f"the database cannot be opened ({str(exc.orig).strip().splitlines()[0]})"
+    raise CarmkinError(
+        f"Optuna storage {masked_url(url)!r}: {problem}; give an SQLAlchemy URL such as "
+        "sqlite:///optuna.db or postgresql://USER:PASSWORD@HOST:PORT/DB, or journal:PATH"
+    ) from None
 
 
 def run_study(

@@ -16,7 +16,7 @@ from carmkin.files import write_atomic, write_json
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning.encoding import Task
 from carmkin.learning.models import KinematicsModel, fit_estimator, make_estimator
-from carmkin.learning.tuning import cv_row_index, run_study, study_spec
+from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_spec
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import flatten, stage_run
 
@@ -39,6 +39,7 @@ def configure(params: settings.Params, dof: int) -> TrainStage:
 def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
     train, tuning, families = stage.train, stage.tuning, stage.families
     profile = stage.tracking.profile
+    optuna_storage(tuning.storage)  # a storage that cannot be opened is refused before any work
     torch.set_num_threads(train.torch_threads)
     samples, index = learning_data(PATHS, dof)
     robot = CarmTable(dof)

@@ -109,6 +109,7 @@ def tune_command(
     if n_trials < 0:
         raise CarmkinError(f"--n-trials {n_trials} is not allowed: an integer >= 0")
     target = target or StudyTarget.parse(study or "")
+    store = optuna_storage(storage)  # a storage that cannot be opened is refused before any work
     spec, x, y = study_data(stage, target)
     name = spec.study_name(x, y)
     if study is not None and study != name:
@@ -116,7 +117,6 @@ def tune_command(
             f"study {study!r} was created from other settings or data than params.yaml and "
             f"data/ now give ({name!r}); run the matching commit, or tune {name!r}"
         )
-    store = optuna_storage(storage)
     existing = (
         optuna.load_study(study_name=name, storage=store)
         if name in optuna.get_all_study_names(store)
