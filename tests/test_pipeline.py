@@ -366,16 +366,12 @@ def test_every_review_stage_is_an_mlflow_run_with_artifacts(smoke_project):
 
 
 def test_mlflow_server_serves_runs_tags_metrics_and_registered_models(smoke_project):
-    import socket
-    import subprocess
-    import time
     import urllib.request
 
+    from carmkin.reporting.screenshot import free_port, wait_for_server
     from tests.conftest import tool_env
 
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
+    port = free_port()
     server = subprocess.Popen(
         [
             "mlflow",
@@ -403,15 +399,10 @@ def test_mlflow_server_serves_runs_tags_metrics_and_registered_models(smoke_proj
             return json.loads(response.read() or b"{}")
 
     try:
-        deadline = time.monotonic() + 120
-        while True:
-            try:
-                urllib.request.urlopen(base + "/health", timeout=5)
-                break
-            except OSError:
-                assert server.poll() is None, server.stderr.read().decode()[-2000:]
-                assert time.monotonic() < deadline, "mlflow server did not start within 120 s"
-                time.sleep(0.5)
+        try:
+            wait_for_server(base, server)
+        except RuntimeError as exc:
+            pytest.fail(f"{exc}:\n{server.stderr.read().decode()[-2000:]}")
         experiment = call("/api/2.0/mlflow/experiments/get-by-name?experiment_name=carmkin")["experiment"]
         found = call(
             "/api/2.0/mlflow/runs/search",

@@ -9,6 +9,7 @@ import pytest
 
 from carmkin.errors import ConfigError
 from carmkin.learning.tuning import StudySpec, optuna_storage, run_study
+from carmkin.reporting.screenshot import free_port  # a localhost port nothing listens on
 from carmkin.settings import check_search_space
 from tests.conftest import ROOT
 
@@ -77,15 +78,6 @@ def test_add_trials_runs_exactly_that_many_more(tmp_path):
     assert run_study(spec, x, y, storage, {}, add_trials=3)[2] == 5  # a worker adds its own, budget or not
 
 
-def closed_port() -> int:
-    """A localhost port nothing listens on (bound, then released)."""
-    import socket
-
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 @pytest.mark.parametrize(
     "url, problem",
     [
@@ -99,7 +91,7 @@ def closed_port() -> int:
 def test_a_storage_that_cannot_be_opened_is_named_with_its_password_masked(url, problem):
     from carmkin.errors import CarmkinError
 
-    url = url.format(port=closed_port())
+    url = url.format(port=free_port())
     with pytest.raises(CarmkinError, match=problem) as info:
         optuna_storage(url)
     assert "optuna:***@" in str(info.value) and "secret" not in str(info.value)
@@ -109,7 +101,7 @@ def test_tune_refuses_an_unreachable_storage_before_any_work(tmp_path, monkeypat
     from carmkin.cli.main import main
 
     monkeypatch.chdir(tmp_path)  # the MLflow store and any SQLite file would be created here
-    storage = f"postgresql://optuna:secret@127.0.0.1:{closed_port()}/carmkin"
+    storage = f"postgresql://optuna:secret@127.0.0.1:{free_port()}/carmkin"
     args = ["tune", "--dof", "5", "--direction", "fk", "--family", "ridge", "--component", "tx"]
     with pytest.raises(SystemExit) as exit_info:
         main([*args, "--n-trials", "1", "--storage", storage, "--params", str(ROOT / "params.yaml")])
