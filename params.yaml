@@ -32,6 +32,10 @@ train:
   torch_threads: 2
 tuning:
   storage: sqlite:///optuna.db
+  heartbeat:
+    interval_s: 30
+    grace_period_s: 120
+    retries: 3
   timeout_s: 300
   n_trials:
     ridge: 6

@@ -32,7 +32,11 @@ train:
   torch_threads: 2
 
 tuning:
-  storage: sqlite:///optuna.db   # any SQLAlchemy URL; studies resume from it
+  storage: sqlite:///optuna.db   # any SQLAlchemy URL, or journal:PATH; studies resume from it
+  # SQLAlchemy storages: a running trial records a heartbeat every interval_s; one whose worker died
+  # (no heartbeat for grace_period_s) is marked FAIL and queued again with its parameters, `retries`
+  # times at most, so a study still reaches its budget. Changes how workers run, never what they find.
+  heartbeat: {interval_s: 30, grace_period_s: 120, retries: 3}
   timeout_s: 300                 # per study
   # Budgets sized so that the paper profile's whole study fits about an hour on 2 CPU cores.
   n_trials: {ridge: 6, ridge_kin: 3, knn: 5, rf: 3, gbm: 4, mlp: 2, mlp_pca: 2}

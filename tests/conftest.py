@@ -1,10 +1,12 @@
-"""Shared fixtures: robots per DoF, the project root, and the smoke pipeline in a sandbox copy."""
+"""Shared fixtures: robots per DoF, the project root, the smoke pipeline in a sandbox copy, and real servers
+(a throw-away PostgreSQL cluster, an MLflow tracking server on it)."""
 
 from __future__ import annotations
 
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -36,15 +38,76 @@ def tool_env() -> dict[str, str]:
     return env
 
 
-def run_tool(args: list[str], cwd: Path, timeout: float = 1800) -> subprocess.CompletedProcess:
-    """Run a command, failing the test with its output if it exits non-zero."""
-    proc = subprocess.run(args, cwd=cwd, env=tool_env(), capture_output=True, text=True, timeout=timeout)
+def run_tool(
+    args: list[str], cwd: Path, timeout: float = 1800, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
+    """Run a command (environment: :func:`tool_env` plus ``env``), failing the test with its output if it
+    exits non-zero."""
+    proc = subprocess.run(
+        args, cwd=cwd, env={**tool_env(), **(env or {})}, capture_output=True, text=True, timeout=timeout
+    )
     if proc.returncode != 0:
         pytest.fail(
             f"{' '.join(args)} exited {proc.returncode}\nstdout:\n{proc.stdout[-4000:]}\n"
             f"stderr:\n{proc.stderr[-4000:]}"
         )
     return proc
+
+
+@pytest.fixture(scope="session")
+def postgres():
+    """A throw-away PostgreSQL cluster (tests/postgres.py) for this test process."""
+    from tests.postgres import PostgresCluster
+
+    cluster = PostgresCluster()
+    yield cluster
+    cluster.stop()
+
+
+@pytest.fixture(scope="session")
+def mlflow_server(postgres, tmp_path_factory):
+    """``mlflow server`` on a PostgreSQL database of ``postgres``, artifacts in a temporary folder."""
+    from tests.postgres import MlflowServer
+
+    folder = tmp_path_factory.mktemp("mlflow-server")
+    server = MlflowServer(
+        postgres.url(postgres.createdb("mlflow")), folder / "artifacts", tool_env(), folder / "log"
+    )
+    yield server
+    server.stop()
+
+
+def start(args, cwd, env: dict[str, str] | None = None, log: Path | None = None) -> subprocess.Popen:
+    """A Python script or a command on PATH (``carmkin``) whose output goes to ``log`` (default
+    ``<script>.log`` in ``cwd``): a pipe nobody reads would block it once full."""
+    log = log or cwd / f"{Path(args[0]).stem}.log"
+    command = [sys.executable, *args] if args[0].endswith(".py") else list(args)
+    with open(log, "w") as sink:  # the child keeps its own descriptor
+        process = subprocess.Popen(
+            command,
+            cwd=cwd,
+            env={**tool_env(), **(env or {})},
+            stdout=sink,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
+    process.log = log
+    return process
+
+
+def output(process) -> str:
+    return process.log.read_text()
+
+
+def wait_for(condition, timeout: float, what: str, process=None) -> None:
+    """Poll ``condition``; fail on timeout, or at once with its output if ``process`` exited."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if process is not None and process.poll() is not None:
+            pytest.fail(f"the process exited {process.returncode} before {what}:\n{output(process)[-4000:]}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.2)
 
 
 #: What the second from-scratch run reproduces (tests/test_pipeline.py compares it with smoke_project).

@@ -1,5 +1,5 @@
-"""Interruption, workers and sweeps on real sandbox copies: SIGTERM / SIGKILL mid-stage, two Optuna
-workers on one study, and a Hydra multirun through the pipeline's own code."""
+"""Interruption and workers on real sandbox copies: SIGTERM / SIGKILL mid-stage, two Optuna workers on one
+study in a journal file, and a grid through DVC's queue (Hydra sweeps: tests/test_scaleout.py)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,7 @@ import signal
 import sqlite3
 import subprocess
 import sys
-import time
 from contextlib import closing
-from pathlib import Path
 
 import optuna
 import pandas as pd
@@ -20,7 +18,7 @@ import yaml
 from carmkin.cli.sandbox import make_sandbox
 from carmkin.files import sha256_file
 from carmkin.learning.tuning import optuna_storage
-from tests.conftest import ROOT, run_tool, tool_env
+from tests.conftest import ROOT, output, run_tool, start, tool_env, wait_for
 
 pytestmark = pytest.mark.e2e
 SMALL = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"]
@@ -46,33 +44,6 @@ def runs(project, stage: str):
         for r in client.search_runs([experiment.experiment_id], max_results=50000)
         if r.data.tags.get("stage") == stage and "mlflow.parentRunId" not in r.data.tags
     ]
-
-
-def start(args, cwd) -> subprocess.Popen:
-    """A stage process whose output goes to ``<script>.log`` in ``cwd`` (a pipe nobody reads would
-    block it once full)."""
-    log = cwd / f"{Path(args[0]).stem}.log"
-    with open(log, "w") as sink:  # the child keeps its own descriptor
-        process = subprocess.Popen(
-            [sys.executable, *args], cwd=cwd, env=tool_env(), stdout=sink, stderr=subprocess.STDOUT, text=True
-        )
-    process.log = log
-    return process
-
-
-def output(process) -> str:
-    return process.log.read_text()
-
-
-def wait_for(condition, timeout: float, what: str, process=None) -> None:
-    """Poll ``condition``; fail on timeout, or at once with its output if ``process`` exited."""
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if process is not None and process.poll() is not None:
-            pytest.fail(f"the process exited {process.returncode} before {what}:\n{output(process)[-4000:]}")
-        if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.2)
 
 
 def finished_trials(project) -> int:
@@ -219,28 +190,6 @@ def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_pr
         text=True,
     )
     assert mismatch.returncode == 2 and "was created from other settings or data" in mismatch.stderr
-
-
-def test_hydra_multirun_sweep_prints_a_summary_of_every_job(small_project):
-    proc = run_tool(
-        [
-            sys.executable,
-            "pipelines/sweep.py",
-            "-m",
-            "dof=5,9",
-            "model=ridge,knn",
-            "direction=fk,ik",
-            "profile=smoke",
-        ],
-        cwd=small_project,
-        timeout=900,
-    )
-    assert "sweep summary" in proc.stdout
-    table = pd.read_csv(next((small_project / "build/sweeps").glob("*/summary.csv")))
-    assert len(table) == 8 and set(table["dof"]) == {5, 9} and set(table["family"]) == {"ridge", "knn"}
-    assert table["overall.mae"].notna().all()
-    evaluated = runs(small_project, "evaluate")
-    assert {(r.data.tags["dof"]) for r in evaluated} >= {"5", "9"}
 
 
 def test_the_same_grid_through_the_dvc_queue(tmp_path):

@@ -10,9 +10,10 @@ import pytest
 from carmkin.errors import ConfigError
 from carmkin.learning.tuning import StudySpec, optuna_storage, run_study
 from carmkin.reporting.screenshot import free_port  # a localhost port nothing listens on
-from carmkin.settings import check_search_space
+from carmkin.settings import Heartbeat, check_search_space
 from tests.conftest import ROOT
 
+HEARTBEAT = Heartbeat(interval_s=1, grace_period_s=2, retries=1)
 RIDGE = {"fixed": {}, "search": {"alpha": {"type": "float", "low": 1e-6, "high": 1.0, "log": True}}}
 
 
@@ -36,8 +37,9 @@ def test_study_logs_nested_trials_and_resumes(tmp_path, kind):
     rng = np.random.default_rng(0)
     x = rng.normal(size=(200, 3))
     y = (x @ np.array([1.0, -2.0, 0.5]))[:, None] + rng.normal(scale=0.01, size=(200, 1))
-    storage = (
-        f"sqlite:///{tmp_path / 'optuna.db'}" if kind == "sqlite" else f"journal:{tmp_path / 'optuna.log'}"
+    storage = optuna_storage(
+        f"sqlite:///{tmp_path / 'optuna.db'}" if kind == "sqlite" else f"journal:{tmp_path / 'optuna.log'}",
+        HEARTBEAT,
     )
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow.set_experiment("tuning-test")
@@ -49,7 +51,7 @@ def test_study_logs_nested_trials_and_resumes(tmp_path, kind):
             StudySpec("t-ridge", "ridge", RIDGE, 5, None, 5, 0), x, y, storage, tags
         )
     assert n_again == 5 and mse_again <= mse  # two more trials, not five new ones
-    studies = optuna.get_all_study_summaries(optuna_storage(storage))
+    studies = optuna.get_all_study_summaries(storage)
     assert len(studies) == 1 and studies[0].n_trials == 5
     runs = mlflow.search_runs(experiment_names=["tuning-test"], output_format="list")
     trials = [r for r in runs if "optuna_trial" in r.data.tags]
@@ -70,12 +72,61 @@ def test_add_trials_runs_exactly_that_many_more(tmp_path):
     rng = np.random.default_rng(1)
     x = rng.normal(size=(100, 2))
     y = x[:, :1] * 3.0
-    storage = f"journal:{tmp_path / 'optuna.log'}"
+    storage = optuna_storage(f"journal:{tmp_path / 'optuna.log'}")
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow.set_experiment("tuning-add")
     spec = StudySpec("t-add", "ridge", RIDGE, 2, None, 3, 0)
     assert run_study(spec, x, y, storage, {})[2] == 2
     assert run_study(spec, x, y, storage, {}, add_trials=3)[2] == 5  # a worker adds its own, budget or not
+
+    assert run_study(spec, x, y, storage, {}, until=6)[2] == 6  # or runs up to a total
+
+
+DEAD_WORKER = """
+import os, sys, time, optuna
+from carmkin.learning.tuning import optuna_storage
+from carmkin.settings import Heartbeat
+study = optuna.load_study(study_name=sys.argv[1], storage=optuna_storage(sys.argv[2], Heartbeat(1, 2, 1)))
+
+def die(trial):
+    trial.suggest_float("alpha", 1e-6, 1.0, log=True)
+    trial.set_user_attr("worker", "dead")
+    time.sleep(1.5)  # a heartbeat or two recorded
+    os._exit(9)  # as if SIGKILLed mid-trial
+
+study.optimize(die, n_trials=1)
+"""
+
+
+def test_a_trial_whose_worker_died_is_failed_run_again_and_the_study_reaches_its_budget(tmp_path):
+    import subprocess
+    import sys
+
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(100, 2))
+    y = x[:, :1] * 3.0
+    url = f"sqlite:///{tmp_path / 'optuna.db'}"
+    storage = optuna_storage(url, HEARTBEAT)
+    mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    mlflow.set_experiment("tuning-dead")
+    spec = StudySpec("t-dead", "ridge", RIDGE, 3, None, 3, 0)
+    name = spec.study_name(x, y)
+    optuna.create_study(study_name=name, storage=storage)
+    dead = subprocess.run([sys.executable, "-c", DEAD_WORKER, name, url], capture_output=True, text=True)
+    assert dead.returncode == 9, dead.stderr
+    assert [t.state for t in optuna.load_study(study_name=name, storage=storage).trials] == [
+        optuna.trial.TrialState.RUNNING
+    ]
+    _, _, total = run_study(spec, x, y, storage, {})  # waits out the grace period for the dead trial
+    trials = optuna.load_study(study_name=name, storage=storage).trials
+    states = [t.state for t in trials]
+    assert total == 4 and states[0] == optuna.trial.TrialState.FAIL
+    assert states.count(optuna.trial.TrialState.COMPLETE) == 3
+    retried = [
+        t for t in trials if optuna.storages.RetryHeartbeatStaleTrialCallback.retried_trial_number(t) == 0
+    ]
+    assert len(retried) == 1 and retried[0].state == optuna.trial.TrialState.COMPLETE
+    assert retried[0].params == trials[0].params  # the dead worker's trial, run again
 
 
 @pytest.mark.parametrize(

@@ -31,7 +31,15 @@ from carmkin.errors import ConfigError, UnknownChoiceError
 SPLIT_NAMES = ("train", "val", "test")
 PARAM_TYPES = ("float", "int", "categorical")
 #: Keys that change how a stage runs, never what it writes; deliberately in no stage's ``params:``.
-OUTPUT_NEUTRAL_KEYS = ("generate.workers", "tuning.storage", "tracking.uri", "tracking.experiment")
+OUTPUT_NEUTRAL_KEYS = (
+    "generate.workers",
+    "tuning.storage",
+    "tuning.heartbeat.interval_s",
+    "tuning.heartbeat.grace_period_s",
+    "tuning.heartbeat.retries",
+    "tracking.uri",
+    "tracking.experiment",
+)
 
 
 class Params:
@@ -323,10 +331,21 @@ def families(params: Params) -> dict[str, FamilySettings]:
 
 
 @dataclass(frozen=True)
+class Heartbeat:
+    """``tuning.heartbeat``: how a running trial shows that its worker lives, and how often a trial
+    whose worker died is queued again."""
+
+    interval_s: int
+    grace_period_s: int
+    retries: int
+
+
+@dataclass(frozen=True)
 class TuningSettings:
     """``tuning``: where studies live, their budgets, and the MLP epoch caps in CV and in the refit."""
 
     storage: str
+    heartbeat: Heartbeat
     timeout_s: float | None
     n_trials: Mapping[str, int]
     cv_epochs: int
@@ -342,8 +361,15 @@ def tuning(params: Params, trained: Mapping[str, FamilySettings]) -> TuningSetti
     timeout = params.get("tuning.timeout_s")
     if timeout is not None:
         timeout = params.number("tuning.timeout_s")
+    interval = params.integer("tuning.heartbeat.interval_s")
+    grace = params.integer("tuning.heartbeat.grace_period_s")
+    if grace <= interval:
+        raise ConfigError(
+            "tuning.heartbeat.grace_period_s", grace, f"an integer > tuning.heartbeat.interval_s ({interval})"
+        )
     return TuningSettings(
         params.text("tuning.storage"),
+        Heartbeat(interval, grace, params.integer("tuning.heartbeat.retries", minimum=0)),
         timeout,
         n_trials,
         params.integer("tuning.mlp_max_epochs.cv"),

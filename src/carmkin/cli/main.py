@@ -61,12 +61,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tune = verbs.add_parser(
         "tune",
-        help="an Optuna worker: run more trials of one study in a shared storage",
-        description="Run --n-trials more trials of one of the train stage's studies in the "
-        "Optuna storage --storage (default: params.yaml tuning.storage). Start the "
-        "same command on several processes or machines to share the study; each "
-        "adds its own trials. Name the study (--study, as in `optuna studies` or "
-        "MLflow's optuna_study tag) or give --dof --direction --family --component; "
+        help="an Optuna worker: run trials of one study in a shared storage",
+        description="Run trials of one of the train stage's studies in the Optuna storage "
+        "--storage (default: params.yaml tuning.storage) until the study holds its budget "
+        "(params.yaml tuning.n_trials of the family, or --until N) of finished trials, "
+        "counting every worker's; or exactly --n-trials K more. Start the same command on "
+        "several processes or machines to share the study. On a server database (postgresql://) "
+        "a worker that dies mid-trial is noticed by its missing heartbeat (tuning.heartbeat) and "
+        "the trial is run again by another worker. Name the study (--study, as in `optuna "
+        "studies` or MLflow's optuna_study tag) or give --dof --direction --family --component; "
         "--n-trials 0 only creates it and prints its name.",
     )
     tune.add_argument(
@@ -78,7 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--direction", default=None, help="fk or ik")
     tune.add_argument("--family", default=None, help="model family, e.g. gbm")
     tune.add_argument("--component", default=None, help="pose component (fk) or joint code (ik)")
-    tune.add_argument("--n-trials", type=int, required=True, help="trials this worker adds (0: create only)")
+    tune.add_argument(
+        "--n-trials", type=int, default=None, help="trials this worker adds (0: create the study only)"
+    )
+    tune.add_argument(
+        "--until", type=int, default=None, help="finished trials the study must hold (default: its budget)"
+    )
     tune.add_argument("--storage", default=None, help="Optuna storage URL (sqlite:///..., postgresql://...)")
     tune.add_argument(
         "--params", type=Path, default=Path("params.yaml"), help="params file (default params.yaml)"

@@ -13,7 +13,7 @@ from carmkin.stages.tune import StudyTarget, configure, tune_command
 
 
 def tune_main(args: argparse.Namespace) -> dict:
-    """The study from --study or from --dof/--direction/--family/--component; run --n-trials more trials."""
+    """The study from --study or from --dof/--direction/--family/--component; run its trials."""
     stage = configure(Params(load_params(args.params)))
     by_parts = [args.dof, args.direction, args.family, args.component]
     if (args.study is None) == all(v is None for v in by_parts) or (args.study is None and None in by_parts):
@@ -27,4 +27,6 @@ def tune_main(args: argparse.Namespace) -> dict:
             stage.tracking.profile, check_dof(args.dof), args.direction, args.family, args.component
         )
     )
-    return tune_command(stage, args.storage or stage.tuning.storage, args.n_trials, args.study, target)
+    return tune_command(
+        stage, args.storage or stage.tuning.storage, args.n_trials, args.until, args.study, target
+    )

@@ -9,10 +9,15 @@ stale one. Each study is an MLflow run with one nested run per trial.
 
 from __future__ import annotations
 
+import datetime
 import functools
 import hashlib
 import json
+import os
 import re
+import socket
+import time
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -22,7 +27,7 @@ from sklearn.model_selection import KFold
 
 from carmkin.errors import CarmkinError, UnknownChoiceError
 from carmkin.learning.models import fit_estimator, make_estimator, predict
-from carmkin.settings import FamilySettings, TrainSettings, TuningSettings
+from carmkin.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings
 
 PRUNED_FAMILIES = ("mlp", "mlp_pca")
 optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -123,6 +128,8 @@ def cv_row_index(n: int, rows: int, seed: int) -> np.ndarray:
 
 
 JOURNAL_PREFIX = "journal:"
+#: Trial states that count towards a study's budget.
+FINISHED = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
 
 
 def masked_url(url: str) -> str:
@@ -137,11 +144,16 @@ def masked_url(url: str) -> str:
 
 
 @functools.cache
-def optuna_storage(url: str):
+def optuna_storage(url: str, heartbeat: Heartbeat | None = None):
     """An Optuna storage from ``tuning.storage``: an SQLAlchemy URL (``sqlite:///optuna.db``,
     ``postgresql://...``), or ``journal:PATH`` for Optuna's journal file (one machine, many
     processes). One object per URL and process: building an RDB storage checks its schema, which
     cost about 40 ms for every study when the URL was handed to Optuna each time.
+
+    With ``heartbeat`` (``tuning.heartbeat``), an RDB storage records a heartbeat of every running
+    trial; a trial whose process died (no heartbeat for ``grace_period_s``) is marked FAIL by the next
+    worker that asks for a trial and queued again (WAITING, same parameters) up to ``retries`` times.
+    Optuna's journal storage has no heartbeat.
 
     Raises CarmkinError, naming the URL with its password masked, when the storage cannot be
     opened: a malformed URL, an unknown dialect, a driver that is not installed, a server that
@@ -154,7 +166,18 @@ def optuna_storage(url: str):
     from sqlalchemy.exc import ArgumentError, NoSuchModuleError, OperationalError
 
     try:
-        return optuna.storages.get_storage(url)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)  # the heartbeat's
+            if heartbeat is None:
+                return optuna.storages.RDBStorage(url)
+            return optuna.storages.RDBStorage(
+                url,
+                heartbeat_interval=heartbeat.interval_s,
+                grace_period=heartbeat.grace_period_s,
+                heartbeat_stale_trial_callback=optuna.storages.RetryHeartbeatStaleTrialCallback(
+                    max_retry=heartbeat.retries
+                ),
+            )
     except ImportError as exc:  # Optuna re-raises the driver's ModuleNotFoundError as a plain ImportError
         missing = getattr(exc.__cause__ or exc.__context__, "name", None) or str(exc)
         problem = f"its database driver {missing!r} is not installed"
@@ -168,19 +191,91 @@ def optuna_storage(url: str):
     ) from None
 
 
+class SurplusTrial(Exception):
+    """A trial that workers racing for a study's last trials started beyond its budget."""
+
+
+def _live(trial: optuna.trial.FrozenTrial, grace_s: float | None) -> bool:
+    """Whether a RUNNING trial may still finish: under a heartbeat, one started by a carmkin worker
+    (user attribute ``worker``: if that worker died, the heartbeat fails it), or one asked for within
+    the grace period. Without a heartbeat (``grace_s`` None) it might belong to a dead process that
+    nothing would ever end, so it is not counted on."""
+    if trial.state != optuna.trial.TrialState.RUNNING or grace_s is None:
+        return False
+    started = trial.datetime_start or datetime.datetime.now()
+    return "worker" in trial.user_attrs or (datetime.datetime.now() - started).total_seconds() < grace_s
+
+
+def run_trials(
+    study: optuna.Study,
+    objective,
+    storage,
+    until: int | None = None,
+    more: int | None = None,
+    timeout_s: float | None = None,
+    poll_s: float = 1.0,
+) -> None:
+    """Run trials of ``study`` (in ``storage``, an :func:`optuna_storage`) one at a time: ``more`` of
+    them, or until it holds ``until`` finished (COMPLETE or PRUNED) trials, whichever worker ran them.
+
+    With a budget, a worker runs a trial while WAITING ones are queued (retries of trials whose worker
+    died) or finished + running trials (see :func:`_live`) are below it, and waits while running ones
+    may still fill it: another worker's, or one whose worker died, which the heartbeat marks FAIL and
+    queues again. A trial that two workers racing for the last place started beyond the budget
+    (``until`` finished, running or waiting trials below its number) ends FAIL with user attribute
+    ``surplus`` before any work. So the study ends with exactly ``until`` finished trials; without a
+    heartbeat (journal storage) racing workers may overshoot.
+    """
+    interval = storage.get_heartbeat_interval() if isinstance(storage, optuna.storages.RDBStorage) else None
+    grace_s = None if interval is None else (storage.grace_period or 2 * interval)
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
+
+    def counted(trials) -> tuple[int, int, int]:
+        """(finished, running, waiting) trials that count towards the budget."""
+        waiting = sum(t.state == optuna.trial.TrialState.WAITING for t in trials)
+        return sum(t.state in FINISHED for t in trials), sum(_live(t, grace_s) for t in trials), waiting
+
+    def start(trial: optuna.Trial):
+        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")  # which process ran it
+        if until is not None:
+            below = [t for t in study.get_trials(deepcopy=False) if t.number < trial.number]
+            if sum(counted(below)) >= until:
+                trial.set_user_attr("surplus", True)
+                raise SurplusTrial(f"trial {trial.number} is beyond the budget of {until}")
+        return objective(trial)
+
+    ran = 0
+    while (more is None or ran < more) and (deadline is None or time.monotonic() < deadline):
+        if until is not None:
+            if grace_s is not None:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                    optuna.storages.fail_stale_trials(study)
+            finished, running, waiting = counted(study.get_trials(deepcopy=False))
+            if finished >= until:
+                return
+            if not waiting and finished + running >= until:
+                time.sleep(poll_s)
+                continue
+        study.optimize(start, n_trials=1, catch=(SurplusTrial,))
+        ran += 1
+
+
 def run_study(
     spec: StudySpec,
     x: np.ndarray,
     y: np.ndarray,
-    storage: str,
+    storage,
     tags: Mapping[str, str],
     add_trials: int | None = None,
+    until: int | None = None,
 ) -> tuple[dict, float, int]:
-    """Tune (resuming an existing study), logging each trial as a nested MLflow run.
+    """Tune (resuming an existing study in ``storage``, an :func:`optuna_storage`), logging each trial as
+    a nested MLflow run.
 
-    Runs the trials still missing to reach ``spec.n_trials``, or exactly ``add_trials`` more
-    (an Optuna worker sharing the study with others). Returns (best hyperparameters including
-    the fixed ones, best CV MSE, number of trials in the study).
+    Runs trials until the study holds ``until`` finished trials (default ``spec.n_trials``; one for a
+    family without a search space), counting every worker's, or exactly ``add_trials`` more. Returns
+    (best hyperparameters including the fixed ones, best CV MSE, number of trials in the study).
     """
     import mlflow
 
@@ -189,20 +284,16 @@ def run_study(
     name = spec.study_name(x, y)
     study = optuna.create_study(
         study_name=name,
-        storage=optuna_storage(storage),
+        storage=storage,
         direction="minimize",
         load_if_exists=True,
         sampler=optuna.samplers.TPESampler(seed=spec.seed),
         pruner=optuna.pruners.MedianPruner(n_startup_trials=1, n_warmup_steps=0),
     )
-    finished = [
-        t
-        for t in study.trials
-        if t.state in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
-    ]
-    remaining = max(0, spec.n_trials - len(finished)) if space else (0 if finished else 1)
-    if add_trials is not None:
-        remaining = add_trials if space else remaining
+    if not space:
+        until, add_trials = 1, None
+    elif add_trials is None and until is None:
+        until = spec.n_trials
 
     def objective(trial: optuna.Trial) -> float:
         params = {**fixed, **suggest(trial, space)}
@@ -222,8 +313,7 @@ def run_study(
         return value
 
     with mlflow.start_run(run_name=name, nested=True, tags={**tags, "optuna_study": name}):
-        if remaining:
-            study.optimize(objective, n_trials=remaining, timeout=spec.timeout_s, catch=())
+        run_trials(study, objective, storage, until=until, more=add_trials, timeout_s=spec.timeout_s)
         complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
         if not complete:
             raise RuntimeError(f"study {name}: no trial completed (all pruned or failed)")

@@ -39,7 +39,7 @@ def configure(params: settings.Params, dof: int) -> TrainStage:
 def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
     train, tuning, families = stage.train, stage.tuning, stage.families
     profile = stage.tracking.profile
-    optuna_storage(tuning.storage)  # a storage that cannot be opened is refused before any work
+    storage = optuna_storage(tuning.storage, tuning.heartbeat)  # one that cannot be opened stops here
     torch.set_num_threads(train.torch_threads)
     samples, index = learning_data(PATHS, dof)
     robot = CarmTable(dof)
@@ -77,7 +77,7 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
                         "component": component.name,
                         "profile": profile,
                     }
-                    best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], tuning.storage, tags)
+                    best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], storage, tags)
                     if family.startswith("mlp"):
                         best["max_epochs"] = tuning.refit_epochs
                     estimator = make_estimator(family, best, y.shape[1], train.seed)

@@ -1,10 +1,13 @@
 """Optuna workers: several processes (or machines) share one study through its storage.
 
-``carmkin tune --study NAME --n-trials K --storage URL`` rebuilds exactly the cross-validation
-rows the ``train`` stage tunes on (from the project's data and ``params.yaml``), checks that
-they give the study's name (the name carries a hash of settings and data), and runs K more
-trials. Optuna hands each worker its own trials through the storage, so N workers add N x K
-trials, none lost or run twice. ``train`` later finds the study complete and only refits.
+``carmkin tune --study NAME --storage URL`` rebuilds exactly the cross-validation rows the
+``train`` stage tunes on (from the project's data and ``params.yaml``), checks that they give the
+study's name (the name carries a hash of settings and data), and runs trials until the study
+holds its budget (``tuning.n_trials`` of the family, or ``--until N``) of finished trials, counting
+every worker's; ``--n-trials K`` instead adds exactly K. Optuna hands each worker its own trials
+through the storage, none lost or run twice; on a server database a worker that dies mid-trial
+is noticed by the heartbeat (``tuning.heartbeat``) and its trial is run again by another.
+``train`` later finds the study complete and only refits.
 
 Create the study once before starting workers (``carmkin tune --dof 9 --direction fk
 --family gbm --component tx --n-trials 0`` prints its name), so that parallel processes do
@@ -103,13 +106,26 @@ def study_data(stage: TuneStage, target: StudyTarget) -> tuple[StudySpec, np.nda
 
 
 def tune_command(
-    stage: TuneStage, storage: str, n_trials: int, study: str | None = None, target: StudyTarget | None = None
+    stage: TuneStage,
+    storage: str,
+    n_trials: int | None = None,
+    until: int | None = None,
+    study: str | None = None,
+    target: StudyTarget | None = None,
 ) -> dict:
-    """Run ``n_trials`` more trials of one study (named, or given by its target); return a summary."""
-    if n_trials < 0:
+    """Run trials of one study (named, or given by its target) until it holds ``until`` finished trials
+    (default: its budget in params.yaml), or exactly ``n_trials`` more (0: only create it); return a
+    summary."""
+    if n_trials is not None and n_trials < 0:
         raise CarmkinError(f"--n-trials {n_trials} is not allowed: an integer >= 0")
+    if until is not None and until < 1:
+        raise CarmkinError(f"--until {until} is not allowed: an integer >= 1")
+    if n_trials is not None and until is not None:
+        raise CarmkinError(
+            "give --n-trials (trials this worker adds) or --until (the study's total), not both"
+        )
     target = target or StudyTarget.parse(study or "")
-    store = optuna_storage(storage)  # a storage that cannot be opened is refused before any work
+    store = optuna_storage(storage, stage.tuning.heartbeat)  # one that cannot be opened stops here
     spec, x, y = study_data(stage, target)
     name = spec.study_name(x, y)
     if study is not None and study != name:
@@ -137,5 +153,5 @@ def tune_command(
             return {"study": name, "created": True, "trials": 0}
         if n_trials == 0:
             return {"study": name, "created": False, "trials": len(existing.trials)}
-        best, best_mse, total = run_study(spec, x, y, storage, tags, add_trials=n_trials)
+        best, best_mse, total = run_study(spec, x, y, store, tags, add_trials=n_trials, until=until)
     return {"study": name, "best_cv_mse": best_mse, "trials": total}

@@ -1,0 +1,125 @@
+"""Real servers for the scale-out tests: a throw-away PostgreSQL cluster and an MLflow tracking server on it.
+
+The cluster is PostgreSQL's own programs (``pg_config --bindir``): ``initdb`` in a temporary folder,
+one server on 127.0.0.1 at a free port with its socket in that folder, password (SCRAM) logins over
+TCP, stopped and deleted at the end. PostgreSQL refuses to run as root, so as root its programs run
+as the ``postgres`` user (``su postgres``), in a folder that user owns.
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from carmkin.reporting.screenshot import free_port, wait_for_server
+
+USER, PASSWORD = "carmkin", "s3cret-pw"
+
+
+def _bindir() -> Path:
+    try:
+        return Path(
+            subprocess.run(
+                ["pg_config", "--bindir"], capture_output=True, text=True, check=True
+            ).stdout.strip()
+        )
+    except (OSError, subprocess.CalledProcessError) as exc:
+        raise RuntimeError(
+            f"PostgreSQL's server programs are needed (pg_config --bindir failed: {exc})"
+        ) from exc
+
+
+class PostgresCluster:
+    """A running throw-away cluster; :meth:`url` gives SQLAlchemy URLs of its databases."""
+
+    def __init__(self) -> None:
+        self.bindir = _bindir()
+        self.as_postgres = os.geteuid() == 0
+        self.folder = Path(tempfile.mkdtemp(prefix="carmkin-pg-"))  # not pytest's tmp: root-only (0700)
+        if self.as_postgres:
+            shutil.chown(self.folder, "postgres")
+        self.port = free_port()
+        self.data = self.folder / "data"
+        self._run(
+            "initdb", "-D", self.data, "-U", "postgres", "--auth-local=trust", "--auth-host=scram-sha-256",
+            "--no-sync", "-E", "UTF8",
+        )  # fmt: skip
+        options = f"-h 127.0.0.1 -p {self.port} -k {self.folder} -F"
+        self._run("pg_ctl", "-D", self.data, "-o", options, "-l", self.folder / "server.log", "-w", "start")
+        self.sql(f"CREATE ROLE {USER} LOGIN PASSWORD '{PASSWORD}'")
+
+    def _run(self, program: str, *args) -> str:
+        command = [str(self.bindir / program), *map(str, args)]
+        if self.as_postgres:
+            command = ["su", "postgres", "-s", "/bin/sh", "-c", shlex.join(command)]
+        proc = subprocess.run(command, capture_output=True, text=True, timeout=120)
+        if proc.returncode != 0:
+            raise RuntimeError(f"{program} exited {proc.returncode}: {proc.stderr.strip()[-2000:]}")
+        return proc.stdout
+
+    def sql(self, statement: str, database: str = "postgres") -> str:
+        """Run one statement as the superuser over the cluster's socket; its rows, unaligned."""
+        return self._run(
+            "psql",
+            "-h",
+            self.folder,
+            "-p",
+            self.port,
+            "-U",
+            "postgres",
+            "-d",
+            database,
+            "-tA",
+            "-c",
+            statement,
+        )
+
+    def createdb(self, name: str) -> str:
+        """A new database owned by the test role; returns its name."""
+        self._run("createdb", "-h", self.folder, "-p", self.port, "-U", "postgres", "-O", USER, name)
+        return name
+
+    def url(self, database: str, dialect: str = "postgresql", password: str = PASSWORD) -> str:
+        return f"{dialect}://{USER}:{password}@127.0.0.1:{self.port}/{database}"
+
+    def stop(self) -> None:
+        try:
+            self._run("pg_ctl", "-D", self.data, "-m", "immediate", "-w", "stop")
+        finally:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+
+class MlflowServer:
+    """``mlflow server`` with a PostgreSQL backend store and a local artifact folder, on 127.0.0.1."""
+
+    def __init__(self, backend: str, artifacts: Path, env: dict[str, str], log: Path) -> None:
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        command = [
+            "mlflow",
+            "server",
+            "--backend-store-uri",
+            backend,
+            "--artifacts-destination",
+            str(artifacts),
+        ]
+        command += ["--host", "127.0.0.1", "--port", str(self.port), "--workers", "2"]
+        with open(log, "w") as sink:
+            self.process = subprocess.Popen(command, env=env, stdout=sink, stderr=subprocess.STDOUT)
+        try:
+            wait_for_server(self.url, self.process, timeout=180)
+        except RuntimeError as exc:
+            self.stop()
+            raise RuntimeError(f"{exc}:\n{log.read_text()[-3000:]}") from None
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
