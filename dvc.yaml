@@ -11,6 +11,7 @@ stages:
       - src/carmkin/choices.py
       - src/carmkin/config.py
       - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/generation.py
       - src/carmkin/data/samples.py
@@ -91,6 +92,7 @@ stages:
       - src/carmkin/choices.py
       - src/carmkin/config.py
       - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/samples.py
       - src/carmkin/errors.py
@@ -133,6 +135,7 @@ stages:
       - src/carmkin/choices.py
       - src/carmkin/config.py
       - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/samples.py
       - src/carmkin/data/splits.py
@@ -180,6 +183,7 @@ stages:
       - src/carmkin/choices.py
       - src/carmkin/config.py
       - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/samples.py
       - src/carmkin/errors.py
@@ -228,6 +232,7 @@ stages:
       - src/carmkin/choices.py
       - src/carmkin/config.py
       - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/samples.py
       - src/carmkin/errors.py
@@ -273,6 +278,7 @@ stages:
       - src/carmkin/crosscheck/__init__.py
       - src/carmkin/crosscheck/fcl_engine.py
       - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/samples.py
       - src/carmkin/errors.py
@@ -319,6 +325,7 @@ stages:
       - src/carmkin/choices.py
       - src/carmkin/config.py
       - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/samples.py
       - src/carmkin/errors.py
@@ -423,6 +430,7 @@ stages:
       - src/carmkin/choices.py
       - src/carmkin/config.py
       - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/samples.py
       - src/carmkin/errors.py
@@ -468,6 +476,7 @@ stages:
     - src/carmkin/choices.py
     - src/carmkin/config.py
     - src/carmkin/data/__init__.py
+    - src/carmkin/data/carm_table.shapes.yaml
     - src/carmkin/data/carm_table.urdf
     - src/carmkin/data/samples.py
     - src/carmkin/errors.py

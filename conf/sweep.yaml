@@ -19,5 +19,7 @@ hydra:
     dir: build/sweeps/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   callbacks:
+    shared_stores:
+      _target_: carmkin.stages.sweep.SharedStoresCallback
     summary:
       _target_: carmkin.stages.sweep.SummaryCallback

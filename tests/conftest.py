@@ -54,9 +54,9 @@ def run_tool(
     return proc
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def postgres():
-    """A throw-away PostgreSQL cluster (tests/postgres.py) for this test process."""
+    """A throw-away PostgreSQL cluster (tests/postgres.py) for the module's tests."""
     from tests.postgres import PostgresCluster
 
     cluster = PostgresCluster()
@@ -64,7 +64,7 @@ def postgres():
     cluster.stop()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def mlflow_server(postgres, tmp_path_factory):
     """``mlflow server`` on a PostgreSQL database of ``postgres``, artifacts in a temporary folder."""
     from tests.postgres import MlflowServer

@@ -108,6 +108,7 @@ class MlflowServer:
             str(artifacts),
         ]
         command += ["--host", "127.0.0.1", "--port", str(self.port), "--workers", "2"]
+        env = {**env, "MLFLOW_SERVER_ENABLE_JOB_EXECUTION": "false"}  # no GenAI job runners (7 x 250 MB)
         with open(log, "w") as sink:
             self.process = subprocess.Popen(command, env=env, stdout=sink, stderr=subprocess.STDOUT)
         try:

@@ -15,8 +15,9 @@ from carmkin.settings import OUTPUT_NEUTRAL_KEYS, Params
 from tests.conftest import ROOT
 
 SRC = ROOT / "src"
-URDF = "src/carmkin/data/carm_table.urdf"
-#: Modules that load the URDF: a stage importing one depends on the URDF file.
+#: The robot description: the URDF and its sidecar of shapes URDF cannot describe.
+ROBOT_FILES = {"src/carmkin/data/carm_table.urdf", "src/carmkin/data/carm_table.shapes.yaml"}
+#: Modules that load the robot description: a stage importing one depends on its files.
 URDF_READERS = {"src/carmkin/kinematics/robot.py", "src/carmkin/crosscheck/fcl_engine.py"}
 #: Layers below the stages: none of them may take the raw params dict.
 LOWER_PACKAGES = ("kinematics", "crosscheck", "data", "learning", "tracking", "reporting")
@@ -78,7 +79,7 @@ def test_stage_deps_are_exactly_the_code_it_runs(name):
     stage = dvc_stages()[name]
     code = closure(entry_script(stage))
     if code & URDF_READERS:
-        code.add(URDF)
+        code |= ROBOT_FILES
     listed = {d for d in stage["deps"] if d.startswith(("src/", "pipelines/"))}
     assert sorted(code - listed) == [], f"{name}: deps miss code the stage runs"
     assert sorted(listed - code) == [], f"{name}: deps list code the stage never runs"
@@ -160,4 +161,5 @@ def test_no_import_cycle_between_any_two_modules():
 if __name__ == "__main__":  # `python -m tests.test_architecture`: the code deps each stage must list
     for stage_name, body in dvc_stages().items():
         needed = closure(entry_script(body))
-        print(f"{stage_name}:", *sorted(needed | ({URDF} if needed & URDF_READERS else set())), sep="\n  - ")
+        needed |= ROBOT_FILES if needed & URDF_READERS else set()
+        print(f"{stage_name}:", *sorted(needed), sep="\n  - ")

@@ -44,16 +44,22 @@ def test_detector_raised_into_the_table_top_collides(checker5, cv, first_pair):
     assert report.pair[0] == first_pair
 
 
-def test_table_lowered_onto_source_collides(robots):
-    """Orbit the C by 180 deg: the X-ray source now points down, under the isocentre."""
+def test_flipped_source_clears_the_ellipsoidal_column_until_the_table_rises(robots):
+    """Orbit the C by 180 deg: the X-ray source points down, beside the table column. The column's
+    bounding cylinder would touch it (the spec's false rejection); the ellipsoid leaves a few cm, and
+    raising the table by 0.2 m brings the column onto the source housing."""
     robot = robots[9]
     checker = CollisionChecker(robot)
     q = np.zeros(9)
-    free = checker.check(q)
     q[robot.codes.index("CT")] = np.pi  # tilt 180 deg flips the beam axis: source below
     flipped = checker.check(q)
-    assert not free.collides[0]
-    assert flipped.collides[0] and flipped.pair[0].startswith("CArm_EndEffector/source")
+    assert (
+        not flipped.collides[0] and flipped.pair[0] == "CArm_EndEffector/source_housing|Table_Vertical/column"
+    )
+    assert 0.02 < flipped.clearance_m[0] < 0.06
+    q[robot.codes.index("TV")] = 0.2
+    raised = checker.check(q)
+    assert raised.collides[0] and raised.pair[0] == "CArm_EndEffector/source_housing|Table_Vertical/column"
 
 
 def test_carm_self_contact_is_not_counted(robots, checker5):
@@ -91,3 +97,71 @@ def test_results_do_not_depend_on_earlier_queries(robots):
     first, second = a.check(q), b.check(q)
     assert np.array_equal(first.collides, second.collides)
     assert np.array_equal(first.clearance_m, second.clearance_m, equal_nan=True)
+
+
+def _box_meets_ellipsoid_brute_force(axes, rotation, centre, half, n=24) -> bool:
+    """Brute force: a dense grid of points in the box (ellipsoid frame) and points on the ellipsoid's
+    surface, any point of one inside the other."""
+    g = np.linspace(-1, 1, n)
+    grid = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3) * half
+    inside = np.sum(((grid @ rotation.T + centre) / axes) ** 2, axis=1) <= 1
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 400), np.linspace(0, np.pi, 200))
+    surface = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)], -1).reshape(-1, 3) * axes
+    local = (surface - centre) @ rotation  # into the box frame
+    return bool(inside.any() or np.all(np.abs(local) <= half, axis=1).any())
+
+
+def test_both_engines_model_the_column_as_the_sidecars_ellipsoid_checked_by_brute_force(robots):
+    import coal
+    import fcl
+
+    from carmkin.choices import ellipsoids
+    from carmkin.crosscheck.fcl_engine import FclCarmTable
+
+    axes = np.array(ellipsoids()["Table_Vertical/column"])
+    robot = robots[9]
+    column = robot.collision_model.geometryObjects[robot.geometry_labels.index("Table_Vertical/column")]
+    assert isinstance(column.geometry, coal.Ellipsoid) and np.allclose(column.geometry.radii, axes)
+    fcl_column = next(s for s in FclCarmTable(9).shapes if s.name == "Table_Vertical/column")
+    assert isinstance(fcl_column.geometry, fcl.Ellipsoid) and np.allclose(fcl_column.geometry.radii, axes)
+
+    rng = np.random.default_rng(7)
+    agree = decided = 0
+    for _ in range(300):
+        half = rng.uniform(0.02, 0.08, 3)
+        rotation = pin.rpy.rpyToMatrix(*rng.uniform(-np.pi, np.pi, 3))
+        centre = rng.uniform(-1, 1, 3) * (axes + half.max())
+        box = coal.Box(*(2 * half))
+        gap = coal.distance(
+            column.geometry, coal.Transform3s(), box, coal.Transform3s(rotation, centre),
+            coal.DistanceRequest(), coal.DistanceResult(),
+        )  # fmt: skip
+        if abs(gap) < 0.005:  # within the brute force's resolution: no verdict to compare
+            continue
+        truth = _box_meets_ellipsoid_brute_force(axes, rotation, centre, half)
+        hit_coal = coal.collide(
+            column.geometry, coal.Transform3s(), box, coal.Transform3s(rotation, centre),
+            coal.CollisionRequest(), coal.CollisionResult(),
+        ) > 0  # fmt: skip
+        request, result = fcl.CollisionRequest(), fcl.CollisionResult()
+        hit_fcl = fcl.collide(
+            fcl.CollisionObject(fcl_column.geometry, fcl.Transform()),
+            fcl.CollisionObject(fcl.Box(*(2 * half)), fcl.Transform(rotation, centre)),
+            request, result,
+        ) > 0  # fmt: skip
+        decided += 1
+        agree += hit_coal == truth and hit_fcl == truth
+        assert hit_coal == truth and hit_fcl == truth, (centre, half, gap)
+    assert decided > 200 and agree == decided
+
+
+@pytest.mark.parametrize(
+    "text", ["Table_Vertical/column: {ellipsoid: [0.26, 0.3]}", "Table_Vertical/column: {sphere: 0.3}"]
+)
+def test_a_malformed_shape_sidecar_is_refused_naming_the_file(tmp_path, text):
+    from carmkin.choices import ellipsoids
+
+    path = tmp_path / "shapes.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=r"shapes.yaml: 'Table_Vertical/column' must be \{ellipsoid"):
+        ellipsoids(path)

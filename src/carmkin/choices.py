@@ -80,3 +80,30 @@ TABLE_LINK_PREFIX = "Table_"
 def urdf_path() -> Path:
     """Path of the URDF shipped inside the package."""
     return Path(str(resources.files("carmkin") / "data" / "carm_table.urdf"))
+
+
+def shapes_path() -> Path:
+    """Path of the URDF's sidecar of collision shapes URDF cannot describe (ellipsoids)."""
+    return Path(str(resources.files("carmkin") / "data" / "carm_table.shapes.yaml"))
+
+
+def ellipsoids(path: Path | None = None) -> dict[str, tuple[float, float, float]]:
+    """``"<link>/<collision name>" -> (a, b, c)``: the collision elements both engines model as
+    ellipsoids with these semi-axes (m), read from :func:`shapes_path`."""
+    import yaml
+
+    path = path or shapes_path()
+    entries = yaml.safe_load(path.read_text()) or {}
+    out = {}
+    for label, shape in entries.items():
+        axes = shape.get("ellipsoid") if isinstance(shape, dict) and set(shape) == {"ellipsoid"} else None
+        if not (
+            isinstance(axes, list)
+            and len(axes) == 3
+            and all(isinstance(a, (int, float)) and a > 0 for a in axes)
+        ):
+            raise ValueError(
+                f"{path}: {label!r} must be {{ellipsoid: [a, b, c]}} with semi-axes > 0 m, not {shape!r}"
+            )
+        out[str(label)] = (float(axes[0]), float(axes[1]), float(axes[2]))
+    return out

@@ -25,6 +25,8 @@ from carmkin.choices import (
     TABLE_LINK_PREFIX,
     TABLE_TOP_FRAME,
     check_dof,
+    ellipsoids,
+    shapes_path,
     urdf_path,
 )
 
@@ -81,16 +83,20 @@ class Shape:
     offset: np.ndarray
 
 
-def _shape(link: str, k: int, collision: ET.Element) -> Shape:
+def _shape(link: str, k: int, collision: ET.Element, ellipsoid_axes: dict) -> Shape:
+    """The python-fcl shape of one URDF collision element, or its ellipsoid from the shape sidecar."""
     geometry = collision.find("geometry")
     box, cylinder = geometry.find("box"), geometry.find("cylinder")
-    if box is not None:
+    label = f"{link}/{collision.get('name') or k}"
+    if label in ellipsoid_axes:
+        shape = fcl.Ellipsoid(*ellipsoid_axes[label])
+    elif box is not None:
         shape = fcl.Box(*_floats(box.get("size"), ""))
     elif cylinder is not None:
         shape = fcl.Cylinder(float(cylinder.get("radius")), float(cylinder.get("length")))
     else:
         raise ValueError(f"link {link}: only box and cylinder collision shapes are supported")
-    return Shape(link, f"{link}/{collision.get('name') or k}", shape, _origin(collision.find("origin")))
+    return Shape(link, label, shape, _origin(collision.find("origin")))
 
 
 class FclCarmTable:
@@ -116,11 +122,15 @@ class FclCarmTable:
             limit = j.find("limit")
             if limit is not None:
                 self.limits[j.get("name")] = (float(limit.get("lower")), float(limit.get("upper")))
+        axes = ellipsoids()
         self.shapes = [
-            _shape(link.get("name"), k, c)
+            _shape(link.get("name"), k, c, axes)
             for link in root.iter("link")
             for k, c in enumerate(link.findall("collision"))
         ]
+        missing = set(axes) - {s.name for s in self.shapes}
+        if missing:
+            raise RuntimeError(f"{shapes_path()}: no collision element {sorted(missing)} in the URDF")
         self._objects = [fcl.CollisionObject(s.geometry, fcl.Transform()) for s in self.shapes]
         carm = [o for s, o in zip(self.shapes, self._objects) if s.link.startswith(CARM_LINK_PREFIX)]
         table = [o for s, o in zip(self.shapes, self._objects) if s.link.startswith(TABLE_LINK_PREFIX)]

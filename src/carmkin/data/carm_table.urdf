@@ -147,6 +147,8 @@
     </collision>
   </link>
   <link name="Table_Vertical">
+    <!-- An ellipsoid (semi-axes 0.26 x 0.26 x 0.30 m), which URDF cannot describe: carm_table.shapes.yaml
+         puts it in place of this bounding cylinder in both collision engines. -->
     <collision name="column">
       <origin xyz="0 0 -0.055" rpy="0 0 0"/>
       <geometry><cylinder radius="0.26" length="0.6"/></geometry>

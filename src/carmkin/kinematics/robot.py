@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
+import coal
 import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
@@ -25,6 +26,8 @@ from carmkin.choices import (
     JOINT_URDF_NAMES,
     TABLE_TOP_FRAME,
     check_dof,
+    ellipsoids,
+    shapes_path,
     urdf_path,
 )
 
@@ -124,6 +127,7 @@ class CarmTable:
         locked = [full.getJointId(JOINT_URDF_NAMES[c]) for c in JOINT_CODES if c not in active]
         self.model, geometries = pin.buildReducedModel(full, [full_geometry], locked, pin.neutral(full))
         self.collision_model = geometries[0]
+        self._place_ellipsoids()
         self.data = self.model.createData()
         self.joints = tuple(self._joint(code) for code in active)
         if [self.model.names[i] for i in range(1, self.model.njoints)] != [j.urdf_name for j in self.joints]:
@@ -132,6 +136,16 @@ class CarmTable:
         self.upper = np.array([j.upper for j in self.joints])
         self.ee_frame = self.model.getFrameId(CARM_EE_FRAME)
         self.table_frame = self.model.getFrameId(TABLE_TOP_FRAME)
+
+    def _place_ellipsoids(self) -> None:
+        """Swap in the ellipsoids of the URDF's shape sidecar (``choices.ellipsoids``) for their
+        collision elements' URDF geometry (the bounding cylinder)."""
+        wanted = ellipsoids()
+        labels = self.geometry_labels
+        for label, axes in wanted.items():
+            if label not in labels:
+                raise RuntimeError(f"{shapes_path()}: no collision element {label!r} in {self.urdf}")
+            self.collision_model.geometryObjects[labels.index(label)].geometry = coal.Ellipsoid(*axes)
 
     def _joint(self, code: str) -> Joint:
         jid = self.model.getJointId(JOINT_URDF_NAMES[code])

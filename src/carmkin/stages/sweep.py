@@ -3,8 +3,11 @@ same generate, split, train and evaluate stages as ``dvc repro``, in its own fol
 
 The MLflow store and the Optuna storage stay the project's (relative SQLite paths are made
 absolute against the directory the sweep was started from; ``MLFLOW_TRACKING_URI`` still
-wins). Each job writes ``summary.json``; at the end of a multirun :class:`SummaryCallback`
-prints one table of every job's test metrics and writes it to ``summary.csv`` in the sweep folder.
+wins). Before the first job :class:`SharedStoresCallback` creates the Optuna schema and the MLflow
+experiment once, so that jobs running in parallel (``hydra/launcher=carmkin_local`` or
+``carmkin_slurm``) never race at creating them. Each job writes ``summary.json``; at the end of a
+multirun :class:`SummaryCallback` prints one table of every job's test metrics and writes it to
+``summary.csv`` in the sweep folder.
 """
 
 from __future__ import annotations
@@ -36,7 +39,9 @@ def _absolute_sqlite(uri: str, root: Path) -> str:
 
 def job_params(cfg: DictConfig, root: Path) -> tuple[dict, int, str]:
     """The pipeline params of one sweep job (checked like params.yaml), its DoF and direction."""
-    params = OmegaConf.to_container(cfg, resolve=True)
+    params = OmegaConf.to_container(
+        OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]), resolve=True
+    )
     dof, direction = check_dof(params.pop("dof")), params.pop("direction")
     if direction not in DIRECTIONS:
         raise UnknownChoiceError("direction", direction, DIRECTIONS)
@@ -98,6 +103,25 @@ def summary_table(sweep_dir: Path) -> pd.DataFrame:
                 }
             )
     return pd.DataFrame(rows)
+
+
+class SharedStoresCallback(Callback):
+    """Before any job of a multirun: open the Optuna storage (creating its schema) and the MLflow experiment
+    the jobs will share, once, from the launching process."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        import mlflow
+
+        from carmkin import settings
+        from carmkin.learning.tuning import optuna_storage
+        from carmkin.tracking.runs import tracking_uri
+
+        params = Params(job_params(config, Path.cwd())[0])
+        tuning = settings.tuning(params, settings.families(params))
+        optuna_storage(tuning.storage, tuning.heartbeat)
+        tracking = settings.tracking(params)
+        mlflow.set_tracking_uri(tracking_uri(tracking))
+        mlflow.set_experiment(tracking.experiment)
 
 
 class SummaryCallback(Callback):
