@@ -436,8 +436,10 @@ stages:
       - src/carmkin/errors.py
       - src/carmkin/files.py
       - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/analytic.py
       - src/carmkin/kinematics/collision.py
       - src/carmkin/kinematics/ik.py
+      - src/carmkin/kinematics/redundancy.py
       - src/carmkin/kinematics/robot.py
       - src/carmkin/learning/__init__.py
       - src/carmkin/learning/encoding.py
@@ -460,6 +462,7 @@ stages:
       params:
       - baseline
       - ik_solver
+      - robot.ik
       - train.seed
       - profile.name
       outs:

@@ -11,6 +11,7 @@ import pytest
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.cli.main import main
 from carmkin.kinematics.collision import CollisionChecker
+from tests.conftest import ROOT
 
 
 def write_joints(path, rows: dict[str, list]) -> str:
@@ -143,12 +144,32 @@ def test_ik_numeric_reaches_every_pose(tmp_path, robots):
         "collides",
         "iterations",
         "time_us",
+        "status",
     ]
     reached = robot.fk(robot.to_si(result[list(robot.codes)].to_numpy()))
     good = result["converged"] & ~result["collides"]
     assert good.mean() >= 0.95
     assert np.allclose(reached.translation[good], robot.fk(q).translation[good], atol=1e-5)
     assert (result.loc[good, "pos_err_mm"] < 0.01).all() and result["within_limits"].all()
+    assert set(result.loc[good, "status"]) == {"ok"} and set(result["status"]) <= {"ok", "collides", "missed"}
+
+
+def test_ik_analytic_is_the_default_and_says_what_it_could_not_solve(tmp_path, robots):
+    robot = robots[9]
+    q = robot.sample_uniform(np.random.default_rng(2), 200)
+    q = q[~CollisionChecker(robot).check(q).collides][:40]
+    poses = pd.DataFrame(robot.fk(q).as_components(), columns=list(POSE_COMPONENTS))
+    poses.loc[len(poses)] = [5.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # 5 m away: out of reach
+    poses.to_csv(tmp_path / "poses.csv", index=False)
+    out = tmp_path / "joints.csv"
+    args = ["ik", "--dof", "9", "--input", str(tmp_path / "poses.csv"), "--output", str(out)]
+    assert main([*args, "--params", str(ROOT / "params.yaml"), "--no-progress"]) == 0
+    result = pd.read_csv(out)
+    assert result["status"].iloc[-1] == "unreachable" and result[list(robot.codes)].iloc[-1].isna().all()
+    solved = result.iloc[:-1]
+    assert set(solved["status"]) <= {"ok", "collides"} and (solved["status"] == "ok").mean() >= 0.9
+    assert (solved["pos_err_mm"] < 1e-6).all() and (solved["rot_err_deg"] < 1e-6).all()
+    assert solved["within_limits"].all() and (solved["iterations"] == 0).all()
 
 
 @pytest.mark.parametrize(

@@ -8,6 +8,7 @@ import pytest
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.ik import SUCCESS_DEG, SUCCESS_MM, NumericIk
 from carmkin.settings import SolverSettings
+from tests.conftest import ROOT
 
 
 def free_configurations(robot, n, seed):
@@ -72,3 +73,79 @@ def test_retries_solve_the_poses_a_colliding_first_seed_leaves_unsolved(robots):
     assert np.all(retried.iterations[failed] > one_seed.iterations[failed])  # by iterating from more seeds
     assert np.array_equal(retried.q[~failed], one_seed.q[~failed])  # a solved first seed is kept as it is
     assert retried.success.mean() >= 0.95
+
+
+def analytic_for(robot):
+    from carmkin.kinematics.ik import AnalyticSolver
+    from carmkin.settings import IkRule
+    from tests.conftest import IK_PREFERRED, IK_WEIGHTS
+
+    codes = [j.code for j in robot.joints if not j.is_revolute]
+    return AnalyticSolver(
+        robot, IkRule({c: IK_PREFERRED[c] for c in codes}, {c: IK_WEIGHTS[c] for c in codes})
+    )
+
+
+@pytest.mark.parametrize("dof", [5, 6, 7, 8, 9])
+def test_analytic_reaches_every_free_pose_exactly_with_the_rules_joints(robots, dof):
+    robot = robots[dof]
+    solver = analytic_for(robot)
+    q = free_configurations(robot, 400, seed=dof)
+    poses = robot.fk(q).as_components()
+    solved = solver.solve(poses)
+    assert set(solved.status) <= {"ok", "collides"}  # every pose of a free configuration is reachable
+    # exact to rounding: 1e-4 mm and deg at worst (near the gimbal the decomposition loses ~1/cos CT digits)
+    assert np.all(solved.pos_err_mm < 1e-4) and np.all(solved.rot_err_deg < 1e-4)
+    assert solved.within_limits.all() and robot.within_limits(solved.q, tol=0.0).all()
+    rule, ok = solver.ik.resolver.resolve(q)  # the dataset's labels: q itself below 7 DoF
+    assert ok.all() and np.allclose(solved.q, rule, rtol=0, atol=1e-7)
+    # the rule's solution may touch the table where the sampled one did not: measured 3.5% at 9 DoF here
+    # (no collision-aware search among the other solutions yet)
+    assert (solved.status == "ok").mean() >= (0.95 if dof >= 8 else 0.99)
+
+
+@pytest.mark.parametrize("dof", [5, 6, 9])
+def test_analytic_solves_standard_views_on_the_gimbal_and_the_limits(robots, dof):
+    """CT and CO at multiples of 90 deg (CT = +-90 is the gimbal, 270 the upper limit), CW = 0, every
+    prismatic joint at home (0: a limit for CV, CH, TV, TL)."""
+    robot = robots[dof]
+    solver = analytic_for(robot)
+    views = [(ct, co) for ct in (-90, 0, 90, 180, 270) for co in (-90, 0, 90)]
+    q = np.zeros((len(views), robot.nq))
+    q[:, robot.codes.index("CT")] = np.deg2rad([ct for ct, _ in views])
+    q[:, robot.codes.index("CO")] = np.deg2rad([co for _, co in views])
+    solved = solver.solve(robot.fk(q).as_components())
+    assert (solved.status != "unreachable").all()
+    assert np.all(solved.pos_err_mm < 1e-6) and np.all(solved.rot_err_deg < 1e-6)  # exactly on the edges
+    assert robot.within_limits(solved.q, tol=0.0).all()
+    expected = q.copy()
+    expected[:, robot.codes.index("CT")] = np.where(
+        np.isclose(q[:, robot.codes.index("CT")], 1.5 * np.pi), -np.pi / 2, q[:, robot.codes.index("CT")]
+    )  # noqa: E501
+    if dof <= 6:  # the pose fixes every joint: the view's own (CT = 270 is reported as the same -90)
+        assert np.allclose(solved.q, expected, atol=1e-9)
+
+
+def test_analytic_names_poses_it_cannot_reach_without_raising(robots):
+    robot = robots[5]
+    solver = analytic_for(robot)
+    q = free_configurations(robot, 5, seed=3)
+    poses = robot.fk(q).as_components()
+    poses[1, :3] += [0.03, 0.04, -0.05]  # 5 DoF: two prismatic joints cannot follow any shift
+    poses[2, 3] += 30.0  # CW beyond its +-10 deg
+    poses[3, :3] = [3.0, 3.0, 3.0]
+    solved = solver.solve(poses)
+    assert list(solved.status[1:4]) == ["unreachable"] * 3 and np.isnan(solved.q[1:4]).all()
+    assert set(solved.status[[0, 4]]) <= {"ok", "collides"}
+
+
+def test_the_ik_benchmark_reports_both_methods_on_the_same_poses(capsys):
+    import json
+
+    from carmkin.bench.ik import main
+
+    main(["--dofs", "7", "--poses", "30", "--numeric-poses", "5", "--params", str(ROOT / "params.yaml")])
+    row = json.loads(capsys.readouterr().out.strip())
+    assert row["dof"] == 7 and row["poses"] == 30 and sum(row["analytic_status"].values()) == 30
+    assert row["analytic_status"]["unreachable"] == 0 and row["analytic_max_pos_err_mm"] < 1e-4
+    assert row["speedup_vs_numeric_p50"] == pytest.approx(row["numeric_p50_us"] / row["analytic_us_per_pose"])

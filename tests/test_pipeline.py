@@ -297,8 +297,14 @@ def test_domain_validation_for_every_family(smoke_project):
 def test_ik_baseline_and_hybrid_cli_on_held_back_poses(smoke_project, tmp_path):
     for dof in DOFS:
         summary = json.loads((smoke_project / f"reports/metrics/baseline/dof{dof}.json").read_text())
-        assert set(summary["ik"]) == {"ml", "numeric", "hybrid"}
+        assert set(summary["ik"]) == {"analytic", "ml", "numeric", "hybrid"}
         assert summary["ik"]["hybrid"]["success"] >= 0.97 and summary["ik"]["numeric"]["success"] >= 0.97
+        analytic = summary["ik"]["analytic"]  # test poses of free samples: all reached within the limits
+        assert analytic["within_limits"] == 1.0 and analytic["position_median_mm"] < 1e-6
+        assert (
+            analytic["success"] + analytic["collides"] == pytest.approx(1.0)
+            and analytic["iterations_mean"] == 0
+        )
         assert summary["fk"]["analytic"]["latency_p50_us"] > 0 and "learned.ridge" in summary["fk"]
     samples = pd.read_parquet(smoke_project / "data/raw/dof9/samples.parquet")
     index = pd.read_parquet(smoke_project / "data/splits/dof9/index.parquet")

@@ -1,4 +1,4 @@
-"""``carmkin ik``: joints for the poses of a CSV file by ml, numeric or hybrid IK (see
+"""``carmkin ik``: joints for the poses of a CSV file by analytic, ml, numeric or hybrid IK (see
 carmkin.kinematics.ik)."""
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from tqdm import tqdm
 
 from carmkin.choices import POSE_COMPONENTS, check_dof
 from carmkin.cli.csvfiles import IK_CHUNK_ROWS, read_checked
-from carmkin.config import load_params
+from carmkin.config import compose, load_params
 from carmkin.errors import CarmkinError
 from carmkin.files import atomic_path
-from carmkin.kinematics.ik import OUTPUT_EXTRAS, NumericIk, check_method
+from carmkin.kinematics.ik import OUTPUT_EXTRAS, AnalyticSolver, NumericIk, check_method
 from carmkin.kinematics.robot import CarmTable
-from carmkin.settings import Params, SolverSettings, tracking
+from carmkin.settings import Params, SolverSettings, ik_rule, tracking
 from carmkin.settings import solver as solver_settings
 from carmkin.tracking.runs import tracking_uri
 
@@ -64,12 +64,12 @@ def ik_command(
     n_rows = sum(
         len(chunk) for _, chunk, _ in read_checked(input_path, expected, what, units)
     )  # checked first
-    model = load_ik_model(dof, model_uri, params_path) if method != "numeric" else None
-    settings = (
-        solver_settings(Params(load_params(params_path))) if params_path.is_file() else SolverSettings()
-    )
+    model = load_ik_model(dof, model_uri, params_path) if method in ("ml", "hybrid") else None
+    params = Params(load_params(params_path) if params_path.is_file() else compose([]))
+    settings = solver_settings(params) if params_path.is_file() else SolverSettings()
     robot = CarmTable(dof)
     solver = NumericIk(robot, settings)
+    analytic = AnalyticSolver(robot, ik_rule(params), solver.checker) if method == "analytic" else None
     rows = 0
     with (
         atomic_path(output_path) as tmp,
@@ -82,7 +82,9 @@ def ik_command(
                 predicted = model.predict(pd.DataFrame(poses, columns=expected))
                 seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
                 seeds = robot.to_si(predicted[list(robot.codes)].to_numpy())
-            if method == "ml":
+            if analytic is not None:
+                solved = analytic.solve(poses)
+            elif method == "ml":
                 solved = solver.assess(poses, seeds, seed_us)
             else:
                 solved = solver.solve(poses, seeds, seed_time_us=seed_us)

@@ -40,16 +40,21 @@ def build_parser() -> argparse.ArgumentParser:
     _file_arguments(fk, "CSV with exactly the DoF's joint columns")
     ik = verbs.add_parser(
         "ik",
-        help="joints for the poses of a CSV file: ml, numeric or hybrid inverse kinematics",
-        description="Read tx ty tz (m) and rx ry rz (deg) per row and write the DoF's joint codes "
-        "(m, deg) plus pos_err_mm, rot_err_deg (FK of the joints against the pose), "
-        "converged, within_limits, collides, iterations and time_us. ml: the registered "
-        "model's prediction (clipped to the limits); numeric: Levenberg-Marquardt on "
-        "Pinocchio Jacobians from mid-range; hybrid: the prediction as its seed. numeric "
-        "and hybrid retry from further seeds when a solution collides or misses the pose.",
+        help="joints for the poses of a CSV file: analytic, ml, numeric or hybrid inverse kinematics",
+        description="Read tx ty tz (m) and rx ry rz (deg; R = Rz(rz) Ry(ry) Rx(rx), the table-top frame) "
+        "per row and write the DoF's joint codes (m, deg) plus pos_err_mm, rot_err_deg (FK of the "
+        "joints against the pose), converged, within_limits, collides, iterations, time_us and "
+        "status (ok, collides, unreachable, missed). analytic (default): the closed form, revolute "
+        "joints from the rotation and the redundancy rule (params.yaml robot.ik) for the prismatic "
+        "ones, exact; unreachable where no joint vector within the limits reaches the pose. ml: the "
+        "registered model's prediction (clipped to the limits); numeric: Levenberg-Marquardt on "
+        "Pinocchio Jacobians from mid-range; hybrid: the prediction as its seed. numeric and "
+        "hybrid retry from further seeds when a solution collides or misses the pose (missed).",
     )
     _file_arguments(ik, "CSV with exactly the columns tx ty tz rx ry rz")
-    ik.add_argument("--method", default="hybrid", help="ml, numeric or hybrid (default hybrid)")
+    ik.add_argument(
+        "--method", default="analytic", help="analytic (closed form; the default), ml, numeric or hybrid"
+    )
     ik.add_argument(
         "--model", default=None, help="MLflow model URI (default models:/carmkin-ik-<dof>dof@best)"
     )

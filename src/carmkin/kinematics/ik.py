@@ -1,4 +1,5 @@
-"""Inverse kinematics for users: a learned model's prediction (``ml``), damped least squares on
+"""Inverse kinematics for users: the closed form with the redundancy rule (``analytic``, the default:
+:mod:`carmkin.kinematics.analytic`), a learned model's prediction (``ml``), damped least squares on
 Pinocchio Jacobians from a cold start (``numeric``), or the prediction as the seed of that
 same refinement (``hybrid``).
 
@@ -21,11 +22,13 @@ import pinocchio as pin
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
+from carmkin.kinematics.analytic import AnalyticIk, ChainFk
 from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable, rotation_matrices
-from carmkin.settings import SolverSettings
+from carmkin.settings import IkRule, SolverSettings
 
-METHODS = ("ml", "numeric", "hybrid")
+METHODS = ("analytic", "ml", "numeric", "hybrid")
 #: A solve succeeds when FK(q) is within these of the requested pose, q within limits and free of contact.
 SUCCESS_MM, SUCCESS_DEG = 0.01, 0.01
 OUTPUT_EXTRAS = (
@@ -36,7 +39,12 @@ OUTPUT_EXTRAS = (
     "collides",
     "iterations",
     "time_us",
+    "status",
 )
+#: Per-row ``status``: ``ok`` (exact, within limits, collision-free), ``collides`` (reaches the pose
+#: within the limits but touches the table), ``unreachable`` (analytic: no joint vector within the limits
+#: reaches the pose), ``missed`` (the iterative methods did not reach it; it may still be reachable).
+STATUSES = ("ok", "collides", "unreachable", "missed")
 
 
 def check_method(method: str) -> str:
@@ -57,6 +65,16 @@ class IkSolutions:
     collides: np.ndarray
     iterations: np.ndarray
     time_us: np.ndarray
+    unreachable: np.ndarray | None = None  # known to have no solution (analytic only)
+
+    @property
+    def status(self) -> np.ndarray:
+        """(N,) one of :data:`STATUSES` per row."""
+        reached = (self.pos_err_mm < SUCCESS_MM) & (self.rot_err_deg < SUCCESS_DEG) & self.within_limits
+        missed = (
+            np.where(self.unreachable, "unreachable", "missed") if self.unreachable is not None else "missed"
+        )
+        return np.where(self.success, "ok", np.where(reached & self.collides, "collides", missed))
 
     @property
     def success(self) -> np.ndarray:
@@ -195,4 +213,41 @@ class NumericIk:
             collides,
             np.zeros(len(q), np.int64),
             time_us,
+        )
+
+
+class AnalyticSolver:
+    """``carmkin ik --method analytic``: the closed form over a chunk of poses, then the collision check of
+    every solution (coal). ``time_us`` is the chunk's time per pose, collision check included."""
+
+    def __init__(self, robot: CarmTable, rule: IkRule, checker: CollisionChecker | None = None):
+        self.robot = robot
+        self.ik = AnalyticIk(robot, RedundancyResolver(robot, rule.preferred, rule.weights))
+        self.fk = ChainFk(robot)
+        self.checker = checker or CollisionChecker(robot)
+
+    def solve(self, poses: np.ndarray) -> IkSolutions:
+        """Solve (N, 6) poses (tx ty tz in m, rx ry rz in deg, R = Rz Ry Rx)."""
+        start = time.perf_counter()
+        rotations = rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)))
+        solved = self.ik.solve(poses[:, :3], rotations)
+        found = solved.status == "ok"
+        collides = np.zeros(len(poses), dtype=bool)
+        collides[found] = [self.checker.collides(q) for q in solved.q[found]]
+        time_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / max(len(poses), 1))
+        translation, rotation = self.fk.placements_in_table(np.nan_to_num(solved.q))
+        pos_err = np.linalg.norm(translation - poses[:, :3], axis=1) * 1000.0
+        # geodesic angle from the chord, ||R - R'||_F = 2 sqrt(2) sin(angle / 2): exact near 0, unlike arccos
+        chord = np.linalg.norm(rotation - rotations, axis=(1, 2)) / (2.0 * np.sqrt(2.0))
+        rot_err = np.rad2deg(2.0 * np.arcsin(np.clip(chord, 0.0, 1.0)))
+        return IkSolutions(
+            solved.q,
+            np.where(found, pos_err, np.nan),
+            np.where(found, rot_err, np.nan),
+            found,
+            found,
+            collides,
+            np.zeros(len(poses), np.int64),
+            time_us,
+            unreachable=~found,
         )

@@ -15,8 +15,9 @@ outside the CW limits; so the revolute joints are fixed by the pose (away from t
 measure-zero gimbal lock at CT = +-90 deg). With them fixed, the translation is affine in
 the prismatic joints x: t = c + M x, with M the (3, n) translation Jacobian from
 Pinocchio. The problem is then a strictly convex quadratic program with a unique
-minimiser, found exactly by enumerating the faces of the joint-limit box on which it can
-lie (at most n - 3 bounds active) and keeping the cheapest feasible face optimum.
+minimiser, found exactly among the faces of the joint-limit box on which it can lie (at most
+n - 3 bounds active): the face optimum that is within the limits and satisfies the KKT
+conditions (see :meth:`RedundancyResolver.minimise`).
 With 3 or fewer prismatic joints (5 and 6 DoF) the pose fixes every joint and q_ik = q.
 """
 
@@ -34,6 +35,8 @@ from carmkin.settings import IkRule
 
 #: Tolerance (m) for a face optimum to count as within the joint limits.
 FEASIBILITY_TOL = 1e-9
+#: Tolerance of the KKT sign test on a held bound's multiplier (weight x m).
+KKT_TOL = 1e-12
 
 
 def check_ik_rule(rule: IkRule, robot: CarmTable) -> None:
@@ -95,34 +98,47 @@ class RedundancyResolver:
             return q.copy(), np.ones(len(q), dtype=bool)
         jac = np.stack([self.robot.translation_jacobian(qi)[:, self.prismatic] for qi in q])
         target = np.einsum("nij,nj->ni", jac, q[:, self.prismatic])  # = t - c(revolute joints)
-        x, ok = self._minimise(jac, target)
+        x, ok = self.minimise(jac, target)
         q_ik = q.copy()
         q_ik[:, self.prismatic] = np.where(ok[:, None], x, np.nan)
         return q_ik, ok
 
-    def _minimise(self, jac: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def minimise(self, jac: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The rule's x for (N, 3, n) translation Jacobians of the prismatic joints and (N, 3) targets
+        ``jac @ x``: (x clipped to the limits, NaN where infeasible; where a solution exists).
+
+        Faces of the limit box are tried from the interior outwards (no bound held, then one, ...);
+        a pose is settled by the first face whose optimum is within the limits and satisfies the KKT
+        conditions (every held bound's multiplier pushes into the box): for this strictly convex QP
+        that point is the unique minimiser, so later faces are only solved for unsettled poses."""
         n_samples, n = len(jac), len(self.prismatic)
         best = np.full((n_samples, n), np.nan)
-        best_cost = np.full(n_samples, np.inf)
         bounds = np.stack([self.lower, self.upper])
+        todo = np.arange(n_samples)
         for held, side in self.faces:
+            if not len(todo):
+                break
+            m_all, goal = jac[todo], target[todo]
             free = [i for i in range(n) if i not in held]
-            x = np.broadcast_to(self.preferred, (n_samples, n)).copy()
+            x = np.broadcast_to(self.preferred, (len(todo), n)).copy()
             if held:
                 x[:, held] = bounds[list(side), list(held)]
-            m_free = jac[:, :, free]
+            m_free = m_all[:, :, free]
             w_inv = 1.0 / self.weights[free]
-            residual = target - np.einsum("nij,nj->ni", jac, x)
+            residual = goal - np.einsum("nij,nj->ni", m_all, x)
             gram = np.einsum("nik,k,njk->nij", m_free, w_inv, m_free)
             regular = np.abs(np.linalg.det(gram)) > 1e-12
             gram[~regular] = np.eye(3)
             lam = np.linalg.solve(gram, residual[..., None])[..., 0]
             x[:, free] += w_inv * np.einsum("nik,ni->nk", m_free, lam)
-            feasible = regular & np.all(
+            settled = regular & np.all(
                 (x >= self.lower - FEASIBILITY_TOL) & (x <= self.upper + FEASIBILITY_TOL), axis=1
             )
-            cost = np.sum(self.weights * (x - self.preferred) ** 2, axis=1)
-            better = feasible & (cost < best_cost)
-            best[better], best_cost[better] = x[better], cost[better]
-        ok = np.isfinite(best_cost)
+            if held:  # d cost / d x_h - (M^T lam)_h >= 0 at a lower bound, <= 0 at an upper one
+                push = self.weights[list(held)] * (x[:, held] - self.preferred[list(held)])
+                push -= np.einsum("nik,ni->nk", m_all[:, :, held], lam)
+                settled &= np.all(push * np.where(np.array(side) == 0, 1.0, -1.0) >= -KKT_TOL, axis=1)
+            best[todo[settled]] = x[settled]
+            todo = todo[~settled]
+        ok = np.all(np.isfinite(best), axis=1)
         return np.clip(best, self.lower, self.upper), ok

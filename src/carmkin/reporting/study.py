@@ -257,10 +257,11 @@ def study_markdown(
             lambda v: [f"{v['runtime', m]:.3g}" for m in ("fit_s", "latency_p50_ms", "throughput_per_s")],
         ),
         "",
-        "## IK baseline: ml, numeric and hybrid on test poses",
+        "## IK baseline: analytic, ml, numeric and hybrid on test poses",
         "",
         "Success: FK within 0.01 mm and 0.01 deg of the pose, within the limits, collision-free. Times per "
-        "solve include the model's batch prediction divided by the poses (ml, hybrid).",
+        "solve include the model's batch prediction divided by the poses (ml, hybrid); analytic: the "
+        "closed form over all poses at once plus every collision check, divided by the poses.",
         "",
         *_baseline_lines(dofs),
         "",

@@ -1,4 +1,5 @@
-"""Stage ``baseline``: ml, numeric and hybrid IK side by side on test poses; analytic against learned FK."""
+"""Stage ``baseline``: analytic, ml, numeric and hybrid IK side by side on test poses; analytic against
+learned FK."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from carmkin import settings
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.files import write_csv, write_json
-from carmkin.kinematics.ik import IkSolutions, NumericIk
+from carmkin.kinematics.ik import AnalyticSolver, IkSolutions, NumericIk
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning.models import load_model
 from carmkin.paths import PATHS
@@ -26,12 +27,17 @@ class BaselineStage:
     tracking: settings.TrackingSettings
     baseline: settings.BaselineSettings
     solver: settings.SolverSettings
+    rule: settings.IkRule
     seed: int
 
 
 def configure(params: settings.Params, dof: int) -> BaselineStage:
     return BaselineStage(
-        settings.tracking(params), settings.baseline(params), settings.solver(params), settings.seed(params)
+        settings.tracking(params),
+        settings.baseline(params),
+        settings.solver(params),
+        settings.ik_rule(params),
+        settings.seed(params),
     )
 
 
@@ -50,14 +56,18 @@ def method_row(dof: int, method: str, family: str, s: IkSolutions) -> dict:
     return {
         "dof": dof,
         "method": method,
-        "model_family": family if method != "numeric" else "",
+        "model_family": family if method in ("ml", "hybrid") else "",
         "n": len(s.q),
         "success": float(s.success.mean()),
         "converged": float(s.converged.mean()),
         "collides": float(s.collides.mean()),
         "within_limits": float(s.within_limits.mean()),
-        "position_median_mm": float(np.median(s.pos_err_mm)),
-        "rotation_median_deg": float(np.median(s.rot_err_deg)),
+        "position_median_mm": float(np.nanmedian(s.pos_err_mm))
+        if np.isfinite(s.pos_err_mm).any()
+        else np.nan,
+        "rotation_median_deg": float(np.nanmedian(s.rot_err_deg))
+        if np.isfinite(s.rot_err_deg).any()
+        else np.nan,
         **_percentiles(s.time_us, "time_us"),
         "iterations_mean": float(s.iterations.mean()),
         "iterations_p99": float(np.percentile(s.iterations, 99)),
@@ -116,6 +126,7 @@ def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
         ml_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
         q_ml = robot.to_si(predicted[list(robot.codes)].to_numpy())
         solutions = {
+            "analytic": AnalyticSolver(robot, stage.rule, solver.checker).solve(poses),
             "ml": solver.assess(poses, q_ml, ml_us),
             "numeric": solver.solve(poses),
             "hybrid": solver.solve(poses, q_ml, seed_time_us=ml_us),
@@ -130,6 +141,9 @@ def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
             "fk": fk,
             "hybrid_speedup_p50": float(
                 np.median(solutions["numeric"].time_us) / np.median(solutions["hybrid"].time_us)
+            ),
+            "analytic_speedup_p50": float(
+                np.median(solutions["numeric"].time_us) / np.median(solutions["analytic"].time_us)
             ),
         }
         write_json(PATHS.metrics("baseline", dof), summary)

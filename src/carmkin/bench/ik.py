@@ -1,0 +1,90 @@
+"""IK benchmark: the closed form (``analytic``) against cold-start Levenberg-Marquardt (``numeric``), one run.
+
+    python -m carmkin.bench.ik                      # 2,000 free poses per DoF, all five DoFs
+    python -m carmkin.bench.ik --dofs 9 --poses 500
+
+Poses are FK of seeded uniform collision-free configurations (rng([seed, dof])), with the
+redundancy rule of the project's params.yaml (``robot.ik``; conf/'s defaults if absent). The
+analytic solver runs over all poses at once, as ``carmkin ik`` does over a chunk, and its time per
+pose is the total divided by the poses, with and without the collision check; numeric solves
+one pose at a time (per-pose times, p50 and p99). Success: within 0.01 mm and 0.01 deg, within
+the limits, collision-free. Prints one JSON line per DoF.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
+from carmkin.config import compose, load_params
+from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.ik import AnalyticSolver, NumericIk
+from carmkin.kinematics.robot import CarmTable, rotation_matrices
+from carmkin.settings import Params, ik_rule
+
+
+def free_poses(robot: CarmTable, n: int, seed: int) -> np.ndarray:
+    """(n, 6) poses of seeded uniform configurations that do not collide."""
+    checker, rng, found = CollisionChecker(robot), np.random.default_rng([seed, robot.dof]), []
+    while sum(map(len, found)) < n:
+        q = robot.sample_uniform(rng, 2 * n)
+        found.append(q[~checker.check(q).collides])
+    return robot.fk(np.vstack(found)[:n]).as_components()
+
+
+def bench(dof: int, n: int, numeric_n: int, seed: int, params: Params) -> dict:
+    robot = CarmTable(dof)
+    poses = free_poses(robot, n, seed)
+    analytic = AnalyticSolver(robot, ik_rule(params))
+    analytic.solve(poses[:10])  # warm-up
+    start = time.perf_counter()  # the closed form alone, rotations from the pose columns included
+    closed = analytic.ik.solve(
+        poses[:, :3], rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)))
+    )
+    closed_us = (time.perf_counter() - start) * 1e6 / n
+    solved = analytic.solve(poses)
+    numeric = NumericIk(robot, checker=analytic.checker).solve(poses[:numeric_n])
+    p50 = float(np.median(numeric.time_us))
+    return {
+        "dof": dof,
+        "poses": n,
+        "analytic_us_per_pose": float(solved.time_us[0]),
+        "analytic_closed_form_us_per_pose": closed_us,
+        "analytic_success": float(solved.success.mean()),
+        "analytic_status": {s: int((solved.status == s).sum()) for s in ("ok", "collides", "unreachable")},
+        "analytic_max_pos_err_mm": float(np.nanmax(solved.pos_err_mm)),
+        "numeric_poses": numeric_n,
+        "numeric_p50_us": p50,
+        "numeric_p99_us": float(np.percentile(numeric.time_us, 99)),
+        "numeric_success": float(numeric.success.mean()),
+        "speedup_vs_numeric_p50": p50 / float(solved.time_us[0]),
+        "closed_form_ok": int((closed.status == "ok").sum()),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--dofs", default=",".join(map(str, DOF_CONFIGURATIONS)), help="e.g. 5,9")
+    parser.add_argument("--poses", type=int, default=2000, help="free poses per DoF (analytic)")
+    parser.add_argument("--numeric-poses", type=int, default=500, help="of those, solved by numeric too")
+    parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    args = parser.parse_args(argv)
+    params = Params(load_params(args.params) if args.params.is_file() else compose([]))
+    for dof in [check_dof(d) for d in args.dofs.split(",")]:
+        print(
+            json.dumps(bench(dof, args.poses, min(args.numeric_poses, args.poses), args.seed, params)),
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,157 @@
+"""Closed-form inverse kinematics of every DoF configuration, vectorised over a chunk of poses.
+
+In the table-top frame the C-arm's rotation is exactly ``R = Rx(CW) Ry(CT) Rz(CO)`` (no prismatic
+or table joint rotates it), so the revolute joints follow from the pose's rotation:
+
+- ``CT = atan2(R02, s |(R00, R01)|)``, ``CW = atan2(-s R12, s R22)``, ``CO = atan2(-s R01, s R00)``
+  with ``s = sign(cos CT)``; CW's +-10 deg range leaves one branch: s is the sign for which CW is
+  within its limits. CT is reported in [-90, 270) deg (its range), so CT = -90 rather than 270.
+- At the gimbal (``|cos CT| < GIMBAL_TOL``, CT = +-90 deg) only ``CW + CO`` (CT = 90) or
+  ``CO - CW`` (CT = -90) is fixed. The rule there: CW as close to 0 as CO's limits allow.
+
+With the revolute joints fixed the translation is affine in the prismatic joints, ``t = c + M x``
+(``c`` and the columns of ``M`` come from a vectorised forward pass of the chain at x = 0 and at
+each unit step, exact because the map is affine). Then: 5 DoF, two prismatic joints for three
+equations: least squares, the pose unreachable where the residual exceeds ``residual_tol_m``;
+6 DoF: the 3 x 3 system; 7-9 DoF: the redundancy rule's QP (:mod:`carmkin.kinematics.redundancy`,
+the same code that labels the dataset). Values within ``SNAP_TOL`` outside a limit are put on it
+(standard views sit exactly on limits: CV = 0, CT = 270 deg). A pose without a solution within
+the limits is ``unreachable``, never an exception.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from carmkin.kinematics.redundancy import RedundancyResolver
+from carmkin.kinematics.robot import CarmTable
+
+#: |cos CT| below which the pose is at the gimbal (only CW + CO or CO - CW is defined).
+GIMBAL_TOL = 1e-7
+#: A joint value this far (rad or m) outside a limit is put on the limit instead of refused.
+SNAP_TOL = 1e-9
+STATUSES = ("ok", "collides", "unreachable")
+
+
+class ChainFk:
+    """Forward kinematics of a :class:`CarmTable`'s reduced Pinocchio model in numpy, vectorised over N
+    configurations: the C-arm end-effector's placement in the table-top frame."""
+
+    def __init__(self, robot: CarmTable):
+        model = robot.model
+        self.parents = [model.parents[i] for i in range(1, model.njoints)]
+        self.placements = [model.jointPlacements[i].homogeneous for i in range(1, model.njoints)]
+        self.motions = []
+        for i in range(1, model.njoints):
+            name = model.joints[i].shortname()  # e.g. JointModelPZ, JointModelRZ
+            kind, axis = name[-2], name[-1]
+            if name[:-2] != "JointModel" or kind not in "PR" or axis not in "XYZ":
+                raise ValueError(f"{robot.urdf}: joint {model.names[i]} ({name}) is not a one-axis joint")
+            self.motions.append((kind, "XYZ".index(axis), model.joints[i].idx_q))
+        frames = [model.frames[robot.ee_frame], model.frames[robot.table_frame]]
+        self.frames = [(f.parentJoint, f.placement.homogeneous) for f in frames]
+
+    def _motion(self, kind: str, axis: int, values: np.ndarray) -> np.ndarray:
+        n = len(values)
+        motion = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+        if kind == "P":
+            motion[:, axis, 3] = values
+            return motion
+        cos, sin = np.cos(values), np.sin(values)
+        j, k = [(1, 2), (2, 0), (0, 1)][axis]
+        motion[:, j, j], motion[:, j, k], motion[:, k, j], motion[:, k, k] = cos, -sin, sin, cos
+        return motion
+
+    def placements_in_table(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """((N, 3) translation, (N, 3, 3) rotation) of the end-effector in the table-top frame (q in SI)."""
+        q = np.atleast_2d(q)
+        world = [np.broadcast_to(np.eye(4), (len(q), 4, 4))]
+        for parent, placement, (kind, axis, idx) in zip(self.parents, self.placements, self.motions):
+            world.append(world[parent] @ placement @ self._motion(kind, axis, q[:, idx]))
+        ee, table = (world[joint] @ placement for joint, placement in self.frames)
+        rotation_t = np.swapaxes(table[:, :3, :3], 1, 2)
+        translation = np.einsum("nij,nj->ni", rotation_t, ee[:, :3, 3] - table[:, :3, 3])
+        return translation, rotation_t @ ee[:, :3, :3]
+
+
+@dataclass
+class AnalyticSolutions:
+    """Joints (N, nq; SI, NaN where unreachable) and per-row status: ``ok`` or ``unreachable`` (the
+    collision check that may turn ``ok`` into ``collides`` is the caller's)."""
+
+    q: np.ndarray
+    status: np.ndarray
+
+
+class AnalyticIk:
+    """Closed-form IK of one :class:`CarmTable` with the redundancy rule of ``resolver``."""
+
+    def __init__(self, robot: CarmTable, resolver: RedundancyResolver, residual_tol_m: float = 1e-7):
+        self.robot, self.resolver, self.residual_tol_m = robot, resolver, residual_tol_m
+        self.fk = ChainFk(robot)
+        self.cw, self.ct, self.co = (robot.codes.index(c) for c in ("CW", "CT", "CO"))
+        self.prismatic = resolver.prismatic
+
+    def revolute(self, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 3) CW, CT, CO (rad) from (N, 3, 3) table-relative rotations, and where they exist."""
+        lo, hi = self.robot.lower, self.robot.upper
+        r = rotation
+        k = np.hypot(r[:, 0, 0], r[:, 0, 1])
+        cw = np.arctan2(-r[:, 1, 2], r[:, 2, 2])  # the branch cos CT > 0
+        flip = np.abs(cw) > max(abs(lo[self.cw]), abs(hi[self.cw])) + SNAP_TOL
+        cw = np.where(flip, np.angle(np.exp(1j * (cw + np.pi))), cw)
+        s = np.where(flip, -1.0, 1.0)
+        ct = np.arctan2(r[:, 0, 2], s * k)
+        co = np.arctan2(-s * r[:, 0, 1], s * r[:, 0, 0])
+        # the gimbal: only CW + CO (CT = 90 deg) or CO - CW (CT = -90 deg) is defined
+        gimbal = k < GIMBAL_TOL
+        up = r[:, 0, 2] > 0
+        phi = np.arctan2(r[:, 1, 0], r[:, 1, 1])
+        # CW within its limits and with CO within its own: up: CO = phi - CW; down: CO = phi + CW
+        cw_lo = np.maximum(lo[self.cw], np.where(up, phi - hi[self.co], lo[self.co] - phi))
+        cw_hi = np.minimum(hi[self.cw], np.where(up, phi - lo[self.co], hi[self.co] - phi))
+        cw_g = np.clip(0.0, cw_lo, cw_hi)
+        cw = np.where(gimbal, cw_g, cw)
+        ct = np.where(gimbal, np.where(up, np.pi / 2, -np.pi / 2), ct)
+        co = np.where(gimbal, np.where(up, phi - cw_g, phi + cw_g), co)
+        ct = np.where(ct < lo[self.ct] - SNAP_TOL, ct + 2 * np.pi, ct)  # CT in [-90, 270) deg
+        angles = np.column_stack([cw, ct, co])
+        return angles, ~gimbal | (cw_lo <= cw_hi)
+
+    def solve(self, translation: np.ndarray, rotation: np.ndarray) -> AnalyticSolutions:
+        """Joints for (N, 3) translations (m) and (N, 3, 3) rotations of the end-effector in the table-top
+        frame."""
+        translation, rotation = np.atleast_2d(translation), np.asarray(rotation).reshape(-1, 3, 3)
+        n, nq = len(translation), self.robot.nq
+        q = np.zeros((n, nq))
+        angles, ok = self.revolute(rotation)
+        q[:, [self.cw, self.ct, self.co]] = angles
+        base, _ = self.fk.placements_in_table(q)
+        columns = []
+        for i in self.prismatic:
+            step = q.copy()
+            step[:, i] = 1.0
+            columns.append(self.fk.placements_in_table(step)[0] - base)
+        jac = np.stack(columns, axis=2)  # (N, 3, n_prismatic): t = base + jac x
+        target = translation - base
+        if len(self.prismatic) > 3:
+            x, feasible = self.resolver.minimise(jac, target)
+        else:
+            gram = np.einsum("nki,nkj->nij", jac, jac)
+            regular = np.abs(np.linalg.det(gram)) > 1e-12
+            gram[~regular] = np.eye(len(self.prismatic))
+            x = np.linalg.solve(gram, np.einsum("nki,nk->ni", jac, target)[..., None])[..., 0]
+            residual = np.linalg.norm(np.einsum("nij,nj->ni", jac, x) - target, axis=1)
+            feasible = regular & (residual <= self.residual_tol_m)
+        q[:, self.prismatic] = x
+        q = self._snap(q)
+        ok &= feasible & self.robot.within_limits(q, tol=0.0)
+        q[~ok] = np.nan
+        return AnalyticSolutions(q, np.where(ok, "ok", "unreachable"))
+
+    def _snap(self, q: np.ndarray) -> np.ndarray:
+        lo, hi = self.robot.lower, self.robot.upper
+        q = np.where((q < lo) & (q >= lo - SNAP_TOL), lo, q)
+        return np.where((q > hi) & (q <= hi + SNAP_TOL), hi, q)
