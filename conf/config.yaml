@@ -72,13 +72,14 @@ revalidate:
   crosscheck_samples: 10000    # uniform configurations per DoF checked by both collision engines
   seed: 2026
 
-ik_solver:                     # carmkin ik --method numeric|hybrid and the baseline stage
-  max_iterations: 40           # Levenberg-Marquardt iterations per seed
+ik_solver:                     # carmkin ik and the baseline stage
+  max_iterations: 40           # Levenberg-Marquardt iterations per seed (numeric, hybrid)
   tolerance_mm: 1.0e-4
   tolerance_deg: 1.0e-4
   damping: 1.0e-6
   max_seeds: 8                 # hybrid: ML, mid-range, then uniform draws; numeric: mid-range, then draws
-  seed: 2026
+  seed: 2026                   # of those draws and of the analytic search's candidates
+  search_candidates: 2048      # analytic: the pose's other solutions tried when the rule's one collides
 
 baseline:
   max_poses: 2000              # test poses per DoF solved by ml, numeric and hybrid

@@ -98,10 +98,17 @@ def test_analytic_reaches_every_free_pose_exactly_with_the_rules_joints(robots, 
     assert np.all(solved.pos_err_mm < 1e-4) and np.all(solved.rot_err_deg < 1e-4)
     assert solved.within_limits.all() and robot.within_limits(solved.q, tol=0.0).all()
     rule, ok = solver.ik.resolver.resolve(q)  # the dataset's labels: q itself below 7 DoF
-    assert ok.all() and np.allclose(solved.q, rule, rtol=0, atol=1e-7)
-    # the rule's solution may touch the table where the sampled one did not: measured 3.5% at 9 DoF here
-    # (no collision-aware search among the other solutions yet)
-    assert (solved.status == "ok").mean() >= (0.95 if dof >= 8 else 0.99)
+    assert ok.all()
+    same = np.all(np.abs(solved.q - rule) < 1e-7, axis=1)
+    rule_collides = CollisionChecker(robot).check(rule).collides
+    assert np.all(same | rule_collides)  # the rule's joints wherever they are free of the table
+    searched = ~same
+    cost = solver.ik.resolver.cost
+    assert np.all(cost(solved.q[searched]) >= cost(rule[searched]) - 1e-12)  # the rule's optimum is the floor
+    assert (solved.status[searched] == "ok").all()  # an alternative is only taken when it is free
+    # the search finds a free alternative for every rule solution that collides here (benchmark: 99.9% of
+    # 2,000 free 9-DoF poses collision-free overall)
+    assert (solved.status == "ok").all()
 
 
 @pytest.mark.parametrize("dof", [5, 6, 9])

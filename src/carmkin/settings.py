@@ -492,7 +492,8 @@ class SolverSettings:
     tolerance_deg: float = 1e-4  # ... and the rotation error below this
     damping: float = 1e-6  # lambda in (J^T J + lambda I) dq = J^T e
     max_seeds: int = 8  # seeds tried per pose before giving up
-    seed: int = 2026  # of the uniform retry seeds (rng([seed, pose index]))
+    seed: int = 2026  # of the uniform retry seeds (rng([seed, pose index])) and of the analytic search
+    search_candidates: int = 2048  # analytic: other solutions tried when the rule's one collides
 
 
 def solver(params: Params) -> SolverSettings:
@@ -507,6 +508,7 @@ def solver(params: Params) -> SolverSettings:
         damping=params.number("ik_solver.damping", allow_zero=True),
         max_seeds=params.integer("ik_solver.max_seeds"),
         seed=params.integer("ik_solver.seed", minimum=0),
+        search_candidates=params.integer("ik_solver.search_candidates", minimum=0),
     )
 
 

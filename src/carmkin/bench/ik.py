@@ -26,7 +26,7 @@ from carmkin.config import compose, load_params
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.ik import AnalyticSolver, NumericIk
 from carmkin.kinematics.robot import CarmTable, rotation_matrices
-from carmkin.settings import Params, ik_rule
+from carmkin.settings import Params, ik_rule, solver
 
 
 def free_poses(robot: CarmTable, n: int, seed: int) -> np.ndarray:
@@ -41,7 +41,7 @@ def free_poses(robot: CarmTable, n: int, seed: int) -> np.ndarray:
 def bench(dof: int, n: int, numeric_n: int, seed: int, params: Params) -> dict:
     robot = CarmTable(dof)
     poses = free_poses(robot, n, seed)
-    analytic = AnalyticSolver(robot, ik_rule(params))
+    analytic = AnalyticSolver(robot, ik_rule(params), settings=solver(params))
     analytic.solve(poses[:10])  # warm-up
     start = time.perf_counter()  # the closed form alone, rotations from the pose columns included
     closed = analytic.ik.solve(

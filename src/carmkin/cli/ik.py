@@ -69,7 +69,9 @@ def ik_command(
     settings = solver_settings(params) if params_path.is_file() else SolverSettings()
     robot = CarmTable(dof)
     solver = NumericIk(robot, settings)
-    analytic = AnalyticSolver(robot, ik_rule(params), solver.checker) if method == "analytic" else None
+    analytic = (
+        AnalyticSolver(robot, ik_rule(params), solver.checker, settings) if method == "analytic" else None
+    )
     rows = 0
     with (
         atomic_path(output_path) as tmp,

@@ -17,6 +17,14 @@ equations: least squares, the pose unreachable where the residual exceeds ``resi
 the same code that labels the dataset). Values within ``SNAP_TOL`` outside a limit are put on it
 (standard views sit exactly on limits: CV = 0, CT = 270 deg). A pose without a solution within
 the limits is ``unreachable``, never an exception.
+
+Where the rule's solution collides, :meth:`AnalyticIk.free_alternative` searches the pose's other
+solutions: with the revolute joints fixed they are ``x + N z`` within the limits, ``N`` an
+orthonormal basis of the null space of ``M`` (dimension n_prismatic - 3: 1 at 7 DoF, 2 at 8, 3 at
+9). A fixed, seeded table of ``ik_solver.search_candidates`` points, uniform in the bounding box of
+the limit box's projection onto that null space (which holds every solution), gives the
+candidates; those within the limits are checked for collision in order of the rule's cost and the
+first free one is taken: deterministic, bounded, and the lowest-cost free solution among them.
 """
 
 from __future__ import annotations
@@ -150,6 +158,35 @@ class AnalyticIk:
         ok &= feasible & self.robot.within_limits(q, tol=0.0)
         q[~ok] = np.nan
         return AnalyticSolutions(q, np.where(ok, "ok", "unreachable"))
+
+    def prismatic_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """(3, n_prismatic) translation Jacobian of the prismatic joints at one configuration (exact: the
+        translation is affine in them)."""
+        steps = np.repeat(q[None], len(self.prismatic) + 1, axis=0)
+        steps[1:, self.prismatic] += np.eye(len(self.prismatic))
+        translation, _ = self.fk.placements_in_table(steps)
+        return (translation[1:] - translation[0]).T
+
+    def free_alternative(self, q: np.ndarray, collides, table: np.ndarray) -> np.ndarray | None:
+        """The lowest-cost collision-free solution of q's pose among ``q + N z`` within the limits, z from
+        the rows of ``table`` (n_candidates, >= n_prismatic - 3; uniform in [0, 1]) scaled to the feasible
+        set's bounding box; None if every one collides (or the pose fixes every joint)."""
+        k = len(self.prismatic) - 3
+        if k <= 0:
+            return None
+        basis = np.linalg.svd(self.prismatic_jacobian(q))[2][3:].T  # (n_prismatic, k), orthonormal
+        x0, lo, hi = q[self.prismatic], self.robot.lower[self.prismatic], self.robot.upper[self.prismatic]
+        # z's bounding box: that of the limit box projected onto the null space (it holds the feasible set)
+        reach = np.stack([basis * (lo - x0)[:, None], basis * (hi - x0)[:, None]])
+        z_lo, z_hi = reach.min(axis=0).sum(axis=0), reach.max(axis=0).sum(axis=0)
+        x = x0 + (z_lo + table[:, :k] * (z_hi - z_lo)) @ basis.T
+        x = x[np.all((x >= lo) & (x <= hi), axis=1)]
+        candidates = np.repeat(q[None], len(x), axis=0)
+        candidates[:, self.prismatic] = x
+        for candidate in candidates[np.argsort(self.resolver.cost(candidates), kind="stable")]:
+            if not collides(candidate):
+                return candidate
+        return None
 
     def _snap(self, q: np.ndarray) -> np.ndarray:
         lo, hi = self.robot.lower, self.robot.upper

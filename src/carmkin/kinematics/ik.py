@@ -217,14 +217,24 @@ class NumericIk:
 
 
 class AnalyticSolver:
-    """``carmkin ik --method analytic``: the closed form over a chunk of poses, then the collision check of
-    every solution (coal). ``time_us`` is the chunk's time per pose, collision check included."""
+    """``carmkin ik --method analytic``: the closed form over a chunk of poses, the collision check of every
+    solution (coal), and for a colliding one the search among the pose's other solutions
+    (:meth:`AnalyticIk.free_alternative`, ``settings.search_candidates`` seeded candidates). ``time_us``
+    is the chunk's time per pose, all of it included."""
 
-    def __init__(self, robot: CarmTable, rule: IkRule, checker: CollisionChecker | None = None):
-        self.robot = robot
+    def __init__(
+        self,
+        robot: CarmTable,
+        rule: IkRule,
+        checker: CollisionChecker | None = None,
+        settings: SolverSettings | None = None,
+    ):
+        self.robot, self.settings = robot, settings or SolverSettings()
         self.ik = AnalyticIk(robot, RedundancyResolver(robot, rule.preferred, rule.weights))
         self.fk = ChainFk(robot)
         self.checker = checker or CollisionChecker(robot)
+        rng = np.random.default_rng(self.settings.seed)
+        self.candidates = rng.uniform(0.0, 1.0, (self.settings.search_candidates, 3))
 
     def solve(self, poses: np.ndarray) -> IkSolutions:
         """Solve (N, 6) poses (tx ty tz in m, rx ry rz in deg, R = Rz Ry Rx)."""
@@ -234,6 +244,10 @@ class AnalyticSolver:
         found = solved.status == "ok"
         collides = np.zeros(len(poses), dtype=bool)
         collides[found] = [self.checker.collides(q) for q in solved.q[found]]
+        for i in np.flatnonzero(collides):
+            alternative = self.ik.free_alternative(solved.q[i], self.checker.collides, self.candidates)
+            if alternative is not None:
+                solved.q[i], collides[i] = alternative, False
         time_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / max(len(poses), 1))
         translation, rotation = self.fk.placements_in_table(np.nan_to_num(solved.q))
         pos_err = np.linalg.norm(translation - poses[:, :3], axis=1) * 1000.0

@@ -126,7 +126,7 @@ def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
         ml_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
         q_ml = robot.to_si(predicted[list(robot.codes)].to_numpy())
         solutions = {
-            "analytic": AnalyticSolver(robot, stage.rule, solver.checker).solve(poses),
+            "analytic": AnalyticSolver(robot, stage.rule, solver.checker, stage.solver).solve(poses),
             "ml": solver.assess(poses, q_ml, ml_us),
             "numeric": solver.solve(poses),
             "hybrid": solver.solve(poses, q_ml, seed_time_us=ml_us),
