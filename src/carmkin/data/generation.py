@@ -144,10 +144,18 @@ def generate(settings: GenerationSettings, progress: bool = True) -> GenerationR
                 bar.update(free_here)
                 if n_free >= settings.n_free:
                     break
+    except BaseException:
+        if pool is not None:  # interrupted (SIGTERM, Ctrl-C) or failed: stop the workers now
+            pool.terminate()
+        raise
     finally:
         bar.close()
-        if pool is not None:
-            pool.terminate()
+    if pool is not None:
+        # Let the wave's remaining batches finish and the workers exit on their sentinels. Not terminate():
+        # when it raced a worker that had just exited, Pool left a fresh worker blocked forever on the task
+        # queue's lock (seen as a hung `dvc repro`, CPython 3.11).
+        pool.close()
+        pool.join()
     frame = pd.concat(batches, ignore_index=True)
     frame.insert(0, "sample", np.arange(len(frame), dtype=np.int64))
     return GenerationResult(frame, next_index, time.perf_counter() - start)

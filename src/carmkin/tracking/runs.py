@@ -49,13 +49,34 @@ def flatten(mapping: Mapping, prefix: str = "") -> dict[str, object]:
     return flat
 
 
+#: Modules whose calls a SIGTERM must not break into: an exception raised inside an open database
+#: transaction leaves its lock held, and ending the runs KILLED then fails on it ("database is locked").
+DATABASE_MODULES = ("sqlalchemy.", "sqlite3", "mlflow.store.", "optuna.storages.")
+#: Seconds after which a SIGTERM that arrived inside a database call is delivered again.
+SIGTERM_RETRY_S = 0.05
+
+
+def _in_database_call(frame) -> bool:
+    while frame is not None:
+        if frame.f_globals.get("__name__", "").startswith(DATABASE_MODULES):
+            return True
+        frame = frame.f_back
+    return False
+
+
 def _terminate_handler(owner: int):
-    """SIGTERM handler for the stage process ``owner``; forked children (worker pools) just terminate."""
+    """SIGTERM handler for the stage process ``owner``: Terminated, raised outside database calls (inside one,
+    the signal is sent again a moment later); forked children (worker pools) just terminate."""
 
     def handler(signum, frame):
         if os.getpid() != owner:
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
+            return
+        if _in_database_call(frame):
+            again = threading.Timer(SIGTERM_RETRY_S, os.kill, (owner, signum))
+            again.daemon = True
+            again.start()
             return
         raise Terminated(f"terminated by signal {signum}")
 
