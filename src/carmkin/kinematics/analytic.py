@@ -40,7 +40,6 @@ from carmkin.kinematics.robot import CarmTable
 GIMBAL_TOL = 1e-7
 #: A joint value this far (rad or m) outside a limit is put on the limit instead of refused.
 SNAP_TOL = 1e-9
-STATUSES = ("ok", "collides", "unreachable")
 
 
 class ChainFk:
