@@ -135,13 +135,7 @@ class AnalyticIk:
         q = np.zeros((n, nq))
         angles, ok = self.revolute(rotation)
         q[:, [self.cw, self.ct, self.co]] = angles
-        base, _ = self.fk.placements_in_table(q)
-        columns = []
-        for i in self.prismatic:
-            step = q.copy()
-            step[:, i] = 1.0
-            columns.append(self.fk.placements_in_table(step)[0] - base)
-        jac = np.stack(columns, axis=2)  # (N, 3, n_prismatic): t = base + jac x
+        base, jac = self.prismatic_jacobians(q)  # t = base + jac x, prismatic joints at 0 in q
         target = translation - base
         if len(self.prismatic) > 3:
             x, feasible = self.resolver.minimise(jac, target)
@@ -158,13 +152,17 @@ class AnalyticIk:
         q[~ok] = np.nan
         return AnalyticSolutions(q, np.where(ok, "ok", "unreachable"))
 
-    def prismatic_jacobian(self, q: np.ndarray) -> np.ndarray:
-        """(3, n_prismatic) translation Jacobian of the prismatic joints at one configuration (exact: the
-        translation is affine in them)."""
-        steps = np.repeat(q[None], len(self.prismatic) + 1, axis=0)
-        steps[1:, self.prismatic] += np.eye(len(self.prismatic))
-        translation, _ = self.fk.placements_in_table(steps)
-        return (translation[1:] - translation[0]).T
+    def prismatic_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For (N, nq) configurations: their (N, 3) translations and the (N, 3, n_prismatic) translation
+        Jacobians of the prismatic joints, from one forward pass at q and one per unit step of a prismatic
+        joint (exact: the translation is affine in them)."""
+        base, _ = self.fk.placements_in_table(q)
+        columns = []
+        for i in self.prismatic:
+            step = q.copy()
+            step[:, i] += 1.0
+            columns.append(self.fk.placements_in_table(step)[0] - base)
+        return base, np.stack(columns, axis=2)
 
     def free_alternative(self, q: np.ndarray, collides, table: np.ndarray) -> np.ndarray | None:
         """The lowest-cost collision-free solution of q's pose among ``q + N z`` within the limits, z from
@@ -173,7 +171,9 @@ class AnalyticIk:
         k = len(self.prismatic) - 3
         if k <= 0:
             return None
-        basis = np.linalg.svd(self.prismatic_jacobian(q))[2][3:].T  # (n_prismatic, k), orthonormal
+        basis = np.linalg.svd(self.prismatic_jacobians(q[None])[1][0])[2][
+            3:
+        ].T  # (n_prismatic, k), orthonormal
         x0, lo, hi = q[self.prismatic], self.robot.lower[self.prismatic], self.robot.upper[self.prismatic]
         # z's bounding box: that of the limit box projected onto the null space (it holds the feasible set)
         reach = np.stack([basis * (lo - x0)[:, None], basis * (hi - x0)[:, None]])

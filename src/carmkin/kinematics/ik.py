@@ -68,23 +68,22 @@ class IkSolutions:
     unreachable: np.ndarray | None = None  # known to have no solution (analytic only)
 
     @property
-    def status(self) -> np.ndarray:
-        """(N,) one of :data:`STATUSES` per row."""
-        reached = (self.pos_err_mm < SUCCESS_MM) & (self.rot_err_deg < SUCCESS_DEG) & self.within_limits
-        missed = (
-            np.where(self.unreachable, "unreachable", "missed") if self.unreachable is not None else "missed"
-        )
-        return np.where(self.success, "ok", np.where(reached & self.collides, "collides", missed))
+    def reached(self) -> np.ndarray:
+        """(N,) within 0.01 mm and 0.01 deg of the pose and within the limits."""
+        return (self.pos_err_mm < SUCCESS_MM) & (self.rot_err_deg < SUCCESS_DEG) & self.within_limits
 
     @property
     def success(self) -> np.ndarray:
-        """(N,) within 0.01 mm and 0.01 deg of the pose, within the limits and collision-free."""
-        return (
-            (self.pos_err_mm < SUCCESS_MM)
-            & (self.rot_err_deg < SUCCESS_DEG)
-            & self.within_limits
-            & ~self.collides
+        """(N,) reached and collision-free."""
+        return self.reached & ~self.collides
+
+    @property
+    def status(self) -> np.ndarray:
+        """(N,) one of :data:`STATUSES` per row."""
+        missed = (
+            np.where(self.unreachable, "unreachable", "missed") if self.unreachable is not None else "missed"
         )
+        return np.where(self.success, "ok", np.where(self.reached, "collides", missed))
 
 
 def target_placements(poses: np.ndarray) -> list[pin.SE3]:

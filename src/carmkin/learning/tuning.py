@@ -202,8 +202,8 @@ def _live(trial: optuna.trial.FrozenTrial, grace_s: float | None) -> bool:
     nothing would ever end, so it is not counted on."""
     if trial.state != optuna.trial.TrialState.RUNNING or grace_s is None:
         return False
-    started = trial.datetime_start or datetime.datetime.now()
-    return "worker" in trial.user_attrs or (datetime.datetime.now() - started).total_seconds() < grace_s
+    now = datetime.datetime.now()
+    return "worker" in trial.user_attrs or (now - (trial.datetime_start or now)).total_seconds() < grace_s
 
 
 def run_trials(

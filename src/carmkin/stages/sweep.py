@@ -110,18 +110,14 @@ class SharedStoresCallback(Callback):
     the jobs will share, once, from the launching process."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
-        import mlflow
-
         from carmkin import settings
         from carmkin.learning.tuning import optuna_storage
-        from carmkin.tracking.runs import tracking_uri
+        from carmkin.tracking.runs import open_experiment
 
         params = Params(job_params(config, Path.cwd())[0])
         tuning = settings.tuning(params, settings.families(params))
         optuna_storage(tuning.storage, tuning.heartbeat)
-        tracking = settings.tracking(params)
-        mlflow.set_tracking_uri(tracking_uri(tracking))
-        mlflow.set_experiment(tracking.experiment)
+        open_experiment(settings.tracking(params))
 
 
 class SummaryCallback(Callback):

@@ -30,6 +30,12 @@ def tracking_uri(settings: TrackingSettings) -> str:
     return os.environ.get("MLFLOW_TRACKING_URI") or settings.uri
 
 
+def open_experiment(settings: TrackingSettings):
+    """Point MLflow at the store (:func:`tracking_uri`) and return the experiment, created if absent."""
+    mlflow.set_tracking_uri(tracking_uri(settings))
+    return mlflow.set_experiment(settings.experiment)
+
+
 def pipeline_id(params_fingerprint: str, commit: str) -> str:
     """Short hash shared by all runs of one configuration at one commit (the dirty flag is ignored:
     ``dvc repro`` itself rewrites dvc.lock between stages)."""
@@ -120,8 +126,7 @@ def stage_run(settings: TrackingSettings, stage: str, dof: int | None = None) ->
     turned into an exception for the run's duration). Runs left RUNNING by a killed process
     (SIGKILL) are marked KILLED when the next stage run starts.
     """
-    mlflow.set_tracking_uri(tracking_uri(settings))
-    experiment = mlflow.set_experiment(settings.experiment)
+    experiment = open_experiment(settings)
     close_orphaned_runs(mlflow.MlflowClient(), experiment.experiment_id)
     commit = git_commit()
     tags = {
