@@ -18,6 +18,7 @@ stages:
       - src/carmkin/errors.py
       - src/carmkin/files.py
       - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/analytic.py
       - src/carmkin/kinematics/collision.py
       - src/carmkin/kinematics/redundancy.py
       - src/carmkin/kinematics/robot.py
@@ -38,6 +39,8 @@ stages:
       - generate.n_free.dof${item}
       - robot.near_margin_mm
       - robot.ik
+      - ik_solver.search_candidates
+      - ik_solver.seed
       - profile.name
       outs:
       - data/raw/dof${item}

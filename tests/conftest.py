@@ -18,6 +18,21 @@ IK_PREFERRED = {"CL": 0.0, "CV": 0.23, "CH": 0.075, "TV": 0.18, "TL": 0.35, "TT"
 IK_WEIGHTS = {"CL": 1.0, "CV": 1.0, "CH": 1.0, "TV": 10.0, "TL": 10.0, "TT": 10.0}
 
 
+def rule_from_configurations(robot: CarmTable, resolver, q):
+    """The rule's q_ik of configurations q as the dataset's labels were computed before the closed form:
+    q's revolute joints, Pinocchio's translation Jacobian at q, the resolver's QP; (q_ik, ok)."""
+    import numpy as np
+
+    q = np.atleast_2d(q)
+    if resolver.redundancy <= 0:
+        return q.copy(), np.ones(len(q), dtype=bool)
+    jac = np.stack([robot.translation_jacobian(qi)[:, resolver.prismatic] for qi in q])
+    x, ok = resolver.minimise(jac, np.einsum("nij,nj->ni", jac, q[:, resolver.prismatic]))
+    q_ik = q.copy()
+    q_ik[:, resolver.prismatic] = np.where(ok[:, None], x, np.nan)
+    return q_ik, ok
+
+
 def pytest_collection_modifyitems(items):
     """The smoke pipeline's module first: under `--dist loadfile` it is the longest unit of work, so the
     other worker runs every other module beside it."""

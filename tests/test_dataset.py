@@ -9,11 +9,13 @@ import pytest
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.data.generation import generate, summarise
-from carmkin.data.samples import ik_column, read_samples, sample_columns
+from carmkin.data.samples import IK_LABELLED, ik_column, read_samples, sample_columns
 from carmkin.errors import InputDataError
 from carmkin.files import sha256_file, write_parquet
+from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.settings import GenerationSettings
-from tests.conftest import IK_PREFERRED, IK_WEIGHTS
+from tests.conftest import IK_PREFERRED, IK_WEIGHTS, rule_from_configurations
 
 
 def settings(dof=9, n_free=250, seed=1, workers=1, batch_size=128):
@@ -54,7 +56,7 @@ def test_poses_and_ik_labels_are_consistent(robots, nine_dof):
     robot, frame = robots[9], nine_dof.frame
     q = robot.to_si(frame[list(robot.codes)].to_numpy())
     assert np.allclose(robot.fk(q).as_components(), frame[list(POSE_COMPONENTS)].to_numpy(), atol=1e-9)
-    ok = frame["ik_status"] == "ok"
+    ok = frame["ik_status"].isin(IK_LABELLED)
     assert ok.sum() > 0.9 * 250
     assert set(frame.loc[frame["label"] != "free", "ik_status"]) == {""}
     q_ik_cols = [ik_column(c) for c in robot.codes]
@@ -65,6 +67,37 @@ def test_poses_and_ik_labels_are_consistent(robots, nine_dof):
     assert np.abs(pose_ik[:, :3] - pose[:, :3]).max() < 1e-9
     assert np.abs((pose_ik[:, 3:] - pose[:, 3:] + 180) % 360 - 180).max() < 1e-7
     assert robot.within_limits(q_ik).all()
+
+
+def test_ik_labels_are_the_rule_where_free_else_the_searchs_free_solution(robots, nine_dof):
+    """One code path: the closed form of the pose equals the labels computed from q (Pinocchio Jacobian at
+    q, the same QP) to 1e-12 where the rule's solution is free; elsewhere the label is a free solution of
+    the same pose costing at least the rule's optimum, and the summary counts them."""
+    robot, frame = robots[9], nine_dof.frame
+    resolver = RedundancyResolver(robot, IK_PREFERRED, IK_WEIGHTS)
+    checker = CollisionChecker(robot)
+    free = frame[frame["label"] == "free"]
+    q = robot.to_si(free[list(robot.codes)].to_numpy())
+    q_ik = robot.to_si(free[[ik_column(c) for c in robot.codes]].to_numpy())
+    rule, resolved = rule_from_configurations(robot, resolver, q)
+    assert resolved.all()
+    status = free["ik_status"].to_numpy()
+    ruled = status == "ok"
+    assert np.abs(q_ik[ruled] - rule[ruled]).max() < 1e-12
+    searched = status == "searched"
+    assert 0 < searched.sum() < 0.2 * len(free)  # the rule's solution comes within 20 mm of the table
+    report = checker.check(rule[searched])
+    assert np.all(report.collides | (report.clearance_m < 0.020))  # the rule's one is not free ...
+    report = checker.check(q_ik[searched])
+    assert np.all(~report.collides & (report.clearance_m >= 0.020))  # ... the label is
+    assert np.all(resolver.cost(q_ik[searched]) >= resolver.cost(rule[searched]) - 1e-12)
+    assert np.allclose(
+        robot.fk(q_ik[searched]).as_components(), robot.fk(q[searched]).as_components(), atol=1e-9
+    )
+    summary = summarise(nine_dof, settings())["ik"]
+    assert summary["searched"] == searched.sum()
+    assert summary["resolved"] == ruled.sum() + searched.sum()
+    assert sum(summary["failed"].values()) == len(free) - summary["resolved"]
 
 
 def test_same_seed_same_bytes_whatever_the_worker_count(tmp_path, nine_dof):

@@ -8,7 +8,7 @@ import pytest
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.ik import SUCCESS_DEG, SUCCESS_MM, NumericIk
 from carmkin.settings import SolverSettings
-from tests.conftest import ROOT
+from tests.conftest import ROOT, rule_from_configurations
 
 
 def free_configurations(robot, n, seed):
@@ -97,7 +97,7 @@ def test_analytic_reaches_every_free_pose_exactly_with_the_rules_joints(robots, 
     # exact to rounding: 1e-4 mm and deg at worst (near the gimbal the decomposition loses ~1/cos CT digits)
     assert np.all(solved.pos_err_mm < 1e-4) and np.all(solved.rot_err_deg < 1e-4)
     assert solved.within_limits.all() and robot.within_limits(solved.q, tol=0.0).all()
-    rule, ok = solver.ik.resolver.resolve(q)  # the dataset's labels: q itself below 7 DoF
+    rule, ok = rule_from_configurations(robot, solver.ik.resolver, q)  # q itself below 7 DoF
     assert ok.all()
     same = np.all(np.abs(solved.q - rule) < 1e-7, axis=1)
     rule_collides = CollisionChecker(robot).check(rule).collides
@@ -155,4 +155,5 @@ def test_the_ik_benchmark_reports_both_methods_on_the_same_poses(capsys):
     row = json.loads(capsys.readouterr().out.strip())
     assert row["dof"] == 7 and row["poses"] == 30 and sum(row["analytic_status"].values()) == 30
     assert row["analytic_status"]["unreachable"] == 0 and row["analytic_max_pos_err_mm"] < 1e-4
-    assert row["speedup_vs_numeric_p50"] == pytest.approx(row["numeric_p50_us"] / row["analytic_us_per_pose"])
+    assert row["speedup_vs_numeric_p50"] == pytest.approx(row["numeric_p50_us"] / row["analytic_p50_us"])
+    assert row["analytic_p50_us"] <= row["analytic_p99_us"]

@@ -1,4 +1,4 @@
-"""Redundancy resolution: q_ik is a function of the pose, reaches it, and is the rule's optimum."""
+"""Redundancy resolution: the rule's QP gives one q_ik per pose, reaching it, at the rule's optimum."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from scipy.optimize import least_squares, minimize
 
 from carmkin.errors import UnknownChoiceError
 from carmkin.kinematics.redundancy import RedundancyResolver
-from tests.conftest import IK_PREFERRED, IK_WEIGHTS
+from tests.conftest import IK_PREFERRED, IK_WEIGHTS, rule_from_configurations
 
 
 def resolver_for(robots, dof):
@@ -43,8 +43,8 @@ def test_two_joint_vectors_with_one_pose_get_one_q_ik(robots, dof):
     assert np.allclose(
         robot.fk(first).as_components(), robot.fk(second).as_components(), atol=1e-9
     )  # one pose
-    q_first, ok_first = resolver.resolve(first)
-    q_second, ok_second = resolver.resolve(second)
+    q_first, ok_first = rule_from_configurations(robot, resolver, first)
+    q_second, ok_second = rule_from_configurations(robot, resolver, second)
     assert ok_first.all() and ok_second.all()
     assert np.abs(q_first - q_second).max() < 1e-6
 
@@ -53,7 +53,7 @@ def test_two_joint_vectors_with_one_pose_get_one_q_ik(robots, dof):
 def test_q_ik_reaches_the_pose_within_limits_at_minimum_cost(robots, dof):
     robot, resolver = robots[dof], resolver_for(robots, dof)
     q = robot.sample_uniform(np.random.default_rng(100 + dof), 300)
-    q_ik, ok = resolver.resolve(q)
+    q_ik, ok = rule_from_configurations(robot, resolver, q)
     assert ok.all()
     assert robot.within_limits(q_ik).all()
     assert np.allclose(robot.fk(q_ik).as_components(), robot.fk(q).as_components(), atol=1e-9)
@@ -76,7 +76,7 @@ def test_q_ik_reaches_the_pose_within_limits_at_minimum_cost(robots, dof):
 def test_without_redundancy_q_ik_is_q(robots, dof):
     robot, resolver = robots[dof], resolver_for(robots, dof)
     q = robot.sample_uniform(np.random.default_rng(dof), 50)
-    q_ik, ok = resolver.resolve(q)
+    q_ik, ok = rule_from_configurations(robot, resolver, q)
     assert ok.all() and np.array_equal(q_ik, q)
 
 

@@ -160,6 +160,8 @@ class GenerationSettings:
     near_margin_mm: float
     ik_preferred: Mapping[str, float] = field(default_factory=dict)
     ik_weights: Mapping[str, float] = field(default_factory=dict)
+    search_candidates: int = 2048  # IK labels: the pose's other solutions tried where the rule's is not free
+    search_seed: int = 2026
     workers: int = 1
 
 
@@ -187,8 +189,9 @@ def near_margin_mm(params: Params) -> float:
 
 
 def generation(params: Params, dof: int) -> GenerationSettings:
-    """``generate`` (seed, batch size, target of one DoF, workers) and ``robot`` for one DoF."""
-    rule = ik_rule(params)
+    """``generate`` (seed, batch size, target of one DoF, workers), ``robot`` and the IK labels' search
+    (``ik_solver.search_candidates``, ``ik_solver.seed``) for one DoF."""
+    rule, search = ik_rule(params), solver(params)
     return GenerationSettings(
         dof=dof,
         n_free=params.integer(f"generate.n_free.dof{dof}"),
@@ -197,6 +200,8 @@ def generation(params: Params, dof: int) -> GenerationSettings:
         near_margin_mm=near_margin_mm(params),
         ik_preferred=rule.preferred,
         ik_weights=rule.weights,
+        search_candidates=search.search_candidates,
+        search_seed=search.seed,
         workers=params.integer("generate.workers"),
     )
 

@@ -19,10 +19,7 @@ import numpy as np
 
 from carmkin import settings
 from carmkin.config import compose
-from carmkin.data.generation import generate
-from carmkin.kinematics.collision import CollisionChecker
-from carmkin.kinematics.redundancy import RedundancyResolver
-from carmkin.kinematics.robot import CarmTable
+from carmkin.data.generation import Labeller, generate
 
 
 def _rate(n: int, fn) -> float:
@@ -31,18 +28,18 @@ def _rate(n: int, fn) -> float:
     return n / (time.perf_counter() - start)
 
 
-def step_rates(rule: settings.IkRule, n: int, seed: int = 0) -> dict[str, float]:
-    """Samples per second of FK, contact test, clearance and IK labelling (one process, 9-DoF)."""
-    robot = CarmTable(9)
-    checker = CollisionChecker(robot)
-    resolver = RedundancyResolver(robot, rule.preferred, rule.weights)
+def step_rates(chosen: settings.GenerationSettings, n: int, seed: int = 0) -> dict[str, float]:
+    """Samples per second of FK, contact test, clearance and IK labelling (closed form, label check and
+    search where the rule's solution is not free; one process, the DoF of ``chosen``)."""
+    labeller = Labeller(chosen)
+    robot, checker = labeller.robot, labeller.checker
     q = robot.sample_uniform(np.random.default_rng(seed), n)
     free = q[~np.array([checker.collides(qi) for qi in q])]
     return {
         "fk": _rate(n, lambda: robot.fk(q)),
         "collision test": _rate(n, lambda: [checker.collides(qi) for qi in q]),
         "clearance (free samples)": _rate(len(free), lambda: [checker.closest_pair(qi) for qi in free]),
-        "IK labelling (free samples)": _rate(len(free), lambda: resolver.resolve(free)),
+        "IK labelling (free samples)": _rate(len(free), lambda: labeller.ik_labels(free)),
     }
 
 
@@ -56,7 +53,7 @@ def main() -> None:
     args = parser.parse_args()
     params = settings.Params(compose([f"profile={args.profile}"]))
     print(f"machine: {os.cpu_count()} CPUs; profile {args.profile}")
-    for step, rate in step_rates(settings.ik_rule(params), args.steps).items():
+    for step, rate in step_rates(settings.generation(params, 9), args.steps).items():
         print(f"  {step:<30} {rate:>12,.0f} samples/s  ({1e6 / rate:7.1f} us each, one process)")
     total_start = time.perf_counter()
     settings.validate(params.raw)

@@ -5,9 +5,10 @@
 
 Poses are FK of seeded uniform collision-free configurations (rng([seed, dof])), with the
 redundancy rule of the project's params.yaml (``robot.ik``; conf/'s defaults if absent). The
-analytic solver runs over all poses at once, as ``carmkin ik`` does over a chunk, and its time per
-pose is the total divided by the poses, with and without the collision check; numeric solves
-one pose at a time (per-pose times, p50 and p99). Success: within 0.01 mm and 0.01 deg, within
+analytic solver runs over all poses at once, as ``carmkin ik`` does over a chunk; a pose's time is
+its share of the vectorised closed form plus its own collision checks (and search, where the rule's
+solution collides): p50, p99 and mean, and the closed form alone. Numeric solves one pose at a time
+(per-pose times, p50 and p99). Success: within 0.01 mm and 0.01 deg, within
 the limits, collision-free. Prints one JSON line per DoF.
 """
 
@@ -54,7 +55,9 @@ def bench(dof: int, n: int, numeric_n: int, seed: int, params: Params) -> dict:
     return {
         "dof": dof,
         "poses": n,
-        "analytic_us_per_pose": float(solved.time_us[0]),
+        "analytic_p50_us": float(np.median(solved.time_us)),
+        "analytic_p99_us": float(np.percentile(solved.time_us, 99)),
+        "analytic_mean_us": float(solved.time_us.mean()),
         "analytic_closed_form_us_per_pose": closed_us,
         "analytic_success": float(solved.success.mean()),
         "analytic_status": {s: int((solved.status == s).sum()) for s in ("ok", "collides", "unreachable")},
@@ -63,7 +66,7 @@ def bench(dof: int, n: int, numeric_n: int, seed: int, params: Params) -> dict:
         "numeric_p50_us": p50,
         "numeric_p99_us": float(np.percentile(numeric.time_us, 99)),
         "numeric_success": float(numeric.success.mean()),
-        "speedup_vs_numeric_p50": p50 / float(solved.time_us[0]),
+        "speedup_vs_numeric_p50": p50 / float(np.median(solved.time_us)),
         "closed_form_ok": int((closed.status == "ok").sum()),
     }
 

@@ -7,6 +7,11 @@ a filter, not a loss:
 - ``near``: collision-free, but closer than the margin (default 20 mm);
 - ``free``: clearance of at least the margin. Only these are learned from.
 
+A free sample's IK label is ``analytic(pose(q))``, the closed form with the redundancy rule
+(:mod:`carmkin.kinematics.analytic`, the same code as ``carmkin ik --method analytic``); where that
+solution is not free, the search's lowest-cost free one (``ik_status`` ``searched``); the sample loses
+its IK label only when the search finds none (``collides`` / ``near``: counted in the summary).
+
 Batch ``b`` of DoF ``d`` draws from ``numpy.random.default_rng([seed, d, b])``, and batches
 are consumed in order until the target count of ``free`` samples is reached (the last
 batch is cut at that sample). The bytes therefore depend on the seed, the batch size and
@@ -25,21 +30,27 @@ import pandas as pd
 from tqdm import tqdm
 
 from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS
-from carmkin.data.samples import IK_STATUSES, LABELS, ik_column
+from carmkin.data.samples import IK_LABELLED, IK_STATUSES, LABELS, ik_column
+from carmkin.kinematics.analytic import AnalyticIk, first_accepted
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable
 from carmkin.settings import GenerationSettings
 
 
-class _Labeller:
-    """Per-process robot, collision checker and resolver for one DoF."""
+class Labeller:
+    """Per-process robot, collision checker and closed-form IK for one DoF."""
 
     def __init__(self, settings: GenerationSettings):
         self.settings = settings
         self.robot = CarmTable(settings.dof)
         self.checker = CollisionChecker(self.robot)
-        self.resolver = RedundancyResolver(self.robot, settings.ik_preferred, settings.ik_weights)
+        self.ik = AnalyticIk(
+            self.robot, RedundancyResolver(self.robot, settings.ik_preferred, settings.ik_weights)
+        )
+        self.candidates = np.random.default_rng(settings.search_seed).uniform(
+            0.0, 1.0, (settings.search_candidates, 3)
+        )
 
     def label(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Labels, clearance (mm) and pair for configurations q (SI)."""
@@ -52,6 +63,31 @@ class _Labeller:
         )
         return labels, clearance_mm, report.pair
 
+    def _not_free(self, q: np.ndarray) -> bool:
+        return self.label(q[None])[0][0] != "free"
+
+    def ik_labels(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q_ik, ik_status) for free configurations q (SI): the closed form's solution of their pose with
+        the redundancy rule (``ok``) or, where that is not free, the search's lowest-cost free solution
+        (``searched``); none found: the rule's label (``collides``, ``near``) and NaN joints; no solution
+        within the limits: ``unresolved``."""
+        translation, rotation = self.ik.fk.placements_in_table(q)
+        solved = self.ik.solve(translation, rotation)
+        q_ik, status = solved.q, np.where(solved.status == "ok", "ok", "unresolved").astype(object)
+        found = np.flatnonzero(status == "ok")
+        # a solution equal to q is q itself: free by construction; any other is labelled
+        moved = found[~np.all(np.isclose(q_ik[found], q[found], rtol=0.0, atol=1e-12), axis=1)]
+        if len(moved):
+            labels = self.label(q_ik[moved])[0]
+            rejected = moved[labels != "free"]
+            status[rejected] = np.where(labels[labels != "free"] == "colliding", "collides", "near")
+            for i, candidates in zip(rejected, self.ik.alternatives(q_ik[rejected], self.candidates)):
+                alternative = first_accepted(candidates, self._not_free)
+                if alternative is not None:
+                    q_ik[i], status[i] = alternative, "searched"
+        q_ik[~np.isin(status, IK_LABELLED)] = np.nan
+        return q_ik, status
+
     def batch(self, index: int) -> pd.DataFrame:
         s = self.settings
         rng = np.random.default_rng([s.seed, s.dof, index])
@@ -63,19 +99,7 @@ class _Labeller:
         free = labels == "free"
         q_ik = np.full_like(q, np.nan)
         status = np.full(len(q), "", dtype=object)
-        resolved, ok = self.resolver.resolve(q[free])
-        moved = ok & ~np.all(np.isclose(resolved, q[free], rtol=0.0, atol=1e-12), axis=1)
-        ik_labels = np.full(len(resolved), "free", dtype=object)
-        if moved.any():
-            ik_labels[moved] = self.label(resolved[moved])[0]
-        status_free = np.where(
-            ~ok,
-            "unresolved",
-            np.where(ik_labels == "colliding", "collides", np.where(ik_labels == "near", "near", "ok")),
-        )
-        status[free] = status_free
-        good = np.flatnonzero(free)[status_free == "ok"]
-        q_ik[good] = resolved[status_free == "ok"]
+        q_ik[free], status[free] = self.ik_labels(q[free])
 
         frame = pd.DataFrame(self.robot.from_si(q), columns=list(self.robot.codes))
         frame[list(POSE_COMPONENTS)] = poses
@@ -89,12 +113,12 @@ class _Labeller:
         return frame
 
 
-_WORKER: _Labeller | None = None
+_WORKER: Labeller | None = None
 
 
 def _init_worker(settings: GenerationSettings) -> None:
     global _WORKER
-    _WORKER = _Labeller(settings)
+    _WORKER = Labeller(settings)
 
 
 def _worker_batch(index: int) -> pd.DataFrame:
@@ -125,7 +149,7 @@ def generate(settings: GenerationSettings, progress: bool = True) -> GenerationR
         pool = multiprocessing.get_context("fork").Pool(settings.workers, _init_worker, (settings,))
         run_wave = pool.imap
     else:
-        local = _Labeller(settings)
+        local = Labeller(settings)
         pool, run_wave = None, lambda fn, indices: map(lambda i: local.batch(i), indices)
     try:
         while n_free < settings.n_free:
@@ -179,9 +203,10 @@ def summarise(result: GenerationResult, settings: GenerationSettings) -> dict:
         "collision_rate": counts["colliding"] / n,
         "near_rate": counts["near"] / n,
         "ik": {
-            "resolved": ik_counts["ok"],
-            "failed": {k: v for k, v in ik_counts.items() if k != "ok"},
-            "failure_rate": 1.0 - ik_counts["ok"] / max(len(free), 1),
+            "resolved": ik_counts["ok"] + ik_counts["searched"],
+            "searched": ik_counts["searched"],
+            "failed": {k: v for k, v in ik_counts.items() if k not in IK_LABELLED},
+            "failure_rate": 1.0 - (ik_counts["ok"] + ik_counts["searched"]) / max(len(free), 1),
         },
         "duration_s": result.duration_s,
         "samples_per_s": n / result.duration_s,

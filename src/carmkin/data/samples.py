@@ -19,8 +19,12 @@ from carmkin.errors import InputDataError
 from carmkin.paths import Paths
 
 LABELS = ("free", "near", "colliding")
-#: Outcome of redundancy resolution for a ``free`` sample ("" for samples that are not free).
-IK_STATUSES = ("ok", "unresolved", "collides", "near")
+#: Outcome of the IK labelling of a ``free`` sample ("" for samples that are not free): ``ok`` the rule's
+#: solution, ``searched`` the search's (the rule's one was not free), ``unresolved`` no solution within the
+#: limits, ``collides`` / ``near`` the rule's solution was not free and the search found no free one.
+IK_STATUSES = ("ok", "searched", "unresolved", "collides", "near")
+#: The statuses whose samples carry an IK label.
+IK_LABELLED = ("ok", "searched")
 
 
 def ik_column(code: str) -> str:
@@ -85,13 +89,13 @@ def learning_frames(
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(inputs, outputs) of one subset in file units: FK joints -> pose; IK pose -> resolved joints.
 
-    IK uses only samples whose redundancy resolution succeeded (``ik_status == ok``).
+    IK uses only samples with an IK label (``ik_status`` in :data:`IK_LABELLED`).
     """
     rows = samples.set_index("sample").loc[index.loc[index[column] == subset, "sample"].to_numpy()]
     codes = [c for c in samples.columns if c in DOF_CONFIGURATIONS[9]]
     if direction == "fk":
         return rows[codes], rows[list(POSE_COMPONENTS)]
-    rows = rows[rows["ik_status"] == "ok"]
+    rows = rows[rows["ik_status"].isin(IK_LABELLED)]
     return rows[list(POSE_COMPONENTS)], rows[[ik_column(c) for c in codes]].set_axis(codes, axis=1)
 
 

@@ -9,26 +9,30 @@ or table joint rotates it), so the revolute joints follow from the pose's rotati
 - At the gimbal (``|cos CT| < GIMBAL_TOL``, CT = +-90 deg) only ``CW + CO`` (CT = 90) or
   ``CO - CW`` (CT = -90) is fixed. The rule there: CW as close to 0 as CO's limits allow.
 
-With the revolute joints fixed the translation is affine in the prismatic joints, ``t = c + M x``
-(``c`` and the columns of ``M`` come from a vectorised forward pass of the chain at x = 0 and at
-each unit step, exact because the map is affine). Then: 5 DoF, two prismatic joints for three
-equations: least squares, the pose unreachable where the residual exceeds ``residual_tol_m``;
+The URDF holds that structure to about 1e-11, so Newton steps on the chain's own rotation make the
+revolute joints exact for the model (:meth:`AnalyticIk.refine_revolute`). With them fixed the
+translation is affine in the prismatic joints, ``t = c + M x`` (``c`` and ``M`` from one vectorised
+forward pass at x = 0: a column of ``M`` is the prismatic joint's axis in the table-top frame,
+negated for the table's joints). Then: 5 DoF, two prismatic joints for three equations: least
+squares, the pose unreachable where the residual exceeds ``residual_tol_m``;
 6 DoF: the 3 x 3 system; 7-9 DoF: the redundancy rule's QP (:mod:`carmkin.kinematics.redundancy`,
 the same code that labels the dataset). Values within ``SNAP_TOL`` outside a limit are put on it
 (standard views sit exactly on limits: CV = 0, CT = 270 deg). A pose without a solution within
 the limits is ``unreachable``, never an exception.
 
-Where the rule's solution collides, :meth:`AnalyticIk.free_alternative` searches the pose's other
+Where the rule's solution collides, :meth:`AnalyticIk.alternatives` lists the pose's other
 solutions: with the revolute joints fixed they are ``x + N z`` within the limits, ``N`` an
 orthonormal basis of the null space of ``M`` (dimension n_prismatic - 3: 1 at 7 DoF, 2 at 8, 3 at
 9). A fixed, seeded table of ``ik_solver.search_candidates`` points, uniform in the bounding box of
 the limit box's projection onto that null space (which holds every solution), gives the
 candidates; those within the limits are checked for collision in order of the rule's cost and the
-first free one is taken: deterministic, bounded, and the lowest-cost free solution among them.
+first free one is taken (:func:`first_accepted`): deterministic, bounded, and the lowest-cost free
+solution among them. At the gimbal the search keeps the rule's CW (the CW/CO freedom is not searched).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +44,8 @@ from carmkin.kinematics.robot import CarmTable
 GIMBAL_TOL = 1e-7
 #: A joint value this far (rad or m) outside a limit is put on the limit instead of refused.
 SNAP_TOL = 1e-9
+#: Newton steps on the revolute joints after the closed form (see :meth:`AnalyticIk.refine_revolute`).
+REFINE_STEPS = 1
 
 
 class ChainFk:
@@ -59,6 +65,20 @@ class ChainFk:
             self.motions.append((kind, "XYZ".index(axis), model.joints[i].idx_q))
         frames = [model.frames[robot.ee_frame], model.frames[robot.table_frame]]
         self.frames = [(f.parentJoint, f.placement.homogeneous) for f in frames]
+        # a joint's axis in the table-top frame is d(translation)/dq (prismatic) or the angular velocity per
+        # dq (revolute): + where the end-effector hangs below the joint, - where the table does, both: 0
+        below = [self._subtree(model, f.parentJoint) for f in frames]
+        self.signs = [float((joint in below[0]) - (joint in below[1])) for joint in range(1, model.njoints)]
+        self.q_order = np.argsort([idx for _, _, idx in self.motions])  # joints in the order of q
+
+    @staticmethod
+    def _subtree(model, joint: int) -> set[int]:
+        """The joint and its ancestors (the joints whose motion moves ``joint``'s frame)."""
+        chain = set()
+        while joint > 0:
+            chain.add(joint)
+            joint = model.parents[joint]
+        return chain
 
     def _motion(self, kind: str, axis: int, values: np.ndarray) -> np.ndarray:
         n = len(values)
@@ -73,6 +93,13 @@ class ChainFk:
 
     def placements_in_table(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """((N, 3) translation, (N, 3, 3) rotation) of the end-effector in the table-top frame (q in SI)."""
+        translation, rotation, _ = self.placements_and_axes(q)
+        return translation, rotation
+
+    def placements_and_axes(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """As :meth:`placements_in_table`, plus the (N, 3, nq) joint axes in the table-top frame, signed
+        (columns in the order of q): for a prismatic joint the derivative of the translation (exact, the
+        translation being affine in them), for a revolute one the rotation's angular velocity per rad."""
         q = np.atleast_2d(q)
         world = [np.broadcast_to(np.eye(4), (len(q), 4, 4))]
         for parent, placement, (kind, axis, idx) in zip(self.parents, self.placements, self.motions):
@@ -80,7 +107,10 @@ class ChainFk:
         ee, table = (world[joint] @ placement for joint, placement in self.frames)
         rotation_t = np.swapaxes(table[:, :3, :3], 1, 2)
         translation = np.einsum("nij,nj->ni", rotation_t, ee[:, :3, 3] - table[:, :3, 3])
-        return translation, rotation_t @ ee[:, :3, :3]
+        axes = np.stack(
+            [self.signs[j] * world[j + 1][:, :3, self.motions[j][1]] for j in self.q_order], axis=2
+        )
+        return translation, rotation_t @ ee[:, :3, :3], rotation_t @ axes
 
 
 @dataclass
@@ -90,6 +120,14 @@ class AnalyticSolutions:
 
     q: np.ndarray
     status: np.ndarray
+
+
+def first_accepted(candidates: np.ndarray, rejects: Callable[[np.ndarray], bool]) -> np.ndarray | None:
+    """The first row of ``candidates`` that ``rejects`` does not reject, or None."""
+    for candidate in candidates:
+        if not rejects(candidate):
+            return candidate
+    return None
 
 
 class AnalyticIk:
@@ -135,6 +173,7 @@ class AnalyticIk:
         q = np.zeros((n, nq))
         angles, ok = self.revolute(rotation)
         q[:, [self.cw, self.ct, self.co]] = angles
+        q = self.refine_revolute(q, rotation, ok)
         base, jac = self.prismatic_jacobians(q)  # t = base + jac x, prismatic joints at 0 in q
         target = translation - base
         if len(self.prismatic) > 3:
@@ -154,38 +193,60 @@ class AnalyticIk:
 
     def prismatic_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """For (N, nq) configurations: their (N, 3) translations and the (N, 3, n_prismatic) translation
-        Jacobians of the prismatic joints, from one forward pass at q and one per unit step of a prismatic
-        joint (exact: the translation is affine in them)."""
-        base, _ = self.fk.placements_in_table(q)
-        columns = []
-        for i in self.prismatic:
-            step = q.copy()
-            step[:, i] += 1.0
-            columns.append(self.fk.placements_in_table(step)[0] - base)
-        return base, np.stack(columns, axis=2)
+        Jacobians of the prismatic joints (one vectorised forward pass)."""
+        translation, _, axes = self.fk.placements_and_axes(q)
+        return translation, axes[:, :, self.prismatic]
 
-    def free_alternative(self, q: np.ndarray, collides, table: np.ndarray) -> np.ndarray | None:
-        """The lowest-cost collision-free solution of q's pose among ``q + N z`` within the limits, z from
-        the rows of ``table`` (n_candidates, >= n_prismatic - 3; uniform in [0, 1]) scaled to the feasible
-        set's bounding box; None if every one collides (or the pose fixes every joint)."""
+    def refine_revolute(self, q: np.ndarray, rotation: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """q with CW, CT, CO moved by Newton steps on the chain's own rotation towards ``rotation`` at
+        ``rows`` (N bools): the closed form assumes ``Rx Ry Rz`` exactly, the URDF's placements hold it
+        to about 1e-11, worth 1e-8 rad near the gimbal; the steps make the joints exact for the model."""
+        revolute = [self.cw, self.ct, self.co]
+        for _ in range(REFINE_STEPS):
+            _, current, axes = self.fk.placements_and_axes(q)
+            error = rotation @ np.swapaxes(current, 1, 2)  # = exp([w]) for the small angular error w
+            w = 0.5 * np.stack(
+                [
+                    error[:, 2, 1] - error[:, 1, 2],
+                    error[:, 0, 2] - error[:, 2, 0],
+                    error[:, 1, 0] - error[:, 0, 1],
+                ],
+                axis=1,
+            )
+            jac = axes[:, :, revolute]
+            regular = rows & (np.abs(np.linalg.det(jac)) > GIMBAL_TOL)
+            jac[~regular] = np.eye(3)
+            step = np.linalg.solve(jac, w[..., None])[..., 0]
+            q[:, revolute] += np.where(regular[:, None], step, 0.0)
+        return q
+
+    def alternatives(self, q: np.ndarray, table: np.ndarray) -> list[np.ndarray]:
+        """For (M, nq) solutions, each pose's other solutions ``q + N z`` within the limits, z from the rows
+        of ``table`` (n_candidates, >= n_prismatic - 3; uniform in [0, 1]) scaled to the feasible set's
+        bounding box, in order of the rule's cost (vectorised over the M poses; empty where the pose fixes
+        every joint)."""
+        q = np.atleast_2d(q)
         k = len(self.prismatic) - 3
-        if k <= 0:
-            return None
-        basis = np.linalg.svd(self.prismatic_jacobians(q[None])[1][0])[2][
-            3:
-        ].T  # (n_prismatic, k), orthonormal
-        x0, lo, hi = q[self.prismatic], self.robot.lower[self.prismatic], self.robot.upper[self.prismatic]
+        if k <= 0 or not len(q):
+            return [np.empty((0, self.robot.nq)) for _ in q]
+        basis = np.swapaxes(np.linalg.svd(self.prismatic_jacobians(q)[1])[2][:, 3:], 1, 2)  # (M, n, k)
+        x0, lo, hi = q[:, self.prismatic], self.robot.lower[self.prismatic], self.robot.upper[self.prismatic]
         # z's bounding box: that of the limit box projected onto the null space (it holds the feasible set)
-        reach = np.stack([basis * (lo - x0)[:, None], basis * (hi - x0)[:, None]])
-        z_lo, z_hi = reach.min(axis=0).sum(axis=0), reach.max(axis=0).sum(axis=0)
-        x = x0 + (z_lo + table[:, :k] * (z_hi - z_lo)) @ basis.T
-        x = x[np.all((x >= lo) & (x <= hi), axis=1)]
-        candidates = np.repeat(q[None], len(x), axis=0)
-        candidates[:, self.prismatic] = x
-        for candidate in candidates[np.argsort(self.resolver.cost(candidates), kind="stable")]:
-            if not collides(candidate):
-                return candidate
-        return None
+        reach = np.stack([basis * (lo - x0)[..., None], basis * (hi - x0)[..., None]])
+        z_lo, z_hi = reach.min(axis=0).sum(axis=1), reach.max(axis=0).sum(axis=1)  # (M, k)
+        z = z_lo[:, None] + table[None, :, :k] * (z_hi - z_lo)[:, None]
+        x = x0[:, None] + np.einsum("mck,mnk->mcn", z, basis)  # (M, n_candidates, n)
+        within = np.all((x >= lo) & (x <= hi), axis=2)
+        cost = np.where(
+            within, np.sum(self.resolver.weights * (x - self.resolver.preferred) ** 2, axis=2), np.inf
+        )
+        order = np.argsort(cost, axis=1, kind="stable")
+        out = []
+        for row, (qi, xi, ranked, n_within) in enumerate(zip(q, x, order, within.sum(axis=1))):
+            candidates = np.repeat(qi[None], n_within, axis=0)
+            candidates[:, self.prismatic] = xi[ranked[:n_within]]
+            out.append(candidates)
+        return out
 
     def _snap(self, q: np.ndarray) -> np.ndarray:
         lo, hi = self.robot.lower, self.robot.upper

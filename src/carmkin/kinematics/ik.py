@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
-from carmkin.kinematics.analytic import AnalyticIk, ChainFk
+from carmkin.kinematics.analytic import AnalyticIk, first_accepted
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable, rotation_matrices
@@ -218,8 +218,9 @@ class NumericIk:
 class AnalyticSolver:
     """``carmkin ik --method analytic``: the closed form over a chunk of poses, the collision check of every
     solution (coal), and for a colliding one the search among the pose's other solutions
-    (:meth:`AnalyticIk.free_alternative`, ``settings.search_candidates`` seeded candidates). ``time_us``
-    is the chunk's time per pose, all of it included."""
+    (:meth:`AnalyticIk.alternatives`, ``settings.search_candidates`` seeded candidates, checked in order of
+    cost). ``time_us`` per pose: its share of the chunk's vectorised work (closed form, search table)
+    plus its own collision checks, so p50 and p99 show the pose without and with a search."""
 
     def __init__(
         self,
@@ -230,24 +231,35 @@ class AnalyticSolver:
     ):
         self.robot, self.settings = robot, settings or SolverSettings()
         self.ik = AnalyticIk(robot, RedundancyResolver(robot, rule.preferred, rule.weights))
-        self.fk = ChainFk(robot)
+        self.fk = self.ik.fk
         self.checker = checker or CollisionChecker(robot)
         rng = np.random.default_rng(self.settings.seed)
         self.candidates = rng.uniform(0.0, 1.0, (self.settings.search_candidates, 3))
 
     def solve(self, poses: np.ndarray) -> IkSolutions:
         """Solve (N, 6) poses (tx ty tz in m, rx ry rz in deg, R = Rz Ry Rx)."""
+        n = len(poses)
+        time_us = np.zeros(n)
         start = time.perf_counter()
         rotations = rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)))
         solved = self.ik.solve(poses[:, :3], rotations)
+        time_us += (time.perf_counter() - start) * 1e6 / max(n, 1)
         found = solved.status == "ok"
-        collides = np.zeros(len(poses), dtype=bool)
-        collides[found] = [self.checker.collides(q) for q in solved.q[found]]
-        for i in np.flatnonzero(collides):
-            alternative = self.ik.free_alternative(solved.q[i], self.checker.collides, self.candidates)
+        collides = np.zeros(n, dtype=bool)
+        for i in np.flatnonzero(found):
+            start = time.perf_counter()
+            collides[i] = self.checker.collides(solved.q[i])
+            time_us[i] += (time.perf_counter() - start) * 1e6
+        searched = np.flatnonzero(collides)
+        start = time.perf_counter()
+        alternatives = self.ik.alternatives(solved.q[searched], self.candidates)
+        time_us[searched] += (time.perf_counter() - start) * 1e6 / max(len(searched), 1)
+        for i, candidates in zip(searched, alternatives):
+            start = time.perf_counter()
+            alternative = first_accepted(candidates, self.checker.collides)
             if alternative is not None:
                 solved.q[i], collides[i] = alternative, False
-        time_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / max(len(poses), 1))
+            time_us[i] += (time.perf_counter() - start) * 1e6
         translation, rotation = self.fk.placements_in_table(np.nan_to_num(solved.q))
         pos_err = np.linalg.norm(translation - poses[:, :3], axis=1) * 1000.0
         # geodesic angle from the chord, ||R - R'||_F = 2 sqrt(2) sin(angle / 2): exact near 0, unlike arccos

@@ -19,6 +19,8 @@ minimiser, found exactly among the faces of the joint-limit box on which it can 
 n - 3 bounds active): the face optimum that is within the limits and satisfies the KKT
 conditions (see :meth:`RedundancyResolver.minimise`).
 With 3 or fewer prismatic joints (5 and 6 DoF) the pose fixes every joint and q_ik = q.
+The closed-form IK (:mod:`carmkin.kinematics.analytic`) builds ``M`` and calls :meth:`minimise`: it is the
+one implementation of the rule, for ``carmkin ik`` and the dataset's labels alike.
 """
 
 from __future__ import annotations
@@ -67,7 +69,7 @@ def _faces(n: int, max_active: int) -> Iterator[tuple[tuple[int, ...], tuple[int
 
 
 class RedundancyResolver:
-    """Resolves configurations of one :class:`CarmTable` to the rule's q_ik (all SI)."""
+    """The redundancy rule of one :class:`CarmTable`: its cost and its exact minimiser (all SI)."""
 
     def __init__(self, robot: CarmTable, preferred: Mapping[str, float], weights: Mapping[str, float]):
         self.robot = robot
@@ -90,18 +92,6 @@ class RedundancyResolver:
         """(N,) weighted squared displacement of the prismatic joints from the preferred posture."""
         x = np.atleast_2d(q)[:, self.prismatic]
         return np.sum(self.weights * (x - self.preferred) ** 2, axis=1)
-
-    def resolve(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """For (N, nq) configurations, return (q_ik, ok): the resolved joints and where a solution exists."""
-        q = np.atleast_2d(np.asarray(q, dtype=float))
-        if self.redundancy <= 0 or len(q) == 0:
-            return q.copy(), np.ones(len(q), dtype=bool)
-        jac = np.stack([self.robot.translation_jacobian(qi)[:, self.prismatic] for qi in q])
-        target = np.einsum("nij,nj->ni", jac, q[:, self.prismatic])  # = t - c(revolute joints)
-        x, ok = self.minimise(jac, target)
-        q_ik = q.copy()
-        q_ik[:, self.prismatic] = np.where(ok[:, None], x, np.nan)
-        return q_ik, ok
 
     def minimise(self, jac: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The rule's x for (N, 3, n) translation Jacobians of the prismatic joints and (N, 3) targets

@@ -12,7 +12,7 @@ import pandas as pd
 from carmkin import settings
 from carmkin.choices import TRANSLATION_COMPONENTS
 from carmkin.data import splits
-from carmkin.data.samples import read_samples
+from carmkin.data.samples import IK_LABELLED, read_samples
 from carmkin.files import sha256_file, write_json, write_parquet
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
@@ -57,7 +57,7 @@ def run(stage: SplitStage, dof: int) -> dict:
             }
         )
         out = write_parquet(PATHS.split_index(dof), index)
-        ik_ok = free["ik_status"].to_numpy() == "ok"
+        ik_ok = free["ik_status"].isin(IK_LABELLED).to_numpy()
         summary = {
             "dof": dof,
             "n": len(index),
