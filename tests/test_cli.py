@@ -180,6 +180,11 @@ def test_ik_analytic_is_the_default_and_says_what_it_could_not_solve(tmp_path, r
         (["--dof", "5"], {c: [0.1, "nan"] for c in POSE_COMPONENTS}, "row 2, column 'tx': value is NaN"),
         (["--dof", "5", "--method", "best"], {c: [0.1] for c in POSE_COMPONENTS}, "unknown IK method 'best'"),
         (
+            ["--dof", "5", "--method", "numeric", "--continuity"],
+            {c: [0.1] for c in POSE_COMPONENTS},
+            "--continuity needs --method analytic (got --method numeric)",
+        ),
+        (
             ["--dof", "5", "--method", "hybrid", "--model", "models:/no-such-model@best"],
             {c: [0.1] for c in POSE_COMPONENTS},
             "model 'models:/no-such-model@best' cannot be loaded",

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
+from carmkin.choices import POSE_COMPONENTS
 from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.robot import rotation_matrices
 from carmkin.kinematics.ik import SUCCESS_DEG, SUCCESS_MM, NumericIk
 from carmkin.settings import SolverSettings
 from tests.conftest import ROOT, rule_from_configurations
@@ -157,3 +160,71 @@ def test_the_ik_benchmark_reports_both_methods_on_the_same_poses(capsys):
     assert row["analytic_status"]["unreachable"] == 0 and row["analytic_max_pos_err_mm"] < 1e-4
     assert row["speedup_vs_numeric_p50"] == pytest.approx(row["numeric_p50_us"] / row["analytic_p50_us"])
     assert row["analytic_p50_us"] <= row["analytic_p99_us"]
+
+
+def pose_steps(poses):
+    """(N - 1,) step of a pose path: translation (m) plus rotation angle (rad) between consecutive rows."""
+    r = rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)))
+    cos = (np.einsum("nij,nij->n", r[1:], r[:-1]) - 1.0) / 2.0
+    return np.linalg.norm(np.diff(poses[:, :3], axis=0), axis=1) + np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+def joint_step_ratio(q, poses):
+    """Largest joint step (m or rad) per unit of pose step along a path."""
+    return float((np.abs(np.diff(q, axis=0)).max(axis=1) / pose_steps(poses)).max())
+
+
+#: ``carmkin ik --continuity`` on these paths: every joint step within this multiple of the pose step.
+CONTINUITY_BOUND = 2.0
+
+
+def test_continuity_follows_an_orbital_sweep_without_jumps(robots):
+    """CO from -90 to 90 deg in 1 deg steps at a fixed table (the first seeded draw whose whole sweep is
+    collision-free), continued from the sweep's first configuration: every row exact and free, the
+    prismatic joints stay put (the isocentre does not move), CO moves by the pose's step."""
+    robot = robots[9]
+    solver = analytic_for(robot)
+    checker, rng = CollisionChecker(robot), np.random.default_rng(11)
+    for _ in range(400):
+        q = np.repeat(robot.sample_uniform(rng, 1), 181, axis=0)
+        q[:, robot.codes.index("CO")] = np.deg2rad(np.linspace(-90, 90, 181))
+        if not checker.check(q).collides.any():
+            break
+    else:
+        pytest.fail("no collision-free sweep in 400 draws")
+    poses = robot.fk(q).as_components()
+    path = solver.solve(poses, continuity=True, previous=q[0])
+    assert (path.status == "ok").all(), dict(zip(*np.unique(path.status, return_counts=True)))
+    assert np.all(path.pos_err_mm < 1e-6) and np.all(path.rot_err_deg < 1e-6)
+    assert joint_step_ratio(path.q, poses) <= CONTINUITY_BOUND
+    prismatic = solver.ik.prismatic
+    assert np.abs(path.q[:, prismatic] - q[0, prismatic]).max() < 1e-9
+
+
+def test_continuity_slides_along_the_table_where_the_rule_alone_jumps(robots):
+    """The isocentre slides 0.3 m along the table in 2.5 mm steps at a fixed orientation. The first path
+    (seeded draws) on which the rule's per-row solution jumps (its search picks far-apart free solutions)
+    is solved with continuity: no jump, every row exact and collision-free."""
+    robot = robots[9]
+    solver = analytic_for(robot)
+    checker = CollisionChecker(robot)
+    rng = np.random.default_rng(3)
+    for _ in range(400):
+        q0 = robot.sample_uniform(rng, 1)
+        if checker.collides(q0[0]):
+            continue
+        poses = np.repeat(robot.fk(q0).as_components(), 121, axis=0)
+        poses[:, 0] += np.linspace(-0.15, 0.15, 121)
+        rule = solver.solve(poses)
+        if (rule.status == "ok").all() and joint_step_ratio(rule.q, poses) > 10 * CONTINUITY_BOUND:
+            break
+    else:
+        pytest.fail("no path in 400 draws on which the rule alone jumps")
+    path = solver.solve(poses, continuity=True)
+    assert (path.status == "ok").all() and not path.collides.any()
+    assert np.all(path.pos_err_mm < 1e-6) and np.all(path.rot_err_deg < 1e-6)
+    assert robot.within_limits(path.q, tol=0.0).all()
+    assert joint_step_ratio(path.q, poses) <= CONTINUITY_BOUND
+    assert np.allclose(path.q[0], rule.q[0])  # the first row is the rule's
+    halves = solver.solve(poses[60:], continuity=True, previous=path.q[59])  # a path continued in chunks
+    assert np.allclose(halves.q, path.q[60:], atol=1e-12)

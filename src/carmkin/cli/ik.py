@@ -56,10 +56,14 @@ def ik_command(
     model_uri: str | None = None,
     params_path: Path = Path("params.yaml"),
     progress: bool = True,
+    continuity: bool = False,
 ) -> int:
     """Solve every pose of ``input_path`` and write the joints and flags to ``output_path``; return the
-    rows."""
+    rows. ``continuity`` (analytic only): the rows are a path, each solution the one closest to the
+    previous row's (see :meth:`AnalyticSolver.solve`)."""
     dof, method = check_dof(dof), check_method(method)
+    if continuity and method != "analytic":
+        raise CarmkinError(f"--continuity needs --method analytic (got --method {method})")
     expected, what, units = list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg"
     n_rows = sum(
         len(chunk) for _, chunk, _ in read_checked(input_path, expected, what, units)
@@ -72,7 +76,7 @@ def ik_command(
     analytic = (
         AnalyticSolver(robot, ik_rule(params), solver.checker, settings) if method == "analytic" else None
     )
-    rows = 0
+    rows, previous = 0, None
     with (
         atomic_path(output_path) as tmp,
         tqdm(total=n_rows, desc=f"carmkin ik ({method})", unit="poses", disable=not progress) as bar,
@@ -85,7 +89,9 @@ def ik_command(
                 seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
                 seeds = robot.to_si(predicted[list(robot.codes)].to_numpy())
             if analytic is not None:
-                solved = analytic.solve(poses)
+                solved = analytic.solve(poses, continuity, previous)
+                found = np.flatnonzero(solved.converged)
+                previous = solved.q[found[-1]] if len(found) else previous
             elif method == "ml":
                 solved = solver.assess(poses, seeds, seed_us)
             else:

@@ -49,11 +49,18 @@ def build_parser() -> argparse.ArgumentParser:
         "ones, exact; unreachable where no joint vector within the limits reaches the pose. ml: the "
         "registered model's prediction (clipped to the limits); numeric: Levenberg-Marquardt on "
         "Pinocchio Jacobians from mid-range; hybrid: the prediction as its seed. numeric and "
-        "hybrid retry from further seeds when a solution collides or misses the pose (missed).",
+        "hybrid retry from further seeds when a solution collides or misses the pose (missed). "
+        "--continuity (analytic): the rows are a path, each row's solution the collision-free one "
+        "closest to the previous row's (weighted as the rule), the first row the rule's.",
     )
     _file_arguments(ik, "CSV with exactly the columns tx ty tz rx ry rz")
     ik.add_argument(
         "--method", default="analytic", help="analytic (closed form; the default), ml, numeric or hybrid"
+    )
+    ik.add_argument(
+        "--continuity",
+        action="store_true",
+        help="analytic: treat the rows as a path (each solution closest to the previous one)",
     )
     ik.add_argument(
         "--model", default=None, help="MLflow model URI (default models:/carmkin-ik-<dof>dof@best)"
@@ -144,6 +151,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 args.model,
                 args.params,
                 progress=not args.no_progress,
+                continuity=args.continuity,
             )
             print(f"wrote {rows} rows to {args.output}")
         elif args.verb == "tune":

@@ -191,6 +191,21 @@ class AnalyticIk:
         q[~ok] = np.nan
         return AnalyticSolutions(q, np.where(ok, "ok", "unreachable"))
 
+    def closest(self, q: np.ndarray, previous: np.ndarray) -> np.ndarray | None:
+        """The solution of q's pose (q: a solution, (nq,)) whose prismatic joints are closest to those of
+        ``previous`` (weighted as the rule), within the limits; None if the QP finds none."""
+        if len(self.prismatic) <= 3:
+            return q
+        jac = self.prismatic_jacobians(q[None])[1]
+        x, ok = self.resolver.minimise(
+            jac, np.einsum("nij,j->ni", jac, q[self.prismatic]), previous[None, self.prismatic]
+        )
+        if not ok[0]:
+            return None
+        closest = q.copy()
+        closest[self.prismatic] = x[0]
+        return self._snap(closest[None])[0]
+
     def prismatic_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """For (N, nq) configurations: their (N, 3) translations and the (N, 3, n_prismatic) translation
         Jacobians of the prismatic joints (one vectorised forward pass)."""
@@ -220,11 +235,13 @@ class AnalyticIk:
             q[:, revolute] += np.where(regular[:, None], step, 0.0)
         return q
 
-    def alternatives(self, q: np.ndarray, table: np.ndarray) -> list[np.ndarray]:
+    def alternatives(
+        self, q: np.ndarray, table: np.ndarray, preferred: np.ndarray | None = None
+    ) -> list[np.ndarray]:
         """For (M, nq) solutions, each pose's other solutions ``q + N z`` within the limits, z from the rows
         of ``table`` (n_candidates, >= n_prismatic - 3; uniform in [0, 1]) scaled to the feasible set's
-        bounding box, in order of the rule's cost (vectorised over the M poses; empty where the pose fixes
-        every joint)."""
+        bounding box, in order of the rule's cost (or of the weighted distance to ``preferred``, (M,
+        n_prismatic)); vectorised over the M poses; empty where the pose fixes every joint."""
         q = np.atleast_2d(q)
         k = len(self.prismatic) - 3
         if k <= 0 or not len(q):
@@ -237,9 +254,8 @@ class AnalyticIk:
         z = z_lo[:, None] + table[None, :, :k] * (z_hi - z_lo)[:, None]
         x = x0[:, None] + np.einsum("mck,mnk->mcn", z, basis)  # (M, n_candidates, n)
         within = np.all((x >= lo) & (x <= hi), axis=2)
-        cost = np.where(
-            within, np.sum(self.resolver.weights * (x - self.resolver.preferred) ** 2, axis=2), np.inf
-        )
+        goal = self.resolver.preferred if preferred is None else np.asarray(preferred)[:, None]
+        cost = np.where(within, np.sum(self.resolver.weights * (x - goal) ** 2, axis=2), np.inf)
         order = np.argsort(cost, axis=1, kind="stable")
         out = []
         for row, (qi, xi, ranked, n_within) in enumerate(zip(q, x, order, within.sum(axis=1))):

@@ -236,8 +236,12 @@ class AnalyticSolver:
         rng = np.random.default_rng(self.settings.seed)
         self.candidates = rng.uniform(0.0, 1.0, (self.settings.search_candidates, 3))
 
-    def solve(self, poses: np.ndarray) -> IkSolutions:
-        """Solve (N, 6) poses (tx ty tz in m, rx ry rz in deg, R = Rz Ry Rx)."""
+    def solve(
+        self, poses: np.ndarray, continuity: bool = False, previous: np.ndarray | None = None
+    ) -> IkSolutions:
+        """Solve (N, 6) poses (tx ty tz in m, rx ry rz in deg, R = Rz Ry Rx). With ``continuity`` the rows
+        are a path: each solution is the collision-free one closest to the previous row's, the first row's
+        closest to ``previous`` (the path's last solution so far, (nq,) SI) or, without one, the rule's."""
         n = len(poses)
         time_us = np.zeros(n)
         start = time.perf_counter()
@@ -246,20 +250,10 @@ class AnalyticSolver:
         time_us += (time.perf_counter() - start) * 1e6 / max(n, 1)
         found = solved.status == "ok"
         collides = np.zeros(n, dtype=bool)
-        for i in np.flatnonzero(found):
-            start = time.perf_counter()
-            collides[i] = self.checker.collides(solved.q[i])
-            time_us[i] += (time.perf_counter() - start) * 1e6
-        searched = np.flatnonzero(collides)
-        start = time.perf_counter()
-        alternatives = self.ik.alternatives(solved.q[searched], self.candidates)
-        time_us[searched] += (time.perf_counter() - start) * 1e6 / max(len(searched), 1)
-        for i, candidates in zip(searched, alternatives):
-            start = time.perf_counter()
-            alternative = first_accepted(candidates, self.checker.collides)
-            if alternative is not None:
-                solved.q[i], collides[i] = alternative, False
-            time_us[i] += (time.perf_counter() - start) * 1e6
+        if continuity:
+            self._follow(solved.q, found, collides, time_us, previous)
+        else:
+            self._check_and_search(solved.q, found, collides, time_us)
         translation, rotation = self.fk.placements_in_table(np.nan_to_num(solved.q))
         pos_err = np.linalg.norm(translation - poses[:, :3], axis=1) * 1000.0
         # geodesic angle from the chord, ||R - R'||_F = 2 sqrt(2) sin(angle / 2): exact near 0, unlike arccos
@@ -276,3 +270,39 @@ class AnalyticSolver:
             time_us,
             unreachable=~found,
         )
+
+    def _check_and_search(self, q: np.ndarray, found, collides, time_us) -> None:
+        """Collision check of every found solution, the search for each one that collides (in place)."""
+        for i in np.flatnonzero(found):
+            start = time.perf_counter()
+            collides[i] = self.checker.collides(q[i])
+            time_us[i] += (time.perf_counter() - start) * 1e6
+        searched = np.flatnonzero(collides)
+        start = time.perf_counter()
+        alternatives = self.ik.alternatives(q[searched], self.candidates)
+        time_us[searched] += (time.perf_counter() - start) * 1e6 / max(len(searched), 1)
+        for i, candidates in zip(searched, alternatives):
+            start = time.perf_counter()
+            alternative = first_accepted(candidates, self.checker.collides)
+            if alternative is not None:
+                q[i], collides[i] = alternative, False
+            time_us[i] += (time.perf_counter() - start) * 1e6
+
+    def _follow(self, q: np.ndarray, found, collides, time_us, previous: np.ndarray | None) -> None:
+        """Row by row: the solution closest to the previous one (the rule's QP with the previous joints
+        as the preferred posture), and where it collides the free candidate closest to them (in place)."""
+        for i in np.flatnonzero(found):
+            start = time.perf_counter()
+            if previous is not None:
+                closest = self.ik.closest(q[i], previous)
+                if closest is not None:
+                    q[i] = closest
+            collides[i] = self.checker.collides(q[i])
+            if collides[i]:
+                goal = None if previous is None else previous[None, self.ik.prismatic]
+                candidates = self.ik.alternatives(q[i][None], self.candidates, goal)[0]
+                alternative = first_accepted(candidates, self.checker.collides)
+                if alternative is not None:
+                    q[i], collides[i] = alternative, False
+            previous = q[i].copy()
+            time_us[i] += (time.perf_counter() - start) * 1e6

@@ -88,20 +88,28 @@ class RedundancyResolver:
         self.redundancy = len(self.prismatic) - 3
         self.faces = list(_faces(len(self.prismatic), self.redundancy)) if self.redundancy > 0 else []
 
-    def cost(self, q: np.ndarray) -> np.ndarray:
-        """(N,) weighted squared displacement of the prismatic joints from the preferred posture."""
+    def cost(self, q: np.ndarray, preferred: np.ndarray | None = None) -> np.ndarray:
+        """(N,) weighted squared displacement of the prismatic joints from the preferred posture (or from
+        ``preferred``: (n_prismatic,) or (N, n_prismatic))."""
         x = np.atleast_2d(q)[:, self.prismatic]
-        return np.sum(self.weights * (x - self.preferred) ** 2, axis=1)
+        return np.sum(self.weights * (x - self._preferred(preferred, len(x))) ** 2, axis=1)
 
-    def minimise(self, jac: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _preferred(self, preferred: np.ndarray | None, n: int) -> np.ndarray:
+        return np.broadcast_to(self.preferred if preferred is None else preferred, (n, len(self.prismatic)))
+
+    def minimise(
+        self, jac: np.ndarray, target: np.ndarray, preferred: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The rule's x for (N, 3, n) translation Jacobians of the prismatic joints and (N, 3) targets
-        ``jac @ x``: (x clipped to the limits, NaN where infeasible; where a solution exists).
+        ``jac @ x``: (x clipped to the limits, NaN where infeasible; where a solution exists). With
+        ``preferred`` ((n,) or (N, n)) the weighted distance to it is minimised instead of the rule's.
 
         Faces of the limit box are tried from the interior outwards (no bound held, then one, ...);
         a pose is settled by the first face whose optimum is within the limits and satisfies the KKT
         conditions (every held bound's multiplier pushes into the box): for this strictly convex QP
         that point is the unique minimiser, so later faces are only solved for unsettled poses."""
         n_samples, n = len(jac), len(self.prismatic)
+        preferred = self._preferred(preferred, n_samples)
         best = np.full((n_samples, n), np.nan)
         bounds = np.stack([self.lower, self.upper])
         todo = np.arange(n_samples)
@@ -110,7 +118,7 @@ class RedundancyResolver:
                 break
             m_all, goal = jac[todo], target[todo]
             free = [i for i in range(n) if i not in held]
-            x = np.broadcast_to(self.preferred, (len(todo), n)).copy()
+            x = preferred[todo].copy()
             if held:
                 x[:, held] = bounds[list(side), list(held)]
             m_free = m_all[:, :, free]
@@ -125,7 +133,7 @@ class RedundancyResolver:
                 (x >= self.lower - FEASIBILITY_TOL) & (x <= self.upper + FEASIBILITY_TOL), axis=1
             )
             if held:  # d cost / d x_h - (M^T lam)_h >= 0 at a lower bound, <= 0 at an upper one
-                push = self.weights[list(held)] * (x[:, held] - self.preferred[list(held)])
+                push = self.weights[list(held)] * (x[:, held] - preferred[todo][:, list(held)])
                 push -= np.einsum("nik,ni->nk", m_all[:, :, held], lam)
                 settled &= np.all(push * np.where(np.array(side) == 0, 1.0, -1.0) >= -KKT_TOL, axis=1)
             best[todo[settled]] = x[settled]
