@@ -8,8 +8,8 @@ import pytest
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.kinematics.collision import CollisionChecker
-from carmkin.kinematics.robot import rotation_matrices
 from carmkin.kinematics.ik import SUCCESS_DEG, SUCCESS_MM, NumericIk
+from carmkin.kinematics.robot import rotation_matrices
 from carmkin.settings import SolverSettings
 from tests.conftest import ROOT, rule_from_configurations
 
