@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export PATH := $(BIN):$(PATH)
 export MPLBACKEND := Agg
 
-.PHONY: setup repro lint test test-fast smoke bench ui screenshot clean-smoke
+.PHONY: setup browser repro lint test test-fast smoke bench ui screenshot clean-smoke
 
 # Re-installs only when the lock file or the project metadata changed.
 $(STAMP): requirements.lock pyproject.toml
@@ -16,6 +16,13 @@ $(STAMP): requirements.lock pyproject.toml
 	touch $(STAMP)
 
 setup: $(STAMP)
+
+# Debian's chromium: renders `carmkin show` pages in the tests and takes `make screenshot` (as root, or
+# install the package yourself).
+browser:
+	@command -v chromium >/dev/null || { apt-get install -y -qq chromium >/dev/null 2>&1 || \
+	  { apt-get update -qq && apt-get install -y -qq chromium >/dev/null; }; } || \
+	  { echo "chromium is missing and could not be installed: apt-get install chromium (as root)"; exit 1; }
 
 repro: setup  ## the main job: every stage on the paper profile (params.yaml)
 	carmkin params --check
@@ -28,10 +35,10 @@ lint: setup  ## ruff (line length 110, import order, unused names) and the impor
 # pytest-xdist, one module per worker at a time: a module's shared sandbox fixture is built once
 # (`--dist loadgroup` is not used: with pytest 9.2 it no longer groups anything).
 TEST_WORKERS ?= 2
-test: lint  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
+test: lint browser  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
 	python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
-test-fast: lint  ## lint, then every test but the end-to-end pipelines (marked e2e)
+test-fast: lint browser  ## lint, then every test but the end-to-end pipelines (marked e2e)
 	python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
@@ -44,7 +51,7 @@ bench: setup  ## dataset-generation benchmark (paper sizes)
 ui: setup  ## MLflow UI on the project's store, http://127.0.0.1:5000
 	mlflow ui --backend-store-uri sqlite:///mlflow.db --host 127.0.0.1 --port 5000
 
-screenshot: setup  ## reports/mlflow_compare.png: the MLflow comparison view (needs Debian's chromium)
+screenshot: setup browser  ## reports/mlflow_compare.png: the MLflow comparison view (needs Debian's chromium)
 	python -m carmkin.reporting.screenshot --store sqlite:///mlflow.db --out reports/mlflow_compare.png
 
 clean-smoke:

@@ -14,8 +14,11 @@ FK_CHUNK_ROWS = 50_000
 IK_CHUNK_ROWS = 10_000
 
 
-def numeric_column(chunk: pd.DataFrame, column: str, first_row: int, source: str) -> np.ndarray:
-    """Column as floats; InputDataError naming the first empty, NaN or non-numeric cell."""
+def numeric_column(
+    chunk: pd.DataFrame, column: str, first_row: int, source: str, row_numbers: np.ndarray | None = None
+) -> np.ndarray:
+    """Column as floats; InputDataError naming the first empty, NaN or non-numeric cell (by its row:
+    ``first_row`` + position, or ``row_numbers[position]``)."""
     text = chunk[column].astype(str).str.strip()
     values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
     bad = ~np.isfinite(values)
@@ -27,7 +30,8 @@ def numeric_column(chunk: pd.DataFrame, column: str, first_row: int, source: str
             if shown == ""
             else ("is NaN" if shown.lower() in ("nan", "na") else f"{shown!r} is not a finite number")
         )
-        raise InputDataError(source, f"value {problem}", row=first_row + i, column=column)
+        row = first_row + i if row_numbers is None else int(row_numbers[i])
+        raise InputDataError(source, f"value {problem}", row=row, column=column)
     return values
 
 
@@ -54,12 +58,16 @@ def read_checked(path: Path, expected: list[str], what: str, units: str, chunk_r
         raise InputDataError(source, f"no data rows; expected a header with {expected} and one row per line")
 
 
-def check_columns(columns: list[str], expected: list[str], what: str, units: str, source: str) -> None:
+def check_columns(
+    columns: list[str], expected: list[str], what: str, units: str, source: str, extra: bool = False
+) -> None:
+    """InputDataError unless ``columns`` are ``expected`` (in any order; with ``extra``, at least them)."""
     missing = [c for c in expected if c not in columns]
-    unknown = [c for c in columns if c not in expected]
+    unknown = [] if extra else [c for c in columns if c not in expected]
     if missing or unknown:
         problem = f"missing columns {missing}" if missing else f"unknown columns {unknown}"
-        raise InputDataError(source, f"{problem}; {what} has exactly the columns {expected} ({units})")
+        has = "has at least" if extra else "has exactly"
+        raise InputDataError(source, f"{problem}; {what} {has} the columns {expected} ({units})")
 
 
 def check_limits(robot, values: np.ndarray, first_row: int, source: str, tol: float = 1e-9) -> None:

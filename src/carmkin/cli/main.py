@@ -71,6 +71,20 @@ def build_parser() -> argparse.ArgumentParser:
         default=Path("params.yaml"),
         help="params file for the MLflow store and ik_solver settings (default params.yaml)",
     )
+    show = verbs.add_parser(
+        "show",
+        help="a 3D scene of the robot at the configurations of a joint file (HTML, optionally PNG)",
+        description="Read the DoF's joint columns (m, deg; other columns, such as those `carmkin ik` "
+        "writes, are ignored; rows with every joint empty are skipped) and write a self-contained "
+        "interactive 3D page of the robot's collision shapes at each configuration (meshcat, opens "
+        "offline; at most 50 configurations, choose with --rows), shapes in a colliding C-arm/table "
+        "pair in red. --png also writes a static rendering (matplotlib). Prints each row's contacts.",
+    )
+    show.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+    show.add_argument("--input", required=True, type=Path, help="CSV with at least the DoF's joint columns")
+    show.add_argument("--output", required=True, type=Path, help="the page to write (.html)")
+    show.add_argument("--png", type=Path, default=None, help="also write a static rendering (.png)")
+    show.add_argument("--rows", default=None, help="data rows to show, 1-based, e.g. 1,5,9 (default: all)")
     tune = verbs.add_parser(
         "tune",
         help="an Optuna worker: run trials of one study in a shared storage",
@@ -154,6 +168,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 continuity=args.continuity,
             )
             print(f"wrote {rows} rows to {args.output}")
+        elif args.verb == "show":
+            from carmkin.cli.show import show_command
+
+            for line in show_command(args.dof, args.input, args.output, args.png, args.rows):
+                print(line)
+            print(f"wrote {args.output}" + (f" and {args.png}" if args.png else ""))
         elif args.verb == "tune":
             from carmkin.cli.tune import tune_main
 

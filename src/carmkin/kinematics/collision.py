@@ -60,6 +60,15 @@ class CollisionChecker:
             )
         )
 
+    def touching_shapes(self, q: np.ndarray) -> set[int]:
+        """Indices (into the collision model) of every shape in a colliding C-arm/table pair at q (SI)."""
+        pin.computeCollisions(self.robot.model, self.robot.data, self.geometry, self.geometry_data, q, False)
+        touching = set()
+        for pair, result in zip(self.geometry.collisionPairs, self.geometry_data.collisionResults):
+            if result.isCollision():
+                touching |= {pair.first, pair.second}
+        return touching
+
     def first_contact(self) -> int:
         """Index of the first colliding pair of the last :meth:`collides` call that returned True."""
         for k, result in enumerate(self.geometry_data.collisionResults):

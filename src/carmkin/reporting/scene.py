@@ -1,0 +1,155 @@
+"""Pictures of configurations: the robot's collision shapes, colliding ones highlighted.
+
+- :func:`scene_html`: a self-contained interactive 3D page (Pinocchio's ``MeshcatVisualizer``; the
+  page embeds meshcat's viewer and the scene, so it opens offline). Each configuration is its own
+  group (``/carmkin/row_<i>``, toggled in the viewer's control panel); with several rows the shapes
+  are translucent, so a path reads as a ghosted sequence.
+- :func:`scene_png`: a static rendering of the same shapes with matplotlib (boxes, cylinders and
+  ellipsoids as surfaces), one view from the front-left, above.
+
+Colours: C-arm shapes blue-grey, table shapes sand, shapes in a colliding C-arm/table pair red.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import subprocess
+from collections.abc import Sequence
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.robot import CarmTable
+
+CARM_RGBA = (0.42, 0.52, 0.66, 1.0)
+TABLE_RGBA = (0.83, 0.74, 0.55, 1.0)
+CONTACT_RGBA = (0.86, 0.12, 0.12, 1.0)
+#: The initial view of the page (world frame, m): from the front right, above, towards the table.
+CAMERA_TARGET = np.array([0.0, 0.8, 0.8])
+CAMERA_POSITION = np.array([2.1, -2.3, 2.0])
+
+
+def contact_shapes(robot: CarmTable, q: np.ndarray) -> list[set[int]]:
+    """For (N, nq) configurations (SI): the geometry indices in a colliding C-arm/table pair, per row."""
+    checker = CollisionChecker(robot)
+    return [checker.touching_shapes(qi) for qi in np.atleast_2d(q)]
+
+
+def _colour(robot: CarmTable, index: int, touching: set[int], alpha: float) -> np.ndarray:
+    name = robot.collision_model.geometryObjects[index].name
+    rgba = CONTACT_RGBA if index in touching else CARM_RGBA if name.startswith("CArm") else TABLE_RGBA
+    return np.array([*rgba[:3], alpha])
+
+
+def scene_html(robot: CarmTable, q: np.ndarray) -> str:
+    """The interactive page of (N, nq) configurations (SI), as one self-contained HTML string."""
+    import meshcat
+    import meshcat.transformations as tf
+    from pinocchio.visualize import MeshcatVisualizer
+
+    q = np.atleast_2d(q)
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its server's URL
+        viewer = meshcat.Visualizer()  # a local server for the duration of the build
+    try:
+        alpha = 1.0 if len(q) == 1 else 0.45
+        for row, (qi, touching) in enumerate(zip(q, contact_shapes(robot, q))):
+            geometry = robot.collision_model.copy()
+            for index, obj in enumerate(geometry.geometryObjects):
+                obj.meshColor = _colour(robot, index, touching, alpha if not touching else 1.0)
+            visualizer = MeshcatVisualizer(robot.model, geometry, geometry)
+            visualizer.initViewer(viewer=viewer)
+            visualizer.loadViewerModel(rootNodeName=f"carmkin/row_{row}")
+            visualizer.display(qi)
+        # the camera orbits /Cameras/default; its offset is given in meshcat's Y-up frame: (x, z, -y)
+        viewer["/Cameras/default"].set_transform(tf.translation_matrix(CAMERA_TARGET))
+        offset = CAMERA_POSITION - CAMERA_TARGET
+        viewer["/Cameras/default/rotated/<object>"].set_property(
+            "position", [offset[0], offset[2], -offset[1]]
+        )
+        return viewer.static_html()
+    finally:
+        _stop(viewer)
+
+
+def _stop(viewer) -> None:
+    process: subprocess.Popen | None = getattr(getattr(viewer, "window", None), "server_proc", None)
+    if process is not None and process.poll() is None:
+        process.terminate()
+        process.wait(timeout=10)
+
+
+def _surface(shape, placement: np.ndarray) -> list[np.ndarray] | tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Faces (a box: six (4, 3) quads) or a surface grid (x, y, z) of one shape, in the world."""
+    rotation, translation = placement[:3, :3], placement[:3, 3]
+    if isinstance(shape, coal.Box):
+        h = np.asarray(shape.halfSide)
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+        world = corners @ rotation.T + translation
+        quads = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
+        return [world[list(quad)] for quad in quads]
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 24), np.linspace(-1, 1, 12))
+    if isinstance(shape, coal.Cylinder):
+        local = np.stack([shape.radius * np.cos(u), shape.radius * np.sin(u), shape.halfLength * v])
+    elif isinstance(shape, (coal.Ellipsoid, coal.Sphere)):
+        radii = np.asarray(shape.radii) if isinstance(shape, coal.Ellipsoid) else np.full(3, shape.radius)
+        polar = np.arccos(-v)
+        local = np.stack([np.sin(polar) * np.cos(u), np.sin(polar) * np.sin(u), np.cos(polar)])
+        local = local * radii[:, None, None]
+    else:
+        raise TypeError(f"no rendering for collision shape {type(shape).__name__}")
+    world = np.einsum("ij,jab->iab", rotation, local) + translation[:, None, None]
+    return world[0], world[1], world[2]
+
+
+def scene_png(robot: CarmTable, q: np.ndarray, path, title: str | None = None) -> None:
+    """Write a static rendering of (N, nq) configurations (SI) to ``path`` (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    q = np.atleast_2d(q)
+    figure = plt.figure(figsize=(7, 6))
+    axes = figure.add_subplot(projection="3d")
+    alpha = 0.9 if len(q) == 1 else 0.35
+    geometry, points = robot.collision_model, []
+    data = pin.GeometryData(geometry)
+    for qi, touching in zip(q, contact_shapes(robot, q)):
+        pin.forwardKinematics(robot.model, robot.data, qi)
+        pin.updateGeometryPlacements(robot.model, robot.data, geometry, data)
+        for index, obj in enumerate(geometry.geometryObjects):
+            colour = _colour(robot, index, touching, alpha if index not in touching else 1.0)
+            surface = _surface(obj.geometry, data.oMg[index].homogeneous)
+            if isinstance(surface, list):
+                axes.add_collection3d(Poly3DCollection(surface, facecolor=colour, edgecolor=(0, 0, 0, 0.2)))
+                points.extend(surface)
+            else:
+                axes.plot_surface(*surface, color=colour, linewidth=0, shade=True)
+                points.append(np.stack([s.ravel() for s in surface], axis=1))
+    cloud = np.vstack(points)
+    centre, half = (cloud.max(0) + cloud.min(0)) / 2, (cloud.max(0) - cloud.min(0)).max() / 2
+    for setter, c in zip((axes.set_xlim, axes.set_ylim, axes.set_zlim), centre):
+        setter(c - half, c + half)
+    axes.set_box_aspect((1, 1, 1))
+    axes.view_init(elev=22, azim=-58)
+    axes.set_xlabel("x (m)")
+    axes.set_ylabel("y (m)")
+    axes.set_zlabel("z (m)")
+    if title:
+        axes.set_title(title)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110, format="png")
+    plt.close(figure)
+
+
+def describe(robot: CarmTable, rows: Sequence[int], q: np.ndarray) -> list[str]:
+    """One line per configuration: its row and the shapes in contact ('free' when none)."""
+    labels = robot.geometry_labels
+    return [
+        f"row {row}: " + (", ".join(sorted(labels[i] for i in touching)) or "free")
+        for row, touching in zip(rows, contact_shapes(robot, q))
+    ]
