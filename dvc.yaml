@@ -451,6 +451,8 @@ stages:
       - src/carmkin/paths.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
+      - src/carmkin/reporting/__init__.py
+      - src/carmkin/reporting/plots.py
       - src/carmkin/settings.py
       - src/carmkin/stages/__init__.py
       - src/carmkin/stages/baseline.py
@@ -470,6 +472,10 @@ stages:
       - profile.name
       outs:
       - reports/baseline/dof${item}.csv:
+          cache: false
+      - reports/baseline/joints_dof${item}.csv:
+          cache: false
+      - reports/figures/baseline_dof${item}.png:
           cache: false
       - reports/metrics/baseline/dof${item}.json:
           cache: false

@@ -97,7 +97,7 @@ def test_help_documents_every_verb(capsys):
         main(["--help"])
     text = capsys.readouterr().out
     listed = re.findall(r"^    (\w+)\s{2,}\S", text, flags=re.MULTILINE)  # one help line per verb
-    assert listed == ["fk", "ik", "tune", "params", "sandbox"]
+    assert listed == ["fk", "ik", "show", "tune", "params", "sandbox"]
     with pytest.raises(SystemExit):
         main(["fk", "--help"])
     assert "clearance_mm" in capsys.readouterr().out

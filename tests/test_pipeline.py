@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from carmkin.choices import DOF_CONFIGURATIONS
 from carmkin.config import compose
 from carmkin.data.samples import sample_columns
 from carmkin.files import sha256_file
@@ -132,7 +133,6 @@ def expected_cells(direction: str, codes: list[str]) -> set[tuple[str, str, str]
 
 
 def test_results_table_is_complete_and_finite(smoke_project):
-    from carmkin.choices import DOF_CONFIGURATIONS
 
     results = pd.read_csv(smoke_project / "reports/results.csv")
     assert list(results.columns) == [
@@ -306,6 +306,17 @@ def test_ik_baseline_and_hybrid_cli_on_held_back_poses(smoke_project, tmp_path):
             and analytic["iterations_mean"] == 0
         )
         assert summary["fk"]["analytic"]["latency_p50_us"] > 0 and "learned.ridge" in summary["fk"]
+        near = summary["near"]["analytic"]  # poses next to the table: exact, free solutions exist (sampled)
+        assert near["n"] > 0 and near["success"] >= 0.99 and near["position_median_mm"] < 1e-6
+        seeds = summary["hybrid_seeds"]
+        assert set(seeds) == set(smoke_params()["model"]) and summary["hybrid_seed"] in seeds
+        assert summary["ik"]["hybrid"]["model_family"] == summary["hybrid_seed"]
+        passing = {f: r["time_us_p50"] for f, r in seeds.items() if r["success"] >= 0.999}
+        if passing:  # the rule: the fastest seed among those solving 99.9% of the test poses
+            assert summary["hybrid_seed"] == min(passing, key=passing.get)
+        joints = pd.read_csv(smoke_project / f"reports/baseline/joints_dof{dof}.csv")
+        assert set(joints["joint"]) == set(DOF_CONFIGURATIONS[dof]) and (joints["mae"] >= 0).all()
+        assert (smoke_project / f"reports/figures/baseline_dof{dof}.png").stat().st_size > 10_000
     samples = pd.read_parquet(smoke_project / "data/raw/dof9/samples.parquet")
     index = pd.read_parquet(smoke_project / "data/splits/dof9/index.parquet")
     held_back = samples[samples["sample"].isin(index.loc[index["split"] == "test", "sample"])]

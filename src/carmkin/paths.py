@@ -52,6 +52,10 @@ class Paths:
         """``reports/<stage>/dof<N>.csv``: a stage's tidy table (``results`` for the evaluate stage)."""
         return self.root / "reports" / stage / f"dof{dof}.csv"
 
+    def baseline_joints(self, dof: int) -> Path:
+        """``reports/baseline/joints_dof<N>.csv``: learned IK against the analytic solution, per joint."""
+        return self.root / "reports/baseline" / f"joints_dof{dof}.csv"
+
     def crosscheck(self, dof: int) -> Path:
         return self.root / "reports/revalidate" / f"crosscheck_dof{dof}.csv"
 

@@ -191,7 +191,7 @@ def near_margin_mm(params: Params) -> float:
 def generation(params: Params, dof: int) -> GenerationSettings:
     """``generate`` (seed, batch size, target of one DoF, workers), ``robot`` and the IK labels' search
     (``ik_solver.search_candidates``, ``ik_solver.seed``) for one DoF."""
-    rule, search = ik_rule(params), solver(params)
+    rule = ik_rule(params)
     return GenerationSettings(
         dof=dof,
         n_free=params.integer(f"generate.n_free.dof{dof}"),
@@ -200,8 +200,8 @@ def generation(params: Params, dof: int) -> GenerationSettings:
         near_margin_mm=near_margin_mm(params),
         ik_preferred=rule.preferred,
         ik_weights=rule.weights,
-        search_candidates=search.search_candidates,
-        search_seed=search.seed,
+        search_candidates=params.integer("ik_solver.search_candidates", minimum=0),
+        search_seed=params.integer("ik_solver.seed", minimum=0),
         workers=params.integer("generate.workers"),
     )
 
@@ -535,6 +535,7 @@ def validate(raw: object) -> None:
     """Build every section once; raise ConfigError (key, value, what is allowed) on the first problem."""
     params = Params(raw)  # type: ignore[arg-type]
     pipeline_dofs = dofs(params)
+    solver(params)  # before generation, which reads two of its keys
     for dof in pipeline_dofs:
         generation(params, dof)
     split(params)
@@ -547,6 +548,5 @@ def validate(raw: object) -> None:
     interpret_dofs(params, pipeline_dofs)
     interpret(params)
     revalidate(params)
-    solver(params)
     baseline(params)
     tracking(params)

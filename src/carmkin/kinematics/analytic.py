@@ -21,19 +21,22 @@ the same code that labels the dataset). Values within ``SNAP_TOL`` outside a lim
 the limits is ``unreachable``, never an exception.
 
 Where the rule's solution collides, :meth:`AnalyticIk.alternatives` lists the pose's other
-solutions: with the revolute joints fixed they are ``x + N z`` within the limits, ``N`` an
-orthonormal basis of the null space of ``M`` (dimension n_prismatic - 3: 1 at 7 DoF, 2 at 8, 3 at
-9). A fixed, seeded table of ``ik_solver.search_candidates`` points, uniform in the bounding box of
-the limit box's projection onto that null space (which holds every solution), gives the
-candidates; those within the limits are checked for collision in order of the rule's cost and the
-first free one is taken (:func:`first_accepted`): deterministic, bounded, and the lowest-cost free
-solution among them. At the gimbal the search keeps the rule's CW (the CW/CO freedom is not searched).
+solutions: with the revolute joints fixed they are the ``x`` within the limits with ``M x = t - c``,
+a polytope of dimension n_prismatic - 3 (1 at 7 DoF, 2 at 8, 3 at 9). n_prismatic - 3 of the
+prismatic joints take the points of a fixed, seeded table of ``ik_solver.search_candidates``
+points, uniform within their limits, and the other three follow from the equations (for this
+robot's pairs CL/TL, CV/TV, CH/TT most candidates are feasible; uniform draws in the polytope's
+bounding box in the null space of ``M`` were 0.2% feasible near the table). Those within the limits
+are checked for collision in order of the rule's cost and the first free one is taken
+(:func:`first_accepted`): deterministic, bounded, and the lowest-cost free solution among them.
+At the gimbal the search keeps the rule's CW (the CW/CO freedom is not searched).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from itertools import combinations
 
 import numpy as np
 
@@ -238,27 +241,39 @@ class AnalyticIk:
     def alternatives(
         self, q: np.ndarray, table: np.ndarray, preferred: np.ndarray | None = None
     ) -> list[np.ndarray]:
-        """For (M, nq) solutions, each pose's other solutions ``q + N z`` within the limits, z from the rows
-        of ``table`` (n_candidates, >= n_prismatic - 3; uniform in [0, 1]) scaled to the feasible set's
-        bounding box, in order of the rule's cost (or of the weighted distance to ``preferred``, (M,
-        n_prismatic)); vectorised over the M poses; empty where the pose fixes every joint."""
+        """For (M, nq) solutions, each pose's other solutions within the limits, in order of the rule's cost
+        (or of the weighted distance to ``preferred``, (M, n_prismatic)); vectorised over the M poses; empty
+        where the pose fixes every joint.
+
+        The solutions of a pose are ``M x = M x0``: n_prismatic - 3 of the prismatic joints are free, the
+        other three (those whose columns of ``M`` are best conditioned, per pose) follow. The free ones
+        take the rows of ``table`` (n_candidates, >= n_prismatic - 3; uniform in [0, 1]) scaled to their
+        limits; a candidate is kept where the three that follow are within theirs."""
         q = np.atleast_2d(q)
-        k = len(self.prismatic) - 3
+        n = len(self.prismatic)
+        k = n - 3
         if k <= 0 or not len(q):
             return [np.empty((0, self.robot.nq)) for _ in q]
-        basis = np.swapaxes(np.linalg.svd(self.prismatic_jacobians(q)[1])[2][:, 3:], 1, 2)  # (M, n, k)
+        jac = self.prismatic_jacobians(q)[1]  # (M, 3, n)
         x0, lo, hi = q[:, self.prismatic], self.robot.lower[self.prismatic], self.robot.upper[self.prismatic]
-        # z's bounding box: that of the limit box projected onto the null space (it holds the feasible set)
-        reach = np.stack([basis * (lo - x0)[..., None], basis * (hi - x0)[..., None]])
-        z_lo, z_hi = reach.min(axis=0).sum(axis=1), reach.max(axis=0).sum(axis=1)  # (M, k)
-        z = z_lo[:, None] + table[None, :, :k] * (z_hi - z_lo)[:, None]
-        x = x0[:, None] + np.einsum("mck,mnk->mcn", z, basis)  # (M, n_candidates, n)
+        triples = np.array(list(combinations(range(n), 3)))
+        conditioning = np.abs(np.linalg.det(np.moveaxis(jac[:, :, triples], 2, 1)))  # (M, n_triples)
+        dependent = triples[np.argmax(conditioning, axis=1)]  # (M, 3)
+        free = np.array([[i for i in range(n) if i not in row] for row in dependent])  # (M, k)
+        take = np.take_along_axis
+        jac_dep, jac_free = take(jac, dependent[:, None], axis=2), take(jac, free[:, None], axis=2)
+        x_free = lo[free][:, None] + table[None, :, :k] * (hi[free] - lo[free])[:, None]  # (M, C, k)
+        rhs = np.einsum("mij,mj->mi", jac, x0)[:, None] - np.einsum("mij,mcj->mci", jac_free, x_free)
+        x_dep = np.linalg.solve(jac_dep[:, None], rhs[..., None])[..., 0]  # (M, C, 3)
+        x = np.empty(x_free.shape[:2] + (n,))
+        np.put_along_axis(x, np.repeat(free[:, None], x.shape[1], axis=1), x_free, axis=2)
+        np.put_along_axis(x, np.repeat(dependent[:, None], x.shape[1], axis=1), x_dep, axis=2)
         within = np.all((x >= lo) & (x <= hi), axis=2)
         goal = self.resolver.preferred if preferred is None else np.asarray(preferred)[:, None]
         cost = np.where(within, np.sum(self.resolver.weights * (x - goal) ** 2, axis=2), np.inf)
         order = np.argsort(cost, axis=1, kind="stable")
         out = []
-        for row, (qi, xi, ranked, n_within) in enumerate(zip(q, x, order, within.sum(axis=1))):
+        for qi, xi, ranked, n_within in zip(q, x, order, within.sum(axis=1)):
             candidates = np.repeat(qi[None], n_within, axis=0)
             candidates[:, self.prismatic] = xi[ranked[:n_within]]
             out.append(candidates)

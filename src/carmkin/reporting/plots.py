@@ -222,3 +222,36 @@ def predicted_vs_true(
     axes[0][0].set_ylabel("predicted", fontsize=8)
     fig.suptitle(title, fontsize=9)
     return _save(fig, path)
+
+
+METHOD_COLOURS = {"analytic": "tab:green", "numeric": "tab:blue", "hybrid": "tab:purple", "ml": "tab:orange"}
+
+
+def success_against_time(table: pd.DataFrame, title: str, path: str | Path) -> Path:
+    """IK methods as points: success (%) against the p50 time per solve (log scale), a line to the p99;
+    circles for test poses, triangles for poses next to the table; ml and hybrid labelled by family."""
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    for _, row in table.iterrows():
+        colour, marker = METHOD_COLOURS[row["method"]], "o" if row["poses"] == "test" else "^"
+        y = 100 * row["success"]
+        ax.plot([row["time_us_p50"], row["time_us_p99"]], [y, y], color=colour, alpha=0.35, linewidth=1)
+        ax.scatter(row["time_us_p50"], y, color=colour, marker=marker, s=36, zorder=3)
+        label = row["method"] + (f" {row['model_family']}" if row["model_family"] else "")
+        ax.annotate(
+            f"{label} ({row['poses']})",
+            (row["time_us_p50"], y),
+            fontsize=7,
+            xytext=(4, 3),
+            textcoords="offset points",
+        )
+    ax.set_xscale("log")
+    ax.set_xlabel("time per solve (us): p50, line to p99")
+    ax.set_ylabel("success (%): within 0.01 mm, 0.01 deg, limits, collision-free")
+    for method, colour in METHOD_COLOURS.items():
+        ax.scatter([], [], color=colour, label=method)
+    ax.scatter([], [], color="grey", marker="o", label="test poses")
+    ax.scatter([], [], color="grey", marker="^", label="next to the table")
+    ax.legend(fontsize=8, loc="center right")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    return _save(fig, path)

@@ -120,21 +120,37 @@ def _revalidate_lines(results: pd.DataFrame, dofs: list[int]) -> list[str]:
 
 def _baseline_lines(dofs: list[int]) -> list[str]:
     lines = [
-        "| DoF | method | model | poses | success | p50 (us) | p99 (us) | iterations (mean) | collides |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| DoF | poses | method | model | n | success | p50 (us) | p99 (us) | iterations (mean) | collides |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
+    seeds = [
+        "| DoF | hybrid seed | seed (us/pose) | success | p50 (us) | iterations (mean) | chosen |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    joints = ["| DoF | ml family | joint MAE against the analytic solution (m or deg) |", "|---|---|---|"]
     fk = [
         "| DoF | FK | latency p50 (us) | latency p99 (us) | batch throughput (/s) | test MAE overall |",
         "|---|---|---|---|---|---|",
     ]
     for dof in dofs:
         summary = json.loads(PATHS.metrics("baseline", dof).read_text())
-        for method, row in summary["ik"].items():
-            lines.append(
-                f"| {dof} | {method} | {row['model_family'] or '-'} | {row['n']} | "
-                f"{100 * row['success']:.2f}% | "
-                f"{row['time_us_p50']:.0f} | {row['time_us_p99']:.0f} | {row['iterations_mean']:.2f} | "
-                f"{100 * row['collides']:.2f}% |"
+        for poses in ("ik", "near"):
+            for method, row in summary[poses].items():
+                lines.append(
+                    f"| {dof} | {'test' if poses == 'ik' else 'near the table'} | {method} | "
+                    f"{row['model_family'] or '-'} | {row['n']} | {100 * row['success']:.2f}% | "
+                    f"{row['time_us_p50']:.0f} | {row['time_us_p99']:.0f} | {row['iterations_mean']:.2f} | "
+                    f"{100 * row['collides']:.2f}% |"
+                )
+        for family, row in summary["hybrid_seeds"].items():
+            seeds.append(
+                f"| {dof} | {family} | {row['seed_us']:.1f} | {100 * row['success']:.2f}% | "
+                f"{row['time_us_p50']:.0f} | {row['iterations_mean']:.2f} | "
+                f"{'yes' if family == summary['hybrid_seed'] else ''} |"
+            )
+        for family, errors in summary["ml_vs_analytic_joint_mae"].items():
+            joints.append(
+                f"| {dof} | {family} | " + ", ".join(f"{j} {v:.3g}" for j, v in errors.items()) + " |"
             )
         for name, row in summary["fk"].items():
             mae = f"{row['mae_overall']:.3g}" if "mae_overall" in row else "exact (reference)"
@@ -142,7 +158,7 @@ def _baseline_lines(dofs: list[int]) -> list[str]:
                 f"| {dof} | {name} | {row['latency_p50_us']:.1f} | {row['latency_p99_us']:.1f} | "
                 f"{row['throughput_per_s']:.3g} | {mae} |"
             )
-    return lines + ["", *fk]
+    return lines + ["", *seeds, "", *joints, "", *fk]
 
 
 @dataclass(frozen=True)
@@ -257,11 +273,14 @@ def study_markdown(
             lambda v: [f"{v['runtime', m]:.3g}" for m in ("fit_s", "latency_p50_ms", "throughput_per_s")],
         ),
         "",
-        "## IK baseline: analytic, ml, numeric and hybrid on test poses",
+        "## IK baseline: analytic, ml, numeric and hybrid on test poses and next to the table",
         "",
-        "Success: FK within 0.01 mm and 0.01 deg of the pose, within the limits, collision-free. Times per "
-        "solve include the model's batch prediction divided by the poses (ml, hybrid); analytic: the "
-        "closed form over all poses at once plus every collision check, divided by the poses.",
+        "Success: FK within 0.01 mm and 0.01 deg of the pose, within the limits, collision-free. Poses "
+        "next to the table: those of near samples (collision-free, within the near margin). ml is the "
+        "registered family; hybrid uses the seed family chosen per DoF (the fastest reaching 99.9% of "
+        "the test poses; every family's hybrid below). Times per solve include the model's batch "
+        "prediction divided by the poses (ml, hybrid); analytic: its share of the closed form over all "
+        "poses plus its own collision checks and search (figures: baseline_dof<N>.png).",
         "",
         *_baseline_lines(dofs),
         "",

@@ -1,5 +1,6 @@
-"""Stage ``baseline``: analytic, ml, numeric and hybrid IK side by side on test poses; analytic against
-learned FK."""
+"""Stage ``baseline``: analytic, ml, numeric and hybrid IK side by side on test poses and on poses next to
+the table; every IK family as ml and as hybrid seed (the seed chosen per DoF); learned IK against the
+analytic solution in joint space; analytic against learned FK."""
 
 from __future__ import annotations
 
@@ -19,7 +20,11 @@ from carmkin.kinematics.ik import AnalyticSolver, IkSolutions, NumericIk
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning.models import load_model
 from carmkin.paths import PATHS
+from carmkin.reporting import plots
 from carmkin.tracking.runs import stage_run
+
+#: The hybrid seed must solve this share of the test poses (then the fastest such seed is chosen).
+HYBRID_MIN_SUCCESS = 0.999
 
 
 @dataclass(frozen=True)
@@ -51,12 +56,14 @@ def _percentiles(values: np.ndarray, name: str) -> dict[str, float]:
     return {f"{name}_p50": float(np.percentile(values, 50)), f"{name}_p99": float(np.percentile(values, 99))}
 
 
-def method_row(dof: int, method: str, family: str, s: IkSolutions) -> dict:
-    """One row of the baseline table: success, flags, errors, time and iterations of one method."""
+def method_row(dof: int, poses: str, method: str, family: str, s: IkSolutions) -> dict:
+    """One row of the baseline table: success, flags, errors, time and iterations of one method on one
+    pose set (``test``: the test split's poses; ``near``: poses of near samples, next to the table)."""
     return {
         "dof": dof,
+        "poses": poses,
         "method": method,
-        "model_family": family if method in ("ml", "hybrid") else "",
+        "model_family": family,
         "n": len(s.q),
         "success": float(s.success.mean()),
         "converged": float(s.converged.mean()),
@@ -111,43 +118,116 @@ def learned_fk(dof: int) -> dict[str, dict[str, float]]:
     return out
 
 
+def near_poses(samples: pd.DataFrame, n: int, seed: int) -> np.ndarray:
+    """Poses of at most ``n`` ``near`` samples (collision-free, within the near margin of the table)."""
+    near = samples[samples["label"] == "near"]
+    rows = np.sort(np.random.default_rng(seed).choice(len(near), min(n, len(near)), replace=False))
+    return near.iloc[rows][list(POSE_COMPONENTS)].to_numpy()
+
+
+def ik_families(dof: int) -> list[str]:
+    """The IK families the evaluate stage scored for this DoF."""
+    learned = pd.read_csv(PATHS.table("results", dof))
+    return sorted(set(learned.loc[learned["direction"] == "ik", "family"]))
+
+
+def choose_seed(rows: list[dict]) -> str:
+    """The hybrid seed family: the fastest (p50) of those reaching HYBRID_MIN_SUCCESS of the test poses,
+    else the most successful (then the fastest)."""
+    passing = [r for r in rows if r["success"] >= HYBRID_MIN_SUCCESS]
+    if passing:
+        return min(passing, key=lambda r: r["time_us_p50"])["model_family"]
+    return min(rows, key=lambda r: (-r["success"], r["time_us_p50"]))["model_family"]
+
+
+def joint_errors(robot: CarmTable, family: str, q_ml: np.ndarray, analytic: IkSolutions) -> list[dict]:
+    """Learned IK against the analytic solution in joint space: MAE per joint (m, deg) on the test poses
+    the analytic method solved."""
+    ok = analytic.success
+    diff = np.abs(robot.from_si(q_ml[ok]) - robot.from_si(analytic.q[ok]))
+    return [
+        {"model_family": family, "joint": code, "unit": robot.joints[i].unit, "mae": float(diff[:, i].mean())}
+        for i, code in enumerate(robot.codes)
+    ]
+
+
 def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
     seed = stage.seed
     samples, index = learning_data(PATHS, dof)
     poses_in, _ = subsample(learning_frames(samples, index, "ik", "test"), stage.baseline.max_poses, seed)
-    family = best_family("ik", dof)
-    model = load_model(PATHS.model(dof, "ik", family))
-    robot = model.task.robot
+    best = best_family("ik", dof)
+    families = ik_families(dof)
+    models = {family: load_model(PATHS.model(dof, "ik", family)) for family in families}
+    robot = models[best].task.robot
     solver = NumericIk(robot, stage.solver)
+    analytic = AnalyticSolver(robot, stage.rule, solver.checker, stage.solver)
     poses = poses_in[list(POSE_COMPONENTS)].to_numpy()
+    near = near_poses(samples, stage.baseline.max_poses, seed)
     with stage_run(stage.tracking, "baseline", dof):
-        start = time.perf_counter()
-        predicted = model.predict(poses_in)
-        ml_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
-        q_ml = robot.to_si(predicted[list(robot.codes)].to_numpy())
-        solutions = {
-            "analytic": AnalyticSolver(robot, stage.rule, solver.checker, stage.solver).solve(poses),
-            "ml": solver.assess(poses, q_ml, ml_us),
-            "numeric": solver.solve(poses),
-            "hybrid": solver.solve(poses, q_ml, seed_time_us=ml_us),
-        }
-        rows = [method_row(dof, method, family, s) for method, s in solutions.items()]
+        test = {"analytic": analytic.solve(poses), "numeric": solver.solve(poses)}
+        rows = [method_row(dof, "test", method, "", s) for method, s in test.items()]
+        seeds, seed_rows, errors = {}, [], []
+        for family, model in models.items():
+            start = time.perf_counter()
+            predicted = model.predict(poses_in)
+            seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
+            seeds[family] = (robot.to_si(predicted[list(robot.codes)].to_numpy()), seed_us)
+            rows.append(method_row(dof, "test", "ml", family, solver.assess(poses, *seeds[family])))
+            hybrid = solver.solve(poses, seeds[family][0], seed_time_us=seed_us)
+            seed_rows.append(
+                method_row(dof, "test", "hybrid", family, hybrid) | {"seed_us": float(seed_us[0])}
+            )
+            errors += joint_errors(robot, family, seeds[family][0], test["analytic"])
+        chosen = choose_seed(seed_rows)
+        rows += seed_rows
+        near_solutions = {"analytic": analytic.solve(near), "numeric": solver.solve(near)}
+        rows += [method_row(dof, "near", method, "", s) for method, s in near_solutions.items()]
         table = pd.DataFrame(rows)
         write_csv(PATHS.table("baseline", dof), table)
+        write_csv(PATHS.baseline_joints(dof), pd.DataFrame(errors))
+        plots.success_against_time(
+            table, f"{dof}-DoF IK: success against time per solve", PATHS.figure("baseline", dof)
+        )
+        by_key = {(r["poses"], r["method"], r["model_family"]): r for r in rows}
+        headline = {
+            "analytic": by_key[("test", "analytic", "")],
+            "ml": by_key[("test", "ml", best)],
+            "numeric": by_key[("test", "numeric", "")],
+            "hybrid": by_key[("test", "hybrid", chosen)],
+        }
         fk = {**fk_latency(robot, samples, stage.baseline.fk_latency_samples, seed), **learned_fk(dof)}
+        numeric_p50 = headline["numeric"]["time_us_p50"]
         summary = {
             "dof": dof,
-            "ik": {r["method"]: {k: v for k, v in r.items() if k not in ("dof", "method")} for r in rows},
+            "ik": {
+                m: {k: v for k, v in r.items() if k not in ("dof", "method", "poses")}
+                for m, r in headline.items()
+            },
+            "near": {
+                m: {k: v for k, v in by_key[("near", m, "")].items() if k not in ("dof", "method", "poses")}
+                for m in near_solutions
+            },
+            "hybrid_seed": chosen,
+            "hybrid_seeds": {
+                r["model_family"]: {k: r[k] for k in ("seed_us", "success", "time_us_p50", "iterations_mean")}
+                for r in seed_rows
+            },
+            "ml_vs_analytic_joint_mae": {
+                family: {e["joint"]: e["mae"] for e in errors if e["model_family"] == family}
+                for family in families
+            },
             "fk": fk,
-            "hybrid_speedup_p50": float(
-                np.median(solutions["numeric"].time_us) / np.median(solutions["hybrid"].time_us)
-            ),
-            "analytic_speedup_p50": float(
-                np.median(solutions["numeric"].time_us) / np.median(solutions["analytic"].time_us)
-            ),
+            "hybrid_speedup_p50": numeric_p50 / headline["hybrid"]["time_us_p50"],
+            "analytic_speedup_p50": numeric_p50 / headline["analytic"]["time_us_p50"],
         }
         write_json(PATHS.metrics("baseline", dof), summary)
-        for r in rows:
-            mlflow.log_metrics({f"{r['method']}.{k}": float(v) for k, v in r.items() if isinstance(v, float)})
-        mlflow.log_artifact(str(PATHS.table("baseline", dof)))
+        for name, r in headline.items():
+            mlflow.log_metrics({f"{name}.{k}": float(v) for k, v in r.items() if isinstance(v, float)})
+        mlflow.log_param("hybrid_seed", chosen)
+        for path in (
+            PATHS.table("baseline", dof),
+            PATHS.baseline_joints(dof),
+            PATHS.figure("baseline", dof),
+        ):
+            mlflow.log_artifact(str(path))
     return table
