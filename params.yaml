@@ -82,7 +82,7 @@ ik_solver:
   damping: 1.0e-06
   max_seeds: 8
   seed: 2026
-  search_candidates: 2048
+  search_candidates: 512
 baseline:
   max_poses: 2000
   fk_latency_samples: 1000

@@ -79,7 +79,7 @@ ik_solver:                     # carmkin ik and the baseline stage
   damping: 1.0e-6
   max_seeds: 8                 # hybrid: ML, mid-range, then uniform draws; numeric: mid-range, then draws
   seed: 2026                   # of those draws and of the analytic search's candidates
-  search_candidates: 2048      # analytic: the pose's other solutions tried when the rule's one collides
+  search_candidates: 512       # analytic and the IK labels: the pose's other solutions tried where the rule's one collides
 
 baseline:
   max_poses: 2000              # test poses per DoF solved by ml, numeric and hybrid

@@ -160,7 +160,7 @@ class GenerationSettings:
     near_margin_mm: float
     ik_preferred: Mapping[str, float] = field(default_factory=dict)
     ik_weights: Mapping[str, float] = field(default_factory=dict)
-    search_candidates: int = 2048  # IK labels: the pose's other solutions tried where the rule's is not free
+    search_candidates: int = 512  # IK labels: the pose's other solutions tried where the rule's is not free
     search_seed: int = 2026
     workers: int = 1
 
@@ -498,7 +498,7 @@ class SolverSettings:
     damping: float = 1e-6  # lambda in (J^T J + lambda I) dq = J^T e
     max_seeds: int = 8  # seeds tried per pose before giving up
     seed: int = 2026  # of the uniform retry seeds (rng([seed, pose index])) and of the analytic search
-    search_candidates: int = 2048  # analytic: other solutions tried when the rule's one collides
+    search_candidates: int = 512  # analytic: other solutions tried when the rule's one collides
 
 
 def solver(params: Params) -> SolverSettings:

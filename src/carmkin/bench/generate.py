@@ -35,11 +35,12 @@ def step_rates(chosen: settings.GenerationSettings, n: int, seed: int = 0) -> di
     robot, checker = labeller.robot, labeller.checker
     q = robot.sample_uniform(np.random.default_rng(seed), n)
     free = q[~np.array([checker.collides(qi) for qi in q])]
+    labelled = free[labeller.label(free)[0] == "free"]  # generation labels the samples with clearance only
     return {
         "fk": _rate(n, lambda: robot.fk(q)),
         "collision test": _rate(n, lambda: [checker.collides(qi) for qi in q]),
         "clearance (free samples)": _rate(len(free), lambda: [checker.closest_pair(qi) for qi in free]),
-        "IK labelling (free samples)": _rate(len(free), lambda: labeller.ik_labels(free)),
+        "IK labelling (free samples)": _rate(len(labelled), lambda: labeller.ik_labels(labelled)),
     }
 
 

@@ -64,7 +64,10 @@ class Labeller:
         return labels, clearance_mm, report.pair
 
     def _not_free(self, q: np.ndarray) -> bool:
-        return self.label(q[None])[0][0] != "free"
+        """Colliding (the cheap test first) or closer to the table than the near margin."""
+        if self.checker.collides(q):
+            return True
+        return self.checker.closest_pair(q)[1] * 1000.0 < self.settings.near_margin_mm
 
     def ik_labels(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q_ik, ik_status) for free configurations q (SI): the closed form's solution of their pose with

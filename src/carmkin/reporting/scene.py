@@ -5,7 +5,7 @@
   group (``/carmkin/row_<i>``, toggled in the viewer's control panel); with several rows the shapes
   are translucent, so a path reads as a ghosted sequence.
 - :func:`scene_png`: a static rendering of the same shapes with matplotlib (boxes, cylinders and
-  ellipsoids as surfaces), one view from the front-left, above.
+  ellipsoids as polygons), one view from the front right, above.
 
 Colours: C-arm shapes blue-grey, table shapes sand, shapes in a colliding C-arm/table pair red.
 """
@@ -81,8 +81,8 @@ def _stop(viewer) -> None:
         process.wait(timeout=10)
 
 
-def _surface(shape, placement: np.ndarray) -> list[np.ndarray] | tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Faces (a box: six (4, 3) quads) or a surface grid (x, y, z) of one shape, in the world."""
+def _faces(shape, placement: np.ndarray) -> list[np.ndarray]:
+    """Polygons ((k, 3) corners in the world) approximating one collision shape at ``placement``."""
     rotation, translation = placement[:3, :3], placement[:3, 3]
     if isinstance(shape, coal.Box):
         h = np.asarray(shape.halfSide)
@@ -90,22 +90,28 @@ def _surface(shape, placement: np.ndarray) -> list[np.ndarray] | tuple[np.ndarra
         world = corners @ rotation.T + translation
         quads = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
         return [world[list(quad)] for quad in quads]
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 24), np.linspace(-1, 1, 12))
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(-1, 1, 13))
     if isinstance(shape, coal.Cylinder):
-        local = np.stack([shape.radius * np.cos(u), shape.radius * np.sin(u), shape.halfLength * v])
+        local = np.stack([shape.radius * np.cos(u), shape.radius * np.sin(u), shape.halfLength * v], axis=-1)
     elif isinstance(shape, (coal.Ellipsoid, coal.Sphere)):
         radii = np.asarray(shape.radii) if isinstance(shape, coal.Ellipsoid) else np.full(3, shape.radius)
         polar = np.arccos(-v)
-        local = np.stack([np.sin(polar) * np.cos(u), np.sin(polar) * np.sin(u), np.cos(polar)])
-        local = local * radii[:, None, None]
+        local = (
+            np.stack([np.sin(polar) * np.cos(u), np.sin(polar) * np.sin(u), np.cos(polar)], axis=-1) * radii
+        )
     else:
         raise TypeError(f"no rendering for collision shape {type(shape).__name__}")
-    world = np.einsum("ij,jab->iab", rotation, local) + translation[:, None, None]
-    return world[0], world[1], world[2]
+    world = local @ rotation.T + translation  # (13, 25, 3) grid
+    return [
+        np.array([world[i, j], world[i, j + 1], world[i + 1, j + 1], world[i + 1, j]])
+        for i in range(world.shape[0] - 1)
+        for j in range(world.shape[1] - 1)
+    ]
 
 
 def scene_png(robot: CarmTable, q: np.ndarray, path, title: str | None = None) -> None:
-    """Write a static rendering of (N, nq) configurations (SI) to ``path`` (PNG)."""
+    """Write a static rendering of (N, nq) configurations (SI) to ``path`` (PNG): every face of every
+    shape in one collection, so that matplotlib orders them by depth together."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -115,22 +121,23 @@ def scene_png(robot: CarmTable, q: np.ndarray, path, title: str | None = None) -
     q = np.atleast_2d(q)
     figure = plt.figure(figsize=(7, 6))
     axes = figure.add_subplot(projection="3d")
-    alpha = 0.9 if len(q) == 1 else 0.35
-    geometry, points = robot.collision_model, []
+    alpha = 1.0 if len(q) == 1 else 0.35
+    geometry = robot.collision_model
     data = pin.GeometryData(geometry)
+    faces, colours = [], []
     for qi, touching in zip(q, contact_shapes(robot, q)):
         pin.forwardKinematics(robot.model, robot.data, qi)
         pin.updateGeometryPlacements(robot.model, robot.data, geometry, data)
         for index, obj in enumerate(geometry.geometryObjects):
-            colour = _colour(robot, index, touching, alpha if index not in touching else 1.0)
-            surface = _surface(obj.geometry, data.oMg[index].homogeneous)
-            if isinstance(surface, list):
-                axes.add_collection3d(Poly3DCollection(surface, facecolor=colour, edgecolor=(0, 0, 0, 0.2)))
-                points.extend(surface)
-            else:
-                axes.plot_surface(*surface, color=colour, linewidth=0, shade=True)
-                points.append(np.stack([s.ravel() for s in surface], axis=1))
-    cloud = np.vstack(points)
+            shape_faces = _faces(obj.geometry, data.oMg[index].homogeneous)
+            faces += shape_faces
+            colours += [_colour(robot, index, touching, alpha if index not in touching else 1.0)] * len(
+                shape_faces
+            )
+    axes.add_collection3d(
+        Poly3DCollection(faces, facecolors=colours, edgecolors=(0, 0, 0, 0.15), linewidths=0.3, shade=True)
+    )
+    cloud = np.vstack(faces)
     centre, half = (cloud.max(0) + cloud.min(0)) / 2, (cloud.max(0) - cloud.min(0)).max() / 2
     for setter, c in zip((axes.set_xlim, axes.set_ylim, axes.set_zlim), centre):
         setter(c - half, c + half)
