@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import pickle
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
 from carmkin.learning.encoding import Task
-from carmkin.learning.mlp import TorchMLPRegressor
+from carmkin.learning.mlp import TorchMLPRegressor, fit_ensemble
 from carmkin.learning.models import KinematicsModel, fit_estimator, make_estimator, predict
 from carmkin.settings import Encoding
 
@@ -98,3 +99,46 @@ def test_kinematics_model_predicts_named_columns_and_pickles(fk_data):
 def test_unknown_family_lists_the_choices():
     with pytest.raises(UnknownChoiceError, match="ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin"):
         make_estimator("svm", {}, 1, 0)
+
+
+def test_an_ensemble_member_trains_as_the_same_network_alone(fk_data):
+    """Vectorised training is the networks' own training side by side: each member (own seed, learning
+    rate, patience) ends with the weights, epochs, stopping epoch and learning rate it has alone, one
+    of them stopping early while the others go on."""
+    task, joints, pose = fk_data
+    x = task.features(joints)
+    y = np.column_stack([task.targets(c, pose)[:, 0] for c in task.components[:3]])
+    x_fit, x_val = x[:600], x[600:800]
+    settings = [
+        dict(seed=1, lr=1e-3, patience=30),
+        dict(seed=2, lr=3e-3, patience=1, lr_patience=0, lr_factor=0.5),  # stops first, lr halved
+        dict(seed=3, lr=1e-3, patience=30),
+    ]
+    shared = dict(hidden=(32, 16), dropout=(0.3, 0.2), batch_size=32, max_epochs=6)
+    members = [TorchMLPRegressor(**shared, **s) for s in settings]
+    fit_ensemble(members, x_fit, [y[:600, k] for k in range(3)], x_val, [y[600:800, k] for k in range(3)])
+    assert members[1].epochs_ < members[0].epochs_ == 6  # one member stopped, the others went on
+    for k, s in enumerate(settings):
+        alone = TorchMLPRegressor(**shared, **s).fit(x_fit, y[:600, k], x_val, y[600:800, k])
+        assert (alone.epochs_, alone.best_epoch_) == (members[k].epochs_, members[k].best_epoch_)
+        assert alone.final_lr_ == pytest.approx(members[k].final_lr_)
+        assert np.allclose(alone.predict(x[800:]), members[k].predict(x[800:]), rtol=0, atol=1e-5)
+    with pytest.raises(ValueError, match="must agree on"):
+        fit_ensemble(
+            [TorchMLPRegressor(hidden=(8,)), TorchMLPRegressor(hidden=(16,))],
+            x_fit,
+            [y[:600, 0]] * 2,
+            x_val,
+            [y[600:800, 0]] * 2,
+        )
+
+
+def test_the_mlp_benchmark_reports_steps_and_epochs(capsys):
+    from carmkin.bench.mlp import main
+
+    main(["--members", "3", "--steps", "4", "--hidden", "8", "--dropout", "0.1"])
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r.get("members") for r in rows[:2]] == [1, 3] and rows[1]["speedup_vs_one_by_one"] > 0
+    epochs = {r["dof"]: r for r in rows[2:]}
+    assert sorted(epochs) == [5, 6, 7, 8, 9] and epochs[9]["steps_per_epoch"] > epochs[5]["steps_per_epoch"]
+    assert all(r["ik_epoch_s_ensemble"] > 0 for r in epochs.values())

@@ -1,15 +1,34 @@
-"""The MLP families' estimator: a torch network with the paper's early stopping and learning-rate schedule."""
+"""The MLP families' estimator: a torch network with the paper's early stopping and learning-rate schedule,
+and the trainer that fits several such networks at once as one vectorised ensemble.
+
+:func:`fit_ensemble` trains K independent networks of one architecture (the per-component models of
+one DoF, direction and family) in one batched model: every layer's weights are a (K, in, out)
+tensor, each member draws its own mini-batch order and dropout masks from its own generators,
+and has its own Adam state, learning rate, plateau schedule and early stopping. Nothing couples
+the members, so each follows exactly the trajectory it would alone (``fit`` of one estimator is
+the same trainer with K = 1; ``tests/test_models.py`` checks a member against a network trained
+alone to float tolerance). What is shared is the per-operation overhead that dominates small
+networks at batch 32 on a CPU: one step costs about as much for 6 members as for 2.
+"""
 
 from __future__ import annotations
 
-import copy
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import torch
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.decomposition import PCA
 from sklearn.preprocessing import StandardScaler
+
+#: Adam's constants (torch's defaults).
+BETAS, EPS = (0.9, 0.999), 1e-8
+#: ReduceLROnPlateau's default relative threshold: an epoch improves below best * (1 - 1e-4).
+PLATEAU_THRESHOLD = 1e-4
+#: Dropout masks are drawn for this many steps' rows at a time (per member and layer).
+MASK_CHUNK_STEPS = 64
+#: Hyperparameters that must be equal for networks to train in one ensemble (the rest may differ).
+SHARED = ("hidden", "dropout", "batch_size", "max_epochs", "pca_variance")
 
 
 def torch_device() -> torch.device:
@@ -24,7 +43,8 @@ class TorchMLPRegressor(BaseEstimator, RegressorMixin):
     With a validation set, training stops after ``patience`` epochs without improvement of the
     validation loss and keeps the best weights; the learning rate is multiplied by
     ``lr_factor`` after ``lr_patience`` stagnant epochs (the paper's schedule). Without one,
-    10% of the fit rows (seeded) serve as the validation set.
+    10% of the fit rows (seeded) serve as the validation set. After ``fit``: ``epochs_`` run,
+    ``best_epoch_`` (1-based), ``final_lr_``, ``best_val_loss_``.
     """
 
     fits_with_validation = True  # :func:`carmkin.learning.models.fit_estimator` passes the validation rows
@@ -51,16 +71,22 @@ class TorchMLPRegressor(BaseEstimator, RegressorMixin):
         )
         self.pca_variance, self.seed = pca_variance, seed
 
-    def _network(self, n_in: int, n_out: int) -> torch.nn.Sequential:
+    def network(self, n_in: int, n_out: int) -> torch.nn.Sequential:
+        """A freshly initialised network (torch's default initialisation, seeded by ``seed``)."""
+        torch.manual_seed(self.seed)
         layers: list[torch.nn.Module] = []
-        dropout = list(self.dropout) + [0.0] * len(self.hidden)
-        for width, rate in zip(self.hidden, dropout):
+        for width, rate in zip(self.hidden, self.dropout_rates):
             layers += [torch.nn.Linear(n_in, width), torch.nn.ReLU()]
             if rate > 0:
                 layers.append(torch.nn.Dropout(rate))
             n_in = width
         layers.append(torch.nn.Linear(n_in, n_out))
         return torch.nn.Sequential(*layers)
+
+    @property
+    def dropout_rates(self) -> list[float]:
+        """One rate per hidden layer (missing ones 0)."""
+        return [float(r) for r in (list(self.dropout) + [0.0] * len(self.hidden))[: len(self.hidden)]]
 
     def _prepare(self, x: np.ndarray) -> torch.Tensor:
         z = self.scaler_.transform(x)
@@ -69,61 +95,15 @@ class TorchMLPRegressor(BaseEstimator, RegressorMixin):
         return torch.as_tensor(z, dtype=torch.float32, device=self.device_)
 
     def fit(self, x, y, x_val=None, y_val=None, on_epoch: Callable[[int, float], None] | None = None):
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float).reshape(len(x), -1)
         if x_val is None:
+            x = np.asarray(x, dtype=float)
             order = np.random.default_rng(self.seed).permutation(len(x))
             n_val = max(1, len(x) // 10)
+            y = np.asarray(y, dtype=float).reshape(len(x), -1)
             x, y, x_val, y_val = x[order[n_val:]], y[order[n_val:]], x[order[:n_val]], y[order[:n_val]]
-        x_val = np.asarray(x_val, dtype=float)
-        y_val = np.asarray(y_val, dtype=float).reshape(len(x_val), -1)
-        torch.manual_seed(self.seed)
-        self.device_ = torch_device()
-        self.scaler_ = StandardScaler().fit(x)
-        self.pca_ = (
-            PCA(n_components=self.pca_variance, svd_solver="full").fit(self.scaler_.transform(x))
-            if self.pca_variance < 1.0
-            else None
-        )
-        self.y_mean_, self.y_std_ = y.mean(axis=0), y.std(axis=0) + 1e-12
-        xt, xv = self._prepare(x), self._prepare(x_val)
-        yt = torch.as_tensor((y - self.y_mean_) / self.y_std_, dtype=torch.float32, device=self.device_)
-        yv = torch.as_tensor((y_val - self.y_mean_) / self.y_std_, dtype=torch.float32, device=self.device_)
-        self.net_ = self._network(xt.shape[1], yt.shape[1]).to(self.device_)
-        optimiser = torch.optim.Adam(self.net_.parameters(), lr=self.lr)
-        schedule = torch.optim.lr_scheduler.ReduceLROnPlateau(
-            optimiser, factor=self.lr_factor, patience=self.lr_patience
-        )
-        generator = torch.Generator(device="cpu").manual_seed(self.seed)
-        best, best_state, stale = np.inf, None, 0
-        self.epochs_ = 0
-        for epoch in range(self.max_epochs):
-            self.net_.train()
-            for batch in torch.randperm(len(xt), generator=generator).split(int(self.batch_size)):
-                optimiser.zero_grad()
-                loss = torch.nn.functional.mse_loss(self.net_(xt[batch]), yt[batch])
-                loss.backward()
-                optimiser.step()
-            val_loss = self._loss(xv, yv)
-            schedule.step(val_loss)
-            self.epochs_ = epoch + 1
-            if on_epoch is not None:
-                on_epoch(epoch, val_loss)
-            if val_loss < best - 1e-12:
-                best, best_state, stale = val_loss, copy.deepcopy(self.net_.state_dict()), 0
-            else:
-                stale += 1
-                if stale >= self.patience:
-                    break
-        if best_state is not None:
-            self.net_.load_state_dict(best_state)
-        self.best_val_loss_ = best
+        callback = None if on_epoch is None else (lambda member, epoch, loss: on_epoch(epoch, loss))
+        fit_ensemble([self], x, [y], x_val, [y_val], on_epoch=callback)
         return self
-
-    def _loss(self, x: torch.Tensor, y: torch.Tensor) -> float:
-        self.net_.eval()
-        with torch.no_grad():
-            return float(torch.nn.functional.mse_loss(self.net_(x), y))
 
     def predict(self, x):
         x = np.asarray(x, dtype=float)
@@ -139,3 +119,183 @@ class TorchMLPRegressor(BaseEstimator, RegressorMixin):
             state["net_"] = state["net_"].to("cpu")
             state["device_"] = torch.device("cpu")
         return state
+
+
+def can_share_ensemble(estimators: Sequence[TorchMLPRegressor]) -> bool:
+    """Whether the estimators agree on every :data:`SHARED` hyperparameter."""
+    first = estimators[0].get_params()
+    return all(all(np.array_equal(e.get_params()[key], first[key]) for key in SHARED) for e in estimators[1:])
+
+
+class _Members:
+    """The active members' parameters, a (K, in, out) weight and (K, out) bias per layer, and their Adam
+    state; sliced when members stop."""
+
+    def __init__(self, weights: list[torch.Tensor], biases: list[torch.Tensor]):
+        self.parameters = [t.requires_grad_() for pair in zip(weights, biases) for t in pair]
+        self.first = [torch.zeros_like(p) for p in self.parameters]
+        self.second = [torch.zeros_like(p) for p in self.parameters]
+
+    def layers(self, parameters: list[torch.Tensor] | None = None) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """(weight (K, in, out), bias (K, out)) per layer (of ``parameters``, default: the members')."""
+        parameters = self.parameters if parameters is None else parameters
+        return list(zip(parameters[0::2], parameters[1::2]))
+
+    def keep(self, rows: torch.Tensor) -> None:
+        self.parameters = [p.detach()[rows].clone().requires_grad_() for p in self.parameters]
+        self.first = [m[rows].clone() for m in self.first]
+        self.second = [v[rows].clone() for v in self.second]
+
+    def adam(self, grads: list[torch.Tensor], lr: torch.Tensor, step: int) -> None:
+        """One Adam step (torch's update rule) with a learning rate per member (multi-tensor kernels)."""
+        b1, b2 = BETAS
+        with torch.no_grad():
+            torch._foreach_mul_(self.first, b1)
+            torch._foreach_add_(self.first, grads, alpha=1 - b1)
+            torch._foreach_mul_(self.second, b2)
+            torch._foreach_addcmul_(self.second, grads, grads, value=1 - b2)
+            denom = torch._foreach_sqrt(self.second)
+            torch._foreach_div_(denom, (1 - b2**step) ** 0.5)
+            torch._foreach_add_(denom, EPS)
+            scaled = [m * lr.view((-1,) + (1,) * (m.dim() - 1)) for m in self.first]
+            torch._foreach_addcdiv_(self.parameters, scaled, denom, value=-1.0 / (1 - b1**step))
+
+
+def _forward(members: _Members, x: torch.Tensor, masks: list[torch.Tensor | None]) -> torch.Tensor:
+    """(K, B, n_out) outputs for (K, B, n_in) inputs; ``masks`` per hidden layer (scaled keep masks)."""
+    h = x
+    layers = members.layers()
+    for layer, (w, b) in enumerate(layers):
+        h = torch.baddbmm(b.unsqueeze(1), h, w)
+        if layer < len(layers) - 1:
+            h = torch.relu(h)
+            if masks[layer] is not None:
+                h = h * masks[layer]
+    return h
+
+
+def fit_ensemble(
+    estimators: Sequence[TorchMLPRegressor],
+    x: np.ndarray,
+    ys: Sequence[np.ndarray],
+    x_val: np.ndarray,
+    ys_val: Sequence[np.ndarray],
+    on_epoch: Callable[[int, int, float], None] | None = None,
+) -> list[TorchMLPRegressor]:
+    """Fit ``estimators`` (one per target of ``ys``, all on the inputs ``x``) as one vectorised ensemble;
+    each ends as if fitted alone (its ``net_`` holds its best weights). ``on_epoch(member, epoch, val)``
+    is called for each member's epochs. Returns the estimators."""
+    if not can_share_ensemble(estimators):
+        raise ValueError(f"networks of one ensemble must agree on {SHARED}")
+    first = estimators[0]
+    x, x_val = np.asarray(x, dtype=float), np.asarray(x_val, dtype=float)
+    device = torch_device()
+    scaler = StandardScaler().fit(x)
+    pca = (
+        PCA(n_components=first.pca_variance, svd_solver="full").fit(scaler.transform(x))
+        if first.pca_variance < 1.0
+        else None
+    )
+    targets, val_targets = [], []
+    for estimator, y, y_val in zip(estimators, ys, ys_val):
+        y = np.asarray(y, dtype=float).reshape(len(x), -1)
+        estimator.scaler_, estimator.pca_, estimator.device_ = scaler, pca, device
+        estimator.y_mean_, estimator.y_std_ = y.mean(axis=0), y.std(axis=0) + 1e-12
+        targets.append((y - estimator.y_mean_) / estimator.y_std_)
+        val_targets.append(
+            (np.asarray(y_val, dtype=float).reshape(len(x_val), -1) - estimator.y_mean_) / estimator.y_std_
+        )
+    xt, xv = first._prepare(x), first._prepare(x_val)
+    yt = torch.as_tensor(np.stack(targets), dtype=torch.float32, device=device)  # (K, N, n_out)
+    yv = torch.as_tensor(np.stack(val_targets), dtype=torch.float32, device=device)
+    nets = [e.network(xt.shape[1], yt.shape[2]).to(device) for e in estimators]
+    linear = [[m for m in net if isinstance(m, torch.nn.Linear)] for net in nets]
+    members = _Members(
+        [torch.stack([layers[i].weight.detach().T for layers in linear]) for i in range(len(linear[0]))],
+        [torch.stack([layers[i].bias.detach() for layers in linear]) for i in range(len(linear[0]))],
+    )
+    k_all = len(estimators)
+    order_rng = [torch.Generator(device="cpu").manual_seed(e.seed) for e in estimators]
+    dropout_rng = [torch.Generator(device=device).manual_seed(e.seed) for e in estimators]
+    rates = first.dropout_rates
+    lr = torch.tensor([float(e.lr) for e in estimators], device=device)
+    best = np.full(k_all, np.inf)
+    schedule_best = np.full(k_all, np.inf)
+    stale, bad = np.zeros(k_all, int), np.zeros(k_all, int)
+    best_state: list[torch.Tensor | None] = [None] * k_all
+    epochs, best_epoch = np.zeros(k_all, int), np.zeros(k_all, int)
+    active = list(range(k_all))
+    y_active, y_val_active = yt, yv
+    step = 0
+    batch = int(first.batch_size)
+    for epoch in range(int(first.max_epochs)):
+        orders = torch.stack([torch.randperm(len(xt), generator=order_rng[m]) for m in active]).to(device)
+        for chunk in range(0, len(xt), MASK_CHUNK_STEPS * batch):
+            chunk_rows = min(MASK_CHUNK_STEPS * batch, len(xt) - chunk)
+            # dropout keep-masks for the chunk's rows, one draw per member and layer
+            chunk_masks = [
+                None
+                if rate == 0
+                else torch.stack(
+                    [
+                        torch.rand(chunk_rows, w.shape[2], generator=dropout_rng[m], device=device) >= rate
+                        for m in active
+                    ]
+                )
+                for rate, (w, _) in zip(rates, members.layers()[:-1])
+            ]
+            for start in range(chunk, chunk + chunk_rows, batch):
+                rows = orders[:, start : start + batch]  # (K, B)
+                part = slice(start - chunk, start - chunk + rows.shape[1])
+                masks = [
+                    None if mask is None else mask[:, part] / (1 - rate)
+                    for mask, rate in zip(chunk_masks, rates)
+                ]
+                out = _forward(members, xt[rows], masks)
+                target = torch.gather(y_active, 1, rows.unsqueeze(2).expand(-1, -1, yt.shape[2]))
+                loss = ((out - target) ** 2).mean(dim=(1, 2)).sum()  # each member's own MSE: no coupling
+                grads = list(torch.autograd.grad(loss, members.parameters))
+                step += 1
+                members.adam(grads, lr[active], step)
+        with torch.no_grad():
+            val_out = _forward(members, xv.expand(len(active), -1, -1), [None] * len(rates))
+            val_loss = ((val_out - y_val_active) ** 2).mean(dim=(1, 2)).cpu().numpy()
+        stopped = []
+        for slot, m in enumerate(active):
+            loss_m = float(val_loss[slot])
+            epochs[m] = epoch + 1
+            if on_epoch is not None:
+                on_epoch(m, epoch, loss_m)
+            # the plateau schedule (torch's ReduceLROnPlateau: mode min, relative threshold, no cooldown)
+            if loss_m < schedule_best[m] * (1 - PLATEAU_THRESHOLD):
+                schedule_best[m], bad[m] = loss_m, 0
+            else:
+                bad[m] += 1
+                if bad[m] > estimators[m].lr_patience:
+                    lr[m] *= float(estimators[m].lr_factor)
+                    bad[m] = 0
+            if loss_m < best[m] - 1e-12:
+                best[m], stale[m], best_epoch[m] = loss_m, 0, epoch + 1
+                best_state[m] = [p.detach()[slot : slot + 1].clone() for p in members.parameters]
+            else:
+                stale[m] += 1
+                if stale[m] >= estimators[m].patience:
+                    stopped.append(slot)
+        if stopped:
+            keep = [slot for slot in range(len(active)) if slot not in stopped]
+            active = [active[slot] for slot in keep]
+            if not active:
+                break
+            kept = torch.tensor(keep, device=device)
+            members.keep(kept)
+            y_active, y_val_active = y_active[kept], y_val_active[kept]
+    for m, estimator in enumerate(estimators):
+        if best_state[m] is not None:
+            with torch.no_grad():
+                for layer, (w, b) in zip(linear[m], members.layers(best_state[m])):
+                    layer.weight.copy_(w[0].T)
+                    layer.bias.copy_(b[0])
+        estimator.net_ = nets[m]
+        estimator.epochs_, estimator.best_epoch_ = int(epochs[m]), int(best_epoch[m])
+        estimator.final_lr_, estimator.best_val_loss_ = float(lr[m]), float(best[m])
+    return list(estimators)

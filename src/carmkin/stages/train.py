@@ -15,6 +15,7 @@ from carmkin.data.samples import learning_data, learning_frames
 from carmkin.files import write_atomic, write_json
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning.encoding import Task
+from carmkin.learning.mlp import can_share_ensemble, fit_ensemble
 from carmkin.learning.models import KinematicsModel, fit_estimator, make_estimator
 from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_spec
 from carmkin.paths import PATHS
@@ -34,6 +35,58 @@ def configure(params: settings.Params, dof: int) -> TrainStage:
     return TrainStage(
         settings.tracking(params), settings.training(params), settings.tuning(params, families), families
     )
+
+
+def refit(task: Task, family: str, chosen: dict, x, train_out, x_val, val_out, seed: int) -> dict:
+    """Each component's estimator refit on the training subset with its chosen hyperparameters:
+    {component: (estimator, {fit_s, and for MLPs epochs, best_epoch, final_lr, ensemble})}. The MLP
+    components that share an architecture train as one vectorised ensemble
+    (:func:`carmkin.learning.mlp.fit_ensemble`; fit_s is then the ensemble's time over its members)."""
+    components = {c.name: c for c in task.components}
+    estimators = {
+        name: make_estimator(family, best, task.targets(components[name], train_out).shape[1], seed)
+        for name, best in chosen.items()
+    }
+    ys = {name: task.targets(components[name], train_out) for name in chosen}
+    ys_val = {name: task.targets(components[name], val_out) for name in chosen}
+    out = {}
+    if family.startswith("mlp"):
+        for group in ensemble_groups(estimators, {name: y.shape[1] for name, y in ys.items()}):
+            start = time.perf_counter()
+            fit_ensemble(
+                [estimators[n] for n in group], x, [ys[n] for n in group], x_val, [ys_val[n] for n in group]
+            )
+            share = (time.perf_counter() - start) / len(group)
+            for name in group:
+                e = estimators[name]
+                out[name] = (
+                    e,
+                    {
+                        "fit_s": share,
+                        "epochs": e.epochs_,
+                        "best_epoch": e.best_epoch_,
+                        "final_lr": e.final_lr_,
+                        "ensemble": len(group),
+                    },
+                )
+        return {name: out[name] for name in chosen}
+    for name, estimator in estimators.items():
+        out[name] = (estimator, {"fit_s": fit_estimator(estimator, x, ys[name], x_val, ys_val[name])})
+    return out
+
+
+def ensemble_groups(estimators: dict, widths: dict[str, int]) -> list[list[str]]:
+    """Component names grouped so that each group can train as one ensemble: the same architecture and
+    the same number of target columns (first come, first grouped)."""
+    groups: list[list[str]] = []
+    for name, estimator in estimators.items():
+        for group in groups:
+            if widths[group[0]] == widths[name] and can_share_ensemble([estimators[group[0]], estimator]):
+                group.append(name)
+                break
+        else:
+            groups.append([name])
+    return groups
 
 
 def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
@@ -62,10 +115,10 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
             x, x_val = task.features(train_in), task.features(val_in)
             cv_rows = cv_row_index(len(x), train.cv_rows, train.seed)
             for family in families:
-                estimators, details = {}, {}
+                chosen, details = {}, {}
                 for component in task.components:
                     bar.set_postfix_str(f"{task.direction} {family} {component.name}")
-                    y, y_val = task.targets(component, train_out), task.targets(component, val_out)
+                    y = task.targets(component, train_out)
                     spec = study_spec(
                         profile, dof, task.direction, family, component.name, families, tuning, train
                     )
@@ -80,17 +133,19 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
                     best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], storage, tags)
                     if family.startswith("mlp"):
                         best["max_epochs"] = tuning.refit_epochs
-                    estimator = make_estimator(family, best, y.shape[1], train.seed)
-                    fit_s = fit_estimator(estimator, x, y, x_val, y_val)
-                    estimators[component.name] = estimator
+                    chosen[component.name] = best
                     details[component.name] = {
                         "hyperparameters": best,
                         "cv_mse": best_mse,
                         "n_trials": n_trials,
-                        "fit_s": fit_s,
                         "n_train": len(x),
                     }
                     bar.update()
+                bar.set_postfix_str(f"{task.direction} {family} refit")
+                fitted = refit(task, family, chosen, x, train_out, x_val, val_out, train.seed)
+                for name, (_, fit) in fitted.items():
+                    details[name].update(fit)
+                estimators = {name: estimator for name, (estimator, _) in fitted.items()}
                 bundle = KinematicsModel(dof, task.direction, train.encoding, family, estimators, details)
                 write_atomic(
                     PATHS.model(dof, task.direction, family), lambda tmp, b=bundle: joblib.dump(b, tmp)
