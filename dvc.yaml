@@ -127,6 +127,10 @@ stages:
       - profile.name
       outs:
       - models/dof${item}
+      - reports/train/optima_dof${item}.csv:
+          cache: false
+      - reports/train/training_dof${item}.csv:
+          cache: false
 
   evaluate:
     foreach: ${dofs}
@@ -388,6 +392,7 @@ stages:
     - reports/robustness
     - reports/domain
     - reports/revalidate
+    - reports/train
     params:
     - dofs
     - profile.name
@@ -395,6 +400,10 @@ stages:
     - reports/results.csv:
         cache: false
     - reports/metrics/results.json:
+        cache: false
+    - reports/tuning/optima.csv:
+        cache: false
+    - reports/tuning/training.csv:
         cache: false
 
   compare:

@@ -199,6 +199,28 @@ def test_mlflow_holds_studies_trials_and_registered_models(smoke_project):
     assert list(predicted.columns) == ["tx", "ty", "tz", "rx", "ry", "rz"] and predicted.notna().all().all()
     signature = model.metadata.get_input_schema().input_names()
     assert signature == ["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"]
+    evaluated = client.search_runs([experiment.experiment_id], "tags.stage = 'evaluate'", max_results=50000)
+    per_model = [r for r in evaluated if r.data.tags.get("family")]
+    assert len(per_model) == 2 * 7 * len(DOFS)
+    for run in per_model:  # the chosen hyperparameters are the evaluate run's params (the UI compares them)
+        assert run.data.params["family"] == run.data.tags["family"] and "hp.source" in run.data.params
+        assert any(key.startswith("hp.") and key != "hp.source" for key in run.data.params)
+
+
+def test_tuning_records_every_models_optimum_and_training(smoke_project):
+    optima = pd.read_csv(smoke_project / "reports/tuning/optima.csv")
+    training = pd.read_csv(smoke_project / "reports/tuning/training.csv")
+    n_models = sum(6 + dof for dof in DOFS) * len(smoke_params()["model"])
+    keys = ["dof", "direction", "family", "component"]
+    assert len(optima) == len(training) == n_models and not optima.duplicated(keys).any()
+    assert set(optima["source"]) <= {"tuned", "fixed"} and (optima["trials_complete"] >= 1).all()
+    summary = json.loads((smoke_project / "models/dof9/training.json").read_text())["studies"]
+    for row in optima[optima["dof"] == 9].itertuples():
+        chosen = summary[f"{row.direction}/{row.family}"][row.component]
+        assert json.loads(row.hyperparameters) == chosen["hyperparameters"] and row.cv_mse == chosen["cv_mse"]
+    mlps = training[training["family"].str.startswith("mlp")]
+    assert (mlps["epochs"] >= mlps["best_epoch"]).all() and (mlps["ensemble"] >= 1).all()
+    assert (mlps["final_lr"] > 0).all() and training["fit_s"].gt(0).all()
 
 
 def test_comparison_report_lists_every_paper_cell(smoke_project):

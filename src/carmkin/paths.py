@@ -52,6 +52,14 @@ class Paths:
         """``reports/<stage>/dof<N>.csv``: a stage's tidy table (``results`` for the evaluate stage)."""
         return self.root / "reports" / stage / f"dof{dof}.csv"
 
+    def train_table(self, name: str, dof: int) -> Path:
+        """``reports/train/<name>_dof<N>.csv``: the train stage's ``optima`` or ``training`` rows of a DoF."""
+        return self.root / "reports/train" / f"{name}_dof{dof}.csv"
+
+    def tuning_table(self, name: str) -> Path:
+        """``reports/tuning/<name>.csv``: every DoF's ``optima`` or ``training`` rows (results stage)."""
+        return self.root / "reports/tuning" / f"{name}.csv"
+
     def baseline_joints(self, dof: int) -> Path:
         """``reports/baseline/joints_dof<N>.csv``: learned IK against the analytic solution, per joint."""
         return self.root / "reports/baseline" / f"joints_dof{dof}.csv"

@@ -261,6 +261,13 @@ def run_trials(
         ran += 1
 
 
+def study_counts(spec: StudySpec, x: np.ndarray, y: np.ndarray, storage) -> dict[str, int]:
+    """Trials of the study of ``spec`` on (x, y) by state: complete, pruned, failed (lower-case names)."""
+    study = optuna.load_study(study_name=spec.study_name(x, y), storage=storage)
+    states = [t.state.name.lower() for t in study.trials]
+    return {state: states.count(state) for state in ("complete", "pruned", "fail")}
+
+
 def run_study(
     spec: StudySpec,
     x: np.ndarray,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import mlflow
@@ -27,6 +28,23 @@ class EvaluateStage:
     directions: tuple[str, ...]
     seed: int
     families: tuple[str, ...]
+
+
+def model_params(family: str, details: dict[str, dict]) -> dict[str, str]:
+    """MLflow params of one model's evaluate run: its family and chosen hyperparameters, ``hp.<name>``
+    where every component chose the same value, else ``hp.<name>.<component>`` (so the UI compares
+    families by their settings)."""
+    params = {"family": family}
+    names = sorted({k for d in details.values() for k in d["hyperparameters"]})
+    for name in names:
+        values = {c: d["hyperparameters"].get(name) for c, d in details.items()}
+        if len({json.dumps(v, sort_keys=True) for v in values.values()}) == 1:
+            params[f"hp.{name}"] = str(next(iter(values.values())))
+        else:
+            params.update({f"hp.{name}.{c}": str(v) for c, v in values.items()})
+    sources = {d.get("source", "tuned") for d in details.values()}
+    params["hp.source"] = sources.pop() if len(sources) == 1 else "mixed"
+    return params
 
 
 def configure(params: settings.Params, dof: int) -> EvaluateStage:
@@ -70,6 +88,7 @@ def run(stage: EvaluateStage, dof: int) -> pd.DataFrame:
                 with mlflow.start_run(
                     run_name=f"evaluate-{dof}dof-{direction}-{family}", nested=True, tags=tags
                 ):
+                    mlflow.log_params(model_params(family, model.details))
                     mlflow.log_metrics(
                         {
                             f"{r.split}.{r.component}.{r.metric}": float(r.value)

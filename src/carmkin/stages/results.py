@@ -61,10 +61,21 @@ def gathered_tables(dofs: tuple[int, ...]) -> list[pd.DataFrame]:
     return [pd.read_csv(p) for p in paths]
 
 
+def tuning_records(dofs: tuple[int, ...]) -> None:
+    """``reports/tuning/optima.csv`` and ``training.csv``: the train stages' rows of every DoF."""
+    for name in ("optima", "training"):
+        paths = [PATHS.train_table(name, dof) for dof in dofs]
+        missing = [str(p) for p in paths if not p.is_file()]
+        if missing:
+            raise InputDataError(missing[0], "file not found (run the train stages first)")
+        write_csv(PATHS.tuning_table(name), pd.concat([pd.read_csv(p) for p in paths], ignore_index=True))
+
+
 def run(stage: ResultsStage) -> dict:
     results = pd.concat(gathered_tables(stage.dofs), ignore_index=True)
     check_results_complete(results)
     write_csv(PATHS.results, results)
+    tuning_records(stage.dofs)
     registered = {}
     with stage_run(stage.tracking, "results"):
         client = MlflowClient()

@@ -2,22 +2,24 @@
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import asdict, dataclass
 
 import joblib
 import mlflow
+import pandas as pd
 import torch
 from tqdm import tqdm
 
 from carmkin import settings
 from carmkin.data.samples import learning_data, learning_frames
-from carmkin.files import write_atomic, write_json
+from carmkin.files import write_atomic, write_csv, write_json
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning.encoding import Task
 from carmkin.learning.mlp import can_share_ensemble, fit_ensemble
 from carmkin.learning.models import KinematicsModel, fit_estimator, make_estimator
-from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_spec
+from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_counts, study_spec
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import flatten, stage_run
 
@@ -89,6 +91,36 @@ def ensemble_groups(estimators: dict, widths: dict[str, int]) -> list[list[str]]
     return groups
 
 
+OPTIMA_COLUMNS = ("source", "trials_complete", "trials_pruned", "cv_mse", "hyperparameters")
+TRAINING_COLUMNS = ("n_train", "fit_s", "epochs", "best_epoch", "final_lr", "ensemble")
+
+
+def record_tables(profile: str, dof: int, studies: dict) -> dict[str, pd.DataFrame]:
+    """``optima`` (per model: where its hyperparameters come from, its study's trials, the best CV MSE
+    and the chosen values as JSON) and ``training`` (per fitted model: rows, fit seconds and, for MLPs,
+    epochs run, best epoch, final learning rate and ensemble size) rows of one DoF."""
+    tables: dict[str, list[dict]] = {"optima": [], "training": []}
+    for key, components in studies.items():
+        direction, family = key.split("/")
+        for component, d in components.items():
+            ids = {
+                "profile": profile,
+                "dof": dof,
+                "direction": direction,
+                "family": family,
+                "component": component,
+            }
+            tables["optima"].append(
+                {
+                    **ids,
+                    **{c: d[c] for c in OPTIMA_COLUMNS[:-1]},
+                    "hyperparameters": json.dumps(d["hyperparameters"], sort_keys=True),
+                }
+            )
+            tables["training"].append({**ids, **{c: d.get(c) for c in TRAINING_COLUMNS}})
+    return {name: pd.DataFrame(rows) for name, rows in tables.items()}
+
+
 def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
     train, tuning, families = stage.train, stage.tuning, stage.families
     profile = stage.tracking.profile
@@ -131,6 +163,7 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
                         "profile": profile,
                     }
                     best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], storage, tags)
+                    counts = study_counts(spec, x[cv_rows], y[cv_rows], storage)
                     if family.startswith("mlp"):
                         best["max_epochs"] = tuning.refit_epochs
                     chosen[component.name] = best
@@ -138,6 +171,9 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
                         "hyperparameters": best,
                         "cv_mse": best_mse,
                         "n_trials": n_trials,
+                        "trials_complete": counts["complete"],
+                        "trials_pruned": counts["pruned"],
+                        "source": "tuned" if families[family].search else "fixed",
                         "n_train": len(x),
                     }
                     bar.update()
@@ -155,4 +191,6 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
         summary["duration_s"] = time.perf_counter() - start
         mlflow.log_metric("duration_s", summary["duration_s"])
         write_json(PATHS.training_summary(dof), summary)
+        for name, table in record_tables(profile, dof, summary["studies"]).items():
+            write_csv(PATHS.train_table(name, dof), table)
     return summary
