@@ -145,7 +145,8 @@ model:
         low: 1
         high: 4
   gbm:
-    fixed: {}
+    fixed:
+      booster: hist
     search:
       learning_rate:
         type: float

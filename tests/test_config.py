@@ -86,6 +86,7 @@ def _broken(composed, key, value):
         ("revalidate.crosscheck_samples", 0, "integer >= 1"),
         ("ik_solver.tolerance_mm", 0, "> 0"),
         ("ik_solver", {"max_iterations": 40}, "exactly the keys"),
+        ("model.gbm.fixed.booster", "xgb", r"one of \['hist', 'exact'\]"),
         ("baseline.max_poses", -1, "integer >= 1"),
     ],
 )

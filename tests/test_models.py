@@ -142,3 +142,20 @@ def test_the_mlp_benchmark_reports_steps_and_epochs(capsys):
     epochs = {r["dof"]: r for r in rows[2:]}
     assert sorted(epochs) == [5, 6, 7, 8, 9] and epochs[9]["steps_per_epoch"] > epochs[5]["steps_per_epoch"]
     assert all(r["ik_epoch_s_ensemble"] > 0 for r in epochs.values())
+
+
+def test_gbm_exact_booster_is_scikit_learns_gradient_boosting(fk_data):
+    """``booster: exact`` is the paper's exact-split GradientBoostingRegressor (scaled inputs do not change
+    its splits); an unknown booster is refused naming the choices."""
+    from sklearn.ensemble import GradientBoostingRegressor
+
+    task, joints, pose = fk_data
+    x, y = task.features(joints), task.targets(task.components[2], pose)
+    hp = {"booster": "exact", "learning_rate": 0.2, "n_estimators": 30, "max_depth": 4}
+    estimator = make_estimator("gbm", hp, 1, seed=0)
+    fit_estimator(estimator, x[:2000], y[:2000])
+    reference = GradientBoostingRegressor(learning_rate=0.2, n_estimators=30, max_depth=4, random_state=0)
+    reference.fit(x[:2000], y[:2000, 0])
+    assert np.allclose(predict(estimator, x[2000:])[:, 0], reference.predict(x[2000:]), atol=1e-9)
+    with pytest.raises(UnknownChoiceError, match="hist, exact"):
+        make_estimator("gbm", {**hp, "booster": "xgb"}, 1, seed=0)

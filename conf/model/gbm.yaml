@@ -1,7 +1,9 @@
 # @package model.gbm
-# Gradient boosting: scikit-learn's HistGradientBoostingRegressor (histogram-based), one
-# booster per encoded target column.
-fixed: {}
+# Gradient boosting, one booster per encoded target column. booster: hist is scikit-learn's
+# HistGradientBoostingRegressor (every feature binned into at most 255 values; the search below);
+# booster: exact is its GradientBoostingRegressor with exact splits, the paper's (scikit-learn
+# 1.4.2), which reads learning_rate, n_estimators, max_depth and optionally subsample instead.
+fixed: {booster: hist}
 search:
   learning_rate: {type: float, low: 0.03, high: 0.3, log: true}
   max_iter: {type: int, low: 100, high: 500, step: 50}

@@ -49,12 +49,15 @@ FAMILY_LABELS = {
     "ridge": "Ridge",
     "knn": "k-nearest neighbours (distance-weighted)",
     "rf": "Random Forest",
-    "gbm": "Gradient boosting (scikit-learn HistGradientBoostingRegressor)",
+    "gbm": "Gradient boosting (scikit-learn HistGradientBoostingRegressor, or GradientBoostingRegressor)",
     "mlp": "MLP (torch)",
     "mlp_pca": "MLP with PCA on the inputs (torch)",
     "ridge_kin": "kinematics-informed Ridge (carmkin: sin/cos features, polynomial degree 3)",
 }
 PAPER_FAMILIES = ("ridge", "knn", "rf", "gbm", "mlp", "mlp_pca")
+#: ``model.gbm.fixed.booster``: scikit-learn's histogram booster (every feature binned into at most 255
+#: values) or its exact-split ``GradientBoostingRegressor`` (the paper's, scikit-learn 1.4.2).
+GBM_BOOSTERS = ("hist", "exact")
 #: The result components summarised in DVC metrics and registry tags: one number per (direction, family).
 HEADLINE_COMPONENTS = ("overall", "rotation_geodesic", "task_position", "task_rotation", "task")
 

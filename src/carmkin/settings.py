@@ -22,6 +22,7 @@ from carmkin.choices import (
     DIRECTIONS,
     DOF_CONFIGURATIONS,
     FAMILY_LABELS,
+    GBM_BOOSTERS,
     POSE_COMPONENTS,
     REVOLUTE_ENCODINGS,
     ROTATION_ENCODINGS,
@@ -331,7 +332,10 @@ def families(params: Params) -> dict[str, FamilySettings]:
         spec = dict(spec or {})
         search = dict(spec.get("search", {}))
         check_search_space(family, search)
-        out[family] = FamilySettings(family, dict(spec.get("fixed", {})), search)
+        fixed = dict(spec.get("fixed", {}))
+        if family == "gbm" and fixed.get("booster", "hist") not in GBM_BOOSTERS:
+            raise ConfigError("model.gbm.fixed.booster", fixed["booster"], f"one of {list(GBM_BOOSTERS)}")
+        out[family] = FamilySettings(family, fixed, search)
     return out
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator
-from sklearn.ensemble import HistGradientBoostingRegressor, RandomForestRegressor
+from sklearn.ensemble import GradientBoostingRegressor, HistGradientBoostingRegressor, RandomForestRegressor
 from sklearn.linear_model import Ridge
 from sklearn.multioutput import MultiOutputRegressor
 from sklearn.neighbors import KNeighborsRegressor
@@ -24,7 +24,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import PolynomialFeatures, StandardScaler
 from threadpoolctl import ThreadpoolController
 
-from carmkin.choices import FAMILY_LABELS
+from carmkin.choices import FAMILY_LABELS, GBM_BOOSTERS
 from carmkin.errors import UnknownChoiceError
 
 
@@ -62,14 +62,7 @@ def make_estimator(
             ),
         )
     if family == "gbm":
-        booster = HistGradientBoostingRegressor(
-            learning_rate=float(hp["learning_rate"]),
-            max_iter=int(hp["max_iter"]),
-            max_leaf_nodes=int(hp["max_leaf_nodes"]),
-            l2_regularization=float(hp["l2_regularization"]),
-            early_stopping=False,
-            random_state=seed,
-        )
+        booster = gradient_booster(hp, seed)
         return make_pipeline(StandardScaler(), MultiOutputRegressor(booster) if n_outputs > 1 else booster)
     if family in ("mlp", "mlp_pca"):
         from carmkin.learning.mlp import TorchMLPRegressor  # torch is imported only where an MLP is built
@@ -87,6 +80,30 @@ def make_estimator(
             seed=seed,
         )
     raise UnknownChoiceError("model family", family, FAMILY_LABELS)
+
+
+def gradient_booster(hp: Mapping[str, object], seed: int) -> BaseEstimator:
+    """One booster of the gbm family. ``hist`` (default) reads learning_rate, max_iter, max_leaf_nodes,
+    l2_regularization; ``exact`` reads learning_rate, n_estimators, max_depth and optionally subsample."""
+    kind = str(hp.get("booster", "hist"))
+    if kind == "hist":
+        return HistGradientBoostingRegressor(
+            learning_rate=float(hp["learning_rate"]),
+            max_iter=int(hp["max_iter"]),
+            max_leaf_nodes=int(hp["max_leaf_nodes"]),
+            l2_regularization=float(hp["l2_regularization"]),
+            early_stopping=False,
+            random_state=seed,
+        )
+    if kind == "exact":
+        return GradientBoostingRegressor(
+            learning_rate=float(hp["learning_rate"]),
+            n_estimators=int(hp["n_estimators"]),
+            max_depth=int(hp["max_depth"]),
+            subsample=float(hp.get("subsample", 1.0)),
+            random_state=seed,
+        )
+    raise UnknownChoiceError("gbm booster", kind, GBM_BOOSTERS)
 
 
 @functools.cache
