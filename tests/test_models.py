@@ -159,3 +159,14 @@ def test_gbm_exact_booster_is_scikit_learns_gradient_boosting(fk_data):
     assert np.allclose(predict(estimator, x[2000:])[:, 0], reference.predict(x[2000:]), atol=1e-9)
     with pytest.raises(UnknownChoiceError, match="hist, exact"):
         make_estimator("gbm", {**hp, "booster": "xgb"}, 1, seed=0)
+
+
+def test_the_budget_benchmark_prices_every_family_and_direction(capsys):
+    from carmkin.bench.budget import main
+
+    main(["--dofs", "5", "--trees", "1", "--gbm-trees", "10", "--rf-trees", "10", "--mlp-steps", "3"])
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert {(r["direction"], r["family"]) for r in rows} == {
+        (d, f) for d in ("fk", "ik") for f in ("gbm_exact", "gbm_hist", "rf", "mlp (ensemble)")
+    }
+    assert all(r["train_rows"] == 5046 and r["refit_min"] > 0 for r in rows)
