@@ -52,6 +52,10 @@ def test_split_outputs(smoke_project):
         for name, share in {"train": 0.70, "val": 0.15, "test": 0.15}.items():
             assert abs((index["split"] == name).mean() - share) <= 0.005
         assert summary["sha256"] == sha256_file(index_file)
+        for space in ("joints", "pose"):  # the leakage check: no test row is a copy of a training row
+            nearest = summary["nearest_train"][space]
+            assert nearest["test"]["duplicates"] == nearest["val"]["duplicates"] == 0
+            assert 0 < nearest["test"]["median"] < 10 * nearest["val"]["median"]
         withheld = set(index.loc[index["domain_split"] == "test", "domain_cluster"])
         assert withheld.isdisjoint(index.loc[index["domain_split"] != "test", "domain_cluster"])
 

@@ -6,7 +6,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from carmkin.data.splits import SUBSETS, domain_split, stratified_split, stratum_deviation
+from carmkin.data.splits import (
+    SUBSETS,
+    domain_split,
+    nearest_train_distances,
+    stratified_split,
+    stratum_deviation,
+)
 from carmkin.files import sha256_file, write_parquet
 
 FRACTIONS = {"train": 0.70, "val": 0.15, "test": 0.15}
@@ -73,3 +79,16 @@ def test_domain_split_withholds_whole_clusters():
 def test_withholding_everything_is_refused():
     with pytest.raises(ValueError, match="leaves no training data"):
         domain_split(workspace(100), n_clusters=2, test_fraction=0.99, val_fraction=0.1, seed=0)
+
+
+def test_nearest_train_distances_find_copies_and_compare_val_with_test():
+    rng = np.random.default_rng(4)
+    features = rng.uniform(-1, 1, (3000, 5))
+    subset = np.array(["train"] * 2100 + ["val"] * 450 + ["test"] * 450)
+    clean = nearest_train_distances(features, subset)
+    assert clean["test"]["duplicates"] == clean["val"]["duplicates"] == 0
+    assert 0.8 < clean["test"]["median"] / clean["val"]["median"] < 1.25  # the same distribution
+    leaked = features.copy()
+    leaked[2550:2560] = leaked[:10]  # ten test rows copied from training
+    report = nearest_train_distances(leaked, subset)
+    assert report["test"]["duplicates"] == 10 and report["test"]["min"] == 0.0

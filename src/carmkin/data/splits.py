@@ -85,3 +85,30 @@ def stratum_deviation(strata: np.ndarray, subset: np.ndarray) -> float:
         share = np.bincount(part, minlength=len(overall)) / len(part)
         worst = max(worst, float(np.abs(share - overall).max()))
     return 100.0 * worst
+
+
+def nearest_train_distances(features: np.ndarray, subset: np.ndarray) -> dict[str, dict[str, float]]:
+    """A leakage check: for the val and test rows, the distance to the nearest training row in the
+    features standardized on the training rows (min, p5, median, p95), and how many rows have an exact
+    duplicate (distance < 1e-9) in training. Test rows no closer to training than val rows are, and no
+    duplicates, mean the split hands the test no copies of what was learned."""
+    from sklearn.neighbors import NearestNeighbors
+    from sklearn.preprocessing import StandardScaler
+
+    train = subset == "train"
+    scaler = StandardScaler().fit(features[train])
+    index = NearestNeighbors(n_neighbors=1).fit(scaler.transform(features[train]))
+    out = {}
+    for name in ("val", "test"):
+        rows = subset == name
+        if not rows.any():
+            continue
+        distance = index.kneighbors(scaler.transform(features[rows]))[0][:, 0]
+        out[name] = {
+            "min": float(distance.min()),
+            "p5": float(np.percentile(distance, 5)),
+            "median": float(np.median(distance)),
+            "p95": float(np.percentile(distance, 95)),
+            "duplicates": int((distance < 1e-9).sum()),
+        }
+    return out

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from carmkin import settings
-from carmkin.choices import TRANSLATION_COMPONENTS
+from carmkin.choices import DOF_CONFIGURATIONS, TRANSLATION_COMPONENTS
 from carmkin.data import splits
 from carmkin.data.samples import IK_LABELLED, read_samples
 from carmkin.files import sha256_file, write_json, write_parquet
@@ -27,6 +27,12 @@ class SplitStage:
 
 def configure(params: settings.Params, dof: int) -> SplitStage:
     return SplitStage(settings.tracking(params), settings.split(params))
+
+
+def pose_features(free: pd.DataFrame) -> np.ndarray:
+    """tx ty tz and the sin / cos of rx ry rz: the pose as a continuous point."""
+    angles = np.deg2rad(free[["rx", "ry", "rz"]].to_numpy())
+    return np.column_stack([free[list(TRANSLATION_COMPONENTS)].to_numpy(), np.sin(angles), np.cos(angles)])
 
 
 def run(stage: SplitStage, dof: int) -> dict:
@@ -65,6 +71,14 @@ def run(stage: SplitStage, dof: int) -> dict:
             "fractions": {name: float((subset == name).mean()) for name in splits.SUBSETS},
             "ik_counts": {name: int(((subset == name) & ik_ok).sum()) for name in splits.SUBSETS},
             "max_stratum_deviation_pp": splits.stratum_deviation(strata, subset),
+            # leakage check: nearest training row of each val / test row, in the FK inputs (joints) and
+            # the IK inputs (pose; angles as sin/cos, continuous across +-180 deg)
+            "nearest_train": {
+                "joints": splits.nearest_train_distances(
+                    free[list(DOF_CONFIGURATIONS[dof])].to_numpy(), subset
+                ),
+                "pose": splits.nearest_train_distances(pose_features(free), subset),
+            },
             "domain": {
                 "withheld_clusters": sorted(int(c) for c in np.unique(clusters[domain == "test"])),
                 "counts": {name: int((domain == name).sum()) for name in splits.SUBSETS},
