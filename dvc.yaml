@@ -39,6 +39,7 @@ stages:
       - generate.n_free.dof${item}
       - robot.near_margin_mm
       - robot.ik
+      - robot.pose_convention
       - ik_solver.search_candidates
       - ik_solver.seed
       - profile.name
@@ -124,6 +125,7 @@ stages:
       - tuning.n_trials
       - tuning.mlp_max_epochs
       - tuning.timeout_s
+      - robot.pose_convention
       - profile.name
       outs:
       - models/dof${item}

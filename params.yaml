@@ -88,6 +88,7 @@ baseline:
   fk_latency_samples: 1000
 robot:
   name: carm_table
+  pose_convention: zyx
   near_margin_mm: 20.0
   ik:
     preferred:

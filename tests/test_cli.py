@@ -234,3 +234,27 @@ def test_sigterm_exits_143_even_when_cleanup_fails_on_the_way_out(capsys):
     assert "stopped (terminated by signal 15)" in capsys.readouterr().err
     with pytest.raises(UnboundLocalError):  # a failure that is not an interruption stays a failure
         run_guarded(lambda: (_ for _ in ()).throw(UnboundLocalError("plain bug")))
+
+
+def test_fk_and_ik_files_in_the_papers_xyz_convention(tmp_path, robots):
+    """params.yaml robot.pose_convention=xyz: `carmkin fk` writes rx ry rz = CW CT CO (|CT| < 90 deg here)
+    and `carmkin ik` reads such files back to the same poses."""
+    params = tmp_path / "params.yaml"
+    assert main(["params", "--output", str(params), "robot.pose_convention=xyz"]) == 0
+    robot = robots[9]
+    q = robot.sample_uniform(np.random.default_rng(5), 300)
+    q[:, robot.codes.index("CT")] = np.deg2rad(np.random.default_rng(6).uniform(-80, 80, len(q)))
+    q = q[~CollisionChecker(robot).check(q).collides][:30]
+    joints = tmp_path / "joints.csv"
+    pd.DataFrame(robot.from_si(q), columns=list(robot.codes)).to_csv(joints, index=False)
+    poses_file, solved_file = tmp_path / "poses.csv", tmp_path / "solved.csv"
+    args = ["--dof", "9", "--params", str(params), "--no-progress"]
+    assert main(["fk", "--input", str(joints), "--output", str(poses_file), *args]) == 0
+    poses = pd.read_csv(poses_file)
+    for angle, code in (("rx", "CW"), ("ry", "CT"), ("rz", "CO")):
+        assert np.allclose(poses[angle], np.rad2deg(q[:, robot.codes.index(code)]), atol=1e-7)
+    poses[list(POSE_COMPONENTS)].to_csv(poses_file, index=False)
+    assert main(["ik", "--input", str(poses_file), "--output", str(solved_file), *args]) == 0
+    solved = pd.read_csv(solved_file)
+    assert (solved["status"] != "unreachable").all() and (solved["pos_err_mm"] < 1e-6).all()
+    assert (solved["rot_err_deg"] < 1e-6).all()

@@ -8,7 +8,7 @@ import pytest
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
-from carmkin.kinematics.robot import wrap_degrees
+from carmkin.kinematics.robot import CarmTable, wrap_degrees
 from carmkin.learning.encoding import Task
 from carmkin.settings import Encoding
 
@@ -19,10 +19,12 @@ def poses(robot, n=500, seed=0) -> tuple[pd.DataFrame, pd.DataFrame]:
     return joints, pd.DataFrame(robot.fk(q).as_components(), columns=list(POSE_COMPONENTS))
 
 
+@pytest.mark.parametrize("convention", ["zyx", "xyz"])
 @pytest.mark.parametrize("rotation", ["matrix", "sincos", "euler"])
-def test_fk_targets_decode_to_the_pose(robots, rotation):
-    task = Task(robots[9], "fk", Encoding("sincos", rotation))
-    joints, pose = poses(robots[9])
+def test_fk_targets_decode_to_the_pose(robots, rotation, convention):
+    robot = robots[9] if convention == "zyx" else CarmTable(9, pose_convention=convention)
+    task = Task(robot, "fk", Encoding("sincos", rotation))
+    joints, pose = poses(robot)
     for component in task.components:
         decoded = task.decode(component, task.targets(component, pose))
         error = task.error(component, decoded, pose[component.name].to_numpy())

@@ -9,7 +9,7 @@ import pytest
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.ik import SUCCESS_DEG, SUCCESS_MM, NumericIk
-from carmkin.kinematics.robot import rotation_matrices
+from carmkin.kinematics.robot import CarmTable, rotation_matrices
 from carmkin.settings import SolverSettings
 from tests.conftest import ROOT, rule_from_configurations
 
@@ -228,3 +228,19 @@ def test_continuity_slides_along_the_table_where_the_rule_alone_jumps(robots):
     assert np.allclose(path.q[0], rule.q[0])  # the first row is the rule's
     halves = solver.solve(poses[60:], continuity=True, previous=path.q[59])  # a path continued in chunks
     assert np.allclose(halves.q, path.q[60:], atol=1e-12)
+
+
+@pytest.mark.parametrize("method", ["analytic", "numeric"])
+def test_ik_reads_poses_in_the_papers_xyz_convention(method):
+    """Poses written with R = Rx Ry Rz (rx ry rz = CW CT CO) are solved as exactly as carmkin's own."""
+    robot = CarmTable(9, pose_convention="xyz")
+    q = free_configurations(robot, 40, seed=21)
+    poses = robot.fk(q).as_components()
+    if method == "analytic":
+        solved = analytic_for(robot).solve(poses)
+    else:
+        solved = NumericIk(robot).solve(poses)
+    assert solved.reached.mean() >= 0.95 and np.all(solved.pos_err_mm[solved.reached] < SUCCESS_MM)
+    assert np.allclose(
+        robot.fk(solved.q[solved.reached]).as_components()[:, :3], poses[solved.reached, :3], atol=1e-6
+    )

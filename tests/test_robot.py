@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pinocchio as pin
 import pytest
 
 from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof
 from carmkin.errors import UnknownChoiceError
-from carmkin.kinematics.robot import CarmTable, wrap_degrees
+from carmkin.kinematics.robot import CarmTable, rotation_matrices, wrap_degrees
 
 PI = np.pi
 # The chain of the robot description, restated independently of the URDF:
@@ -86,7 +87,7 @@ def test_zero_configuration_matches_the_robot_description(robots):
         pose = robot.fk(np.zeros(robot.nq))
         assert np.allclose(pose.translation[0], [0.31, -0.075, 0.35], atol=1e-12), dof
         assert np.allclose(pose.rotation[0], np.eye(3), atol=1e-12), dof
-        assert np.allclose(pose.rpy_deg()[0], 0.0, atol=1e-9), dof
+        assert np.allclose(pose.euler_deg()[0], 0.0, atol=1e-9), dof
 
 
 @pytest.mark.parametrize("dof", sorted(DOF_CONFIGURATIONS))
@@ -117,7 +118,7 @@ def test_fk_moves_when_a_joint_moves(robots):
 def test_rpy_matches_pinocchio_and_is_wrapped(robots):
     robot = robots[9]
     pose = robot.fk(robot.sample_uniform(np.random.default_rng(3), 200))
-    rpy = pose.rpy_deg()
+    rpy = pose.euler_deg()
     for r, expected in zip(pose.rotation, rpy):
         ours = np.rad2deg(pin.rpy.matrixToRpy(r))
         assert np.allclose(wrap_degrees(ours - expected), 0.0, atol=1e-7)
@@ -172,3 +173,26 @@ def test_unknown_dof_lists_the_choices(bad):
     with pytest.raises(UnknownChoiceError, match="valid choices: 5, 6, 7, 8, 9"):
         CarmTable(bad)
     assert check_dof("7") == 7
+
+
+def test_the_papers_xyz_convention_gives_the_joint_angles(robots):
+    """With R = Rx(rx) Ry(ry) Rz(rz) the pose angles are CW, CT, CO (branch flip where |CT| > 90 deg),
+    and rx ry rz turn back into the same rotation."""
+    robot = robots[9]
+    xyz = CarmTable(9, pose_convention="xyz")
+    q = robot.sample_uniform(np.random.default_rng(12), 400)
+    pose = xyz.fk(q)
+    angles = pose.as_components()[:, 3:]
+    cw, ct, co = (np.rad2deg(q[:, robot.codes.index(c)]) for c in ("CW", "CT", "CO"))
+    near = np.abs(np.cos(np.deg2rad(ct))) > 1e-3  # away from the gimbal, where only a sum is defined
+    flip = np.cos(np.deg2rad(ct)) < 0
+    expected = np.column_stack(
+        [np.where(flip, cw + 180, cw), np.where(flip, 180 - ct, ct), np.where(flip, co + 180, co)]
+    )
+    difference = wrap_degrees(angles - expected)[near]
+    assert np.abs(difference).max() < 1e-6
+    frame = pd.DataFrame(angles, columns=["rx", "ry", "rz"])
+    assert np.allclose(rotation_matrices(frame, "xyz"), pose.rotation, atol=1e-12)
+    assert np.allclose(xyz.fk(q).translation, robot.fk(q).translation)
+    with pytest.raises(UnknownChoiceError, match="zyx, xyz"):
+        CarmTable(5, pose_convention="zxz")

@@ -1,5 +1,8 @@
 # The C-arm + table robot (URDF shipped in the package: carmkin/data/carm_table.urdf).
 name: carm_table
+# rx ry rz (deg) of the data, the models and `carmkin fk` / `ik` files: zyx is R = Rz(rz) Ry(ry) Rx(rx),
+# xyz is R = Rx(rx) Ry(ry) Rz(rz) (MATLAB's "XYZ", the paper's: there rx ry rz are CW CT CO).
+pose_convention: zyx
 near_margin_mm: 20.0     # a collision-free sample closer than this to the table is labelled `near`
 ik:
   # Redundancy resolution (README, "IK labels"): q_ik minimises sum w_i (q_i - preferred_i)^2

@@ -43,6 +43,9 @@ ROTATION_COMPONENTS = POSE_COMPONENTS[3:]
 
 DIRECTIONS = ("fk", "ik")
 REVOLUTE_ENCODINGS = ("sincos", "degrees")
+#: ``robot.pose_convention``, how rx ry rz (deg) give the rotation: ``zyx`` R = Rz(rz) Ry(ry) Rx(rx)
+#: (carmkin's), ``xyz`` R = Rx(rx) Ry(ry) Rz(rz) (MATLAB's "XYZ", the paper's). ry is in [-90, 90] deg.
+POSE_CONVENTIONS = ("zyx", "xyz")
 ROTATION_ENCODINGS = ("matrix", "sincos", "euler")
 
 FAMILY_LABELS = {

@@ -24,6 +24,7 @@ from carmkin.choices import (
     FAMILY_LABELS,
     GBM_BOOSTERS,
     POSE_COMPONENTS,
+    POSE_CONVENTIONS,
     REVOLUTE_ENCODINGS,
     ROTATION_ENCODINGS,
 )
@@ -163,6 +164,7 @@ class GenerationSettings:
     ik_weights: Mapping[str, float] = field(default_factory=dict)
     search_candidates: int = 512  # IK labels: the pose's other solutions tried where the rule's is not free
     search_seed: int = 2026
+    pose_convention: str = "zyx"  # of the pose columns rx ry rz
     workers: int = 1
 
 
@@ -180,6 +182,14 @@ def ik_rule(params: Params) -> IkRule:
         if weight <= 0:
             raise ConfigError(f"robot.ik.weights.{code}", weight, "a number > 0")
     return IkRule(tables["preferred"], tables["weights"])
+
+
+def pose_convention(params: Params) -> str:
+    """``robot.pose_convention``: how the rx ry rz of the data and the command line give the rotation."""
+    value = params.get("robot.pose_convention")
+    if value not in POSE_CONVENTIONS:
+        raise ConfigError("robot.pose_convention", value, f"one of {list(POSE_CONVENTIONS)}")
+    return str(value)
 
 
 def near_margin_mm(params: Params) -> float:
@@ -203,6 +213,7 @@ def generation(params: Params, dof: int) -> GenerationSettings:
         ik_weights=rule.weights,
         search_candidates=params.integer("ik_solver.search_candidates", minimum=0),
         search_seed=params.integer("ik_solver.seed", minimum=0),
+        pose_convention=pose_convention(params),
         workers=params.integer("generate.workers"),
     )
 
@@ -260,7 +271,8 @@ class Encoding:
 
 @dataclass(frozen=True)
 class TrainSettings:
-    """``train``: directions, seed, encoding, cross-validation and torch threads."""
+    """``train``: directions, seed, encoding, cross-validation and torch threads; the pose convention
+    of the data (``robot.pose_convention``)."""
 
     directions: tuple[str, ...]
     seed: int
@@ -268,6 +280,7 @@ class TrainSettings:
     cv_folds: int
     cv_rows: int
     torch_threads: int
+    pose_convention: str = "zyx"
 
 
 def directions(params: Params) -> tuple[str, ...]:
@@ -290,6 +303,7 @@ def training(params: Params) -> TrainSettings:
         params.integer("train.cv_folds", minimum=2),
         params.integer("train.cv_rows", minimum=10),
         params.integer("train.torch_threads"),
+        pose_convention(params),
     )
 
 

@@ -8,16 +8,26 @@ from tqdm import tqdm
 
 from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
 from carmkin.cli.csvfiles import check_limits, read_checked
+from carmkin.config import compose, load_params
 from carmkin.files import atomic_path
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
+from carmkin.settings import Params, pose_convention
 
 
-def fk_command(dof: int | str, input_path: Path, output_path: Path, progress: bool = True) -> int:
-    """``carmkin fk``: poses, collision status and clearance for the joint rows of a CSV file."""
+def fk_command(
+    dof: int | str,
+    input_path: Path,
+    output_path: Path,
+    progress: bool = True,
+    params_path: Path = Path("params.yaml"),
+) -> int:
+    """``carmkin fk``: poses (rx ry rz in ``robot.pose_convention`` of ``params_path``, zyx without one),
+    collision status and clearance for the joint rows of a CSV file."""
     dof = check_dof(dof)
     source = str(input_path)
-    robot = CarmTable(dof)
+    params = Params(load_params(params_path) if params_path.is_file() else compose([]))
+    robot = CarmTable(dof, pose_convention=pose_convention(params))
     checker = CollisionChecker(robot)
     expected = list(DOF_CONFIGURATIONS[dof])
     rows = 0

@@ -17,7 +17,7 @@ from carmkin.errors import CarmkinError
 from carmkin.files import atomic_path
 from carmkin.kinematics.ik import OUTPUT_EXTRAS, AnalyticSolver, NumericIk, check_method
 from carmkin.kinematics.robot import CarmTable
-from carmkin.settings import Params, SolverSettings, ik_rule, tracking
+from carmkin.settings import Params, SolverSettings, ik_rule, pose_convention, tracking
 from carmkin.settings import solver as solver_settings
 from carmkin.tracking.runs import tracking_uri
 
@@ -70,8 +70,15 @@ def ik_command(
     )  # checked first
     model = load_ik_model(dof, model_uri, params_path) if method in ("ml", "hybrid") else None
     params = Params(load_params(params_path) if params_path.is_file() else compose([]))
+    convention = pose_convention(params)
+    if model is not None and model.pose_convention != convention:
+        raise CarmkinError(
+            f"the model learned poses in the {model.pose_convention!r} convention; {params_path} says "
+            f"robot.pose_convention {convention!r}: use params with {model.pose_convention!r} or another "
+            "model"
+        )
     settings = solver_settings(params) if params_path.is_file() else SolverSettings()
-    robot = CarmTable(dof)
+    robot = CarmTable(dof, pose_convention=convention)
     solver = NumericIk(robot, settings)
     analytic = (
         AnalyticSolver(robot, ik_rule(params), solver.checker, settings) if method == "analytic" else None

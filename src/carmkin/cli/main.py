@@ -33,15 +33,23 @@ def build_parser() -> argparse.ArgumentParser:
         "fk",
         help="forward kinematics + collision check of joint rows in a CSV file",
         description="Read joint columns by code (CL CV CW CH CT CO TV TL TT; prismatic in m, "
-        "revolute in deg) and write the same rows plus tx ty tz (m), rx ry rz (deg, "
-        "R = Rz(rz) Ry(ry) Rx(rx), C-arm isocentre in the table-top frame), collides "
+        "revolute in deg) and write the same rows plus tx ty tz (m), rx ry rz (deg; C-arm isocentre "
+        "in the table-top frame; params.yaml robot.pose_convention: zyx, the default, is "
+        "R = Rz(rz) Ry(ry) Rx(rx), xyz is R = Rx(rx) Ry(ry) Rz(rz), the paper's), collides "
         "and clearance_mm (empty when colliding).",
     )
     _file_arguments(fk, "CSV with exactly the DoF's joint columns")
+    fk.add_argument(
+        "--params",
+        type=Path,
+        default=Path("params.yaml"),
+        help="params file for robot.pose_convention (default params.yaml; zyx without one)",
+    )
     ik = verbs.add_parser(
         "ik",
         help="joints for the poses of a CSV file: analytic, ml, numeric or hybrid inverse kinematics",
-        description="Read tx ty tz (m) and rx ry rz (deg; R = Rz(rz) Ry(ry) Rx(rx), the table-top frame) "
+        description="Read tx ty tz (m) and rx ry rz (deg; the table-top frame; in params.yaml's "
+        "robot.pose_convention: zyx, the default, R = Rz(rz) Ry(ry) Rx(rx); xyz, R = Rx(rx) Ry(ry) Rz(rz)) "
         "per row and write the DoF's joint codes (m, deg) plus pos_err_mm, rot_err_deg (FK of the "
         "joints against the pose), converged, within_limits, collides, iterations, time_us and "
         "status (ok, collides, unreachable, missed). analytic (default): the closed form, revolute "
@@ -69,7 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--params",
         type=Path,
         default=Path("params.yaml"),
-        help="params file for the MLflow store and ik_solver settings (default params.yaml)",
+        help="params file for the MLflow store, ik_solver settings and robot.pose_convention "
+        "(default params.yaml)",
     )
     show = verbs.add_parser(
         "show",
@@ -152,7 +161,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.verb == "fk":
             from carmkin.cli.fk import fk_command
 
-            rows = fk_command(args.dof, args.input, args.output, progress=not args.no_progress)
+            rows = fk_command(
+                args.dof, args.input, args.output, progress=not args.no_progress, params_path=args.params
+            )
             print(f"wrote {rows} rows to {args.output}")
         elif args.verb == "ik":
             from carmkin.cli.ik import ik_command

@@ -43,7 +43,7 @@ class Labeller:
 
     def __init__(self, settings: GenerationSettings):
         self.settings = settings
-        self.robot = CarmTable(settings.dof)
+        self.robot = CarmTable(settings.dof, pose_convention=settings.pose_convention)
         self.checker = CollisionChecker(self.robot)
         self.ik = AnalyticIk(
             self.robot, RedundancyResolver(self.robot, settings.ik_preferred, settings.ik_weights)

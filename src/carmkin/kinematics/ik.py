@@ -86,9 +86,9 @@ class IkSolutions:
         return np.where(self.success, "ok", np.where(self.reached, "collides", missed))
 
 
-def target_placements(poses: np.ndarray) -> list[pin.SE3]:
-    """SE3 targets from (N, 6) poses: tx ty tz (m), rx ry rz (deg, R = Rz Ry Rx)."""
-    rotations = rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)))
+def target_placements(poses: np.ndarray, convention: str = "zyx") -> list[pin.SE3]:
+    """SE3 targets from (N, 6) poses: tx ty tz (m), rx ry rz (deg, in the pose convention)."""
+    rotations = rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)), convention)
     return [pin.SE3(r, t.copy()) for r, t in zip(rotations, poses[:, :3])]
 
 
@@ -175,7 +175,12 @@ class NumericIk:
             np.zeros(n),
         )
         for i, target in enumerate(
-            tqdm(target_placements(poses), desc="ik", unit="pose", disable=not progress)
+            tqdm(
+                target_placements(poses, self.robot.pose_convention),
+                desc="ik",
+                unit="pose",
+                disable=not progress,
+            )
         ):
             start = time.perf_counter()
             total = 0
@@ -199,7 +204,10 @@ class NumericIk:
         limits."""
         clipped = np.clip(q, self.robot.lower, self.robot.upper)
         errors = np.array(
-            [_error_norms(self.pose_error(qi, t)) for qi, t in zip(clipped, target_placements(poses))]
+            [
+                _error_norms(self.pose_error(qi, t))
+                for qi, t in zip(clipped, target_placements(poses, self.robot.pose_convention))
+            ]
         )
         errors = errors.reshape(len(q), 2)
         collides = np.array([self.checker.collides(qi) for qi in clipped], dtype=bool)  # no clearance needed
@@ -239,13 +247,16 @@ class AnalyticSolver:
     def solve(
         self, poses: np.ndarray, continuity: bool = False, previous: np.ndarray | None = None
     ) -> IkSolutions:
-        """Solve (N, 6) poses (tx ty tz in m, rx ry rz in deg, R = Rz Ry Rx). With ``continuity`` the rows
-        are a path: each solution is the collision-free one closest to the previous row's, the first row's
-        closest to ``previous`` (the path's last solution so far, (nq,) SI) or, without one, the rule's."""
+        """Solve (N, 6) poses (tx ty tz in m, rx ry rz in deg in the robot's pose convention). With
+        ``continuity`` the rows are a path: each solution is the collision-free one closest to the previous
+        row's, the first row's closest to ``previous`` (the path's last solution so far, (nq,) SI) or,
+        without one, the rule's."""
         n = len(poses)
         time_us = np.zeros(n)
         start = time.perf_counter()
-        rotations = rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)))
+        rotations = rotation_matrices(
+            pd.DataFrame(poses, columns=list(POSE_COMPONENTS)), self.robot.pose_convention
+        )
         solved = self.ik.solve(poses[:, :3], rotations)
         time_us += (time.perf_counter() - start) * 1e6 / max(n, 1)
         found = solved.status == "ok"

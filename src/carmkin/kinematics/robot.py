@@ -24,12 +24,14 @@ from carmkin.choices import (
     DOF_CONFIGURATIONS,
     JOINT_CODES,
     JOINT_URDF_NAMES,
+    POSE_CONVENTIONS,
     TABLE_TOP_FRAME,
     check_dof,
     ellipsoids,
     shapes_path,
     urdf_path,
 )
+from carmkin.errors import UnknownChoiceError
 
 
 def wrap_degrees(angles: np.ndarray) -> np.ndarray:
@@ -37,10 +39,32 @@ def wrap_degrees(angles: np.ndarray) -> np.ndarray:
     return (np.asarray(angles, dtype=float) + 180.0) % 360.0 - 180.0
 
 
-def rotation_matrices(frame) -> np.ndarray:
-    """(N, 3, 3) rotation matrices from the rx ry rz columns (deg) of a pose table, R = Rz Ry Rx."""
-    angles = frame[["rz", "ry", "rx"]].to_numpy(dtype=float)
-    return Rotation.from_euler("ZYX", angles, degrees=True).as_matrix()
+def check_pose_convention(convention: str) -> str:
+    if convention not in POSE_CONVENTIONS:
+        raise UnknownChoiceError("pose convention (robot.pose_convention)", convention, POSE_CONVENTIONS)
+    return convention
+
+
+def rotation_matrices(frame, convention: str = "zyx") -> np.ndarray:
+    """(N, 3, 3) rotation matrices from the rx ry rz columns (deg) of a pose table: R = Rz Ry Rx
+    (``zyx``) or R = Rx Ry Rz (``xyz``)."""
+    angles = frame[["rx", "ry", "rz"]].to_numpy(dtype=float)
+    if check_pose_convention(convention) == "zyx":
+        return Rotation.from_euler("ZYX", angles[:, ::-1], degrees=True).as_matrix()
+    return Rotation.from_euler("XYZ", angles, degrees=True).as_matrix()
+
+
+def euler_deg(rotation: np.ndarray, convention: str = "zyx") -> np.ndarray:
+    """(N, 3) rx ry rz (deg, wrapped to [-180, 180), ry in [-90, 90]) of (N, 3, 3) rotations."""
+    if len(rotation) == 0:
+        return np.zeros((0, 3))
+    with warnings.catch_warnings():  # at ry = +-90 deg only a sum of rx and rz is defined; scipy sets one
+        warnings.simplefilter("ignore", UserWarning)
+        if check_pose_convention(convention) == "zyx":
+            angles = Rotation.from_matrix(rotation).as_euler("ZYX", degrees=True)[:, ::-1]
+        else:
+            angles = Rotation.from_matrix(rotation).as_euler("XYZ", degrees=True)
+    return wrap_degrees(angles)
 
 
 @dataclass(frozen=True)
@@ -84,23 +108,20 @@ class Joint:
 class Pose:
     """C-arm end-effector poses expressed in the table-top frame, for N configurations.
 
-    ``translation`` is (N, 3) in m and ``rotation`` (N, 3, 3) rotation matrices.
+    ``translation`` is (N, 3) in m and ``rotation`` (N, 3, 3) rotation matrices; ``convention`` says
+    how :meth:`euler_deg` writes them (see ``choices.POSE_CONVENTIONS``).
     """
 
     translation: np.ndarray
     rotation: np.ndarray
+    convention: str = "zyx"
 
     def __len__(self) -> int:
         return len(self.translation)
 
-    def rpy_deg(self) -> np.ndarray:
-        """(N, 3) roll, pitch, yaw in degrees with R = Rz(yaw) Ry(pitch) Rx(roll), wrapped to [-180, 180)."""
-        if len(self) == 0:
-            return np.zeros((0, 3))
-        with warnings.catch_warnings():  # at pitch +-90 deg only rx + rz is defined; scipy sets rx = 0
-            warnings.simplefilter("ignore", UserWarning)
-            yaw_pitch_roll = Rotation.from_matrix(self.rotation).as_euler("ZYX", degrees=True)
-        return wrap_degrees(yaw_pitch_roll[:, ::-1])
+    def euler_deg(self) -> np.ndarray:
+        """(N, 3) rx ry rz in degrees in the pose's convention, wrapped to [-180, 180)."""
+        return euler_deg(self.rotation, self.convention)
 
     def quaternion_xyzw(self) -> np.ndarray:
         """(N, 4) unit quaternions, scalar last."""
@@ -108,7 +129,7 @@ class Pose:
 
     def as_components(self) -> np.ndarray:
         """(N, 6) array in POSE_COMPONENTS order: tx ty tz (m), rx ry rz (deg)."""
-        return np.hstack([self.translation, self.rpy_deg()])
+        return np.hstack([self.translation, self.euler_deg()])
 
 
 class CarmTable:
@@ -118,8 +139,9 @@ class CarmTable:
     reduced geometry), ``joints`` (active joints in file column order).
     """
 
-    def __init__(self, dof: int, urdf: Path | None = None):
+    def __init__(self, dof: int, urdf: Path | None = None, pose_convention: str = "zyx"):
         self.dof = check_dof(dof)
+        self.pose_convention = check_pose_convention(pose_convention)
         self.urdf = Path(urdf) if urdf is not None else urdf_path()
         full = pin.buildModelFromUrdf(str(self.urdf))
         full_geometry = pin.buildGeomFromUrdf(full, str(self.urdf), pin.GeometryType.COLLISION)
@@ -202,7 +224,7 @@ class CarmTable:
             placement = self.relative_placement(qi)
             translation[i] = placement.translation
             rotation[i] = placement.rotation
-        return Pose(translation, rotation)
+        return Pose(translation, rotation, self.pose_convention)
 
     def translation_jacobian(self, q: np.ndarray) -> np.ndarray:
         """(3, nq) derivative of the pose translation (table-top frame) with respect to q."""

@@ -8,8 +8,9 @@ Inputs (features):
 Targets, one regressor per component:
 - tx ty tz and prismatic joints: metres.
 - rx ry rz (FK), by ``train.encoding.rotation``:
-  ``matrix``: entries of R = Rz(rz) Ry(ry) Rx(rx) that are polynomial in the joints' sin/cos:
-  rx <- (R32, R33), decoded atan2; ry <- -R31, decoded asin; rz <- (R21, R11), decoded atan2;
+  ``matrix``: entries of R that are polynomial in the joints' sin/cos; with the pose convention
+  ``zyx`` (R = Rz Ry Rx): rx <- (R32, R33), decoded atan2; ry <- -R31, decoded asin; rz <- (R21,
+  R11), decoded atan2; with ``xyz`` (R = Rx Ry Rz): rx <- (-R23, R33), ry <- R13, rz <- (-R12, R11);
   ``sincos``: (sin, cos) of the angle, decoded atan2; ``euler``: raw degrees (wraps at 180).
 - revolute joints (IK): ``sincos`` decoded with atan2 into the joint's range, or ``degrees``.
 """
@@ -90,7 +91,7 @@ class Task:
         translation = inputs[list(TRANSLATION_COMPONENTS)].to_numpy(dtype=float)
         angles = inputs[list(ROTATION_COMPONENTS)].to_numpy(dtype=float)
         if self.encoding.rotation == "matrix":
-            rotation = rotation_matrices(inputs).reshape(len(inputs), 9)
+            rotation = rotation_matrices(inputs, self.robot.pose_convention).reshape(len(inputs), 9)
         elif self.encoding.rotation == "sincos":
             rotation = np.hstack([np.sin(np.deg2rad(angles)), np.cos(np.deg2rad(angles))])
         else:
@@ -110,11 +111,17 @@ class Task:
             return values[:, None]
         if self.encoding.rotation == "sincos":
             return np.column_stack([np.sin(np.deg2rad(values)), np.cos(np.deg2rad(values))])
-        r = rotation_matrices(outputs)
-        return {
-            "rx": np.column_stack([r[:, 2, 1], r[:, 2, 2]]),
-            "ry": -r[:, 2, :1],
-            "rz": np.column_stack([r[:, 1, 0], r[:, 0, 0]]),
+        r = rotation_matrices(outputs, self.robot.pose_convention)
+        if self.robot.pose_convention == "zyx":  # R = Rz Ry Rx
+            return {
+                "rx": np.column_stack([r[:, 2, 1], r[:, 2, 2]]),
+                "ry": -r[:, 2, :1],
+                "rz": np.column_stack([r[:, 1, 0], r[:, 0, 0]]),
+            }[component.name]
+        return {  # R = Rx Ry Rz
+            "rx": np.column_stack([-r[:, 1, 2], r[:, 2, 2]]),
+            "ry": r[:, 0, 2:3],
+            "rz": np.column_stack([-r[:, 0, 1], r[:, 0, 0]]),
         }[component.name]
 
     def decode(self, component: Component, encoded: np.ndarray) -> np.ndarray:

@@ -63,7 +63,7 @@ def task_space(robot: CarmTable, joints: pd.DataFrame, poses: pd.DataFrame) -> d
     within = robot.within_limits(raw)
     reached = robot.fk(np.clip(raw, robot.lower, robot.upper))
     position_mm = np.linalg.norm(reached.translation - poses[["tx", "ty", "tz"]].to_numpy(), axis=1) * 1000.0
-    rotation_deg = geodesic_deg(reached.rotation, rotation_matrices(poses))
+    rotation_deg = geodesic_deg(reached.rotation, rotation_matrices(poses, robot.pose_convention))
     return {
         "task_position": spread(position_mm, "mm"),
         "task_rotation": spread(rotation_deg, "deg"),
@@ -93,7 +93,11 @@ def evaluate_split(
     }
     if task.direction == "fk":
         results["rotation_geodesic"] = spread(
-            geodesic_deg(rotation_matrices(predicted), rotation_matrices(outputs)), "deg"
+            geodesic_deg(
+                rotation_matrices(predicted, task.robot.pose_convention),
+                rotation_matrices(outputs, task.robot.pose_convention),
+            ),
+            "deg",
         )
     else:
         results.update(task_space(task.robot, predicted, inputs))

@@ -153,9 +153,10 @@ class KinematicsModel:
         family: str,
         estimators: dict[str, BaseEstimator],
         details: dict[str, dict],
+        pose_convention: str = "zyx",
     ):
         self.dof, self.direction, self.encoding, self.family = dof, direction, encoding, family
-        self.estimators, self.details = estimators, details
+        self.estimators, self.details, self.pose_convention = estimators, details, pose_convention
         self._task = None
 
     @property
@@ -164,7 +165,9 @@ class KinematicsModel:
             from carmkin.kinematics.robot import CarmTable
             from carmkin.learning.encoding import Task
 
-            self._task = Task(CarmTable(self.dof), self.direction, self.encoding)
+            self._task = Task(
+                CarmTable(self.dof, pose_convention=self.pose_convention), self.direction, self.encoding
+            )
         return self._task
 
     def __sklearn_is_fitted__(self) -> bool:

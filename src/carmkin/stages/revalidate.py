@@ -72,7 +72,9 @@ def crosscheck(dof: int, n: int, seed: int) -> tuple[dict, pd.DataFrame]:
     return summary, disagreements
 
 
-def revalidated(engine: FclCarmTable, q: np.ndarray, poses: pd.DataFrame) -> dict[str, float]:
+def revalidated(
+    engine: FclCarmTable, q: np.ndarray, poses: pd.DataFrame, convention: str = "zyx"
+) -> dict[str, float]:
     """Shares of predicted joints (SI) within limits, free of contact and reaching their pose (python-fcl,
     numpy FK)."""
     within = np.all((q >= engine.lower - 1e-12) & (q <= engine.upper + 1e-12), axis=1)
@@ -80,7 +82,7 @@ def revalidated(engine: FclCarmTable, q: np.ndarray, poses: pd.DataFrame) -> dic
     collides, _ = engine.collides(clipped)
     translation, rotation = engine.pose(clipped)
     position_mm = np.linalg.norm(translation - poses[list(TRANSLATION_COMPONENTS)].to_numpy(), axis=1) * 1000
-    rotation_deg = geodesic_deg(rotation, rotation_matrices(poses))
+    rotation_deg = geodesic_deg(rotation, rotation_matrices(poses, convention))
     consistent = (position_mm < 1.0) & (rotation_deg < 1.0)
     return {
         "within_limits": float(within.mean()),
@@ -105,7 +107,7 @@ def run(stage: RevalidateStage, dof: int) -> pd.DataFrame:
             model = load_model(PATHS.model(dof, "ik", family))
             robot = model.task.robot
             q = robot.to_si(model.predict(poses)[list(robot.codes)].to_numpy())
-            cells = revalidated(engine, q, poses)
+            cells = revalidated(engine, q, poses, robot.pose_convention)
             tables.append(
                 tidy(
                     {"test": {"revalidate": cells}},

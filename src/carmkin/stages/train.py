@@ -127,7 +127,7 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
     storage = optuna_storage(tuning.storage, tuning.heartbeat)  # one that cannot be opened stops here
     torch.set_num_threads(train.torch_threads)
     samples, index = learning_data(PATHS, dof)
-    robot = CarmTable(dof)
+    robot = CarmTable(dof, pose_convention=train.pose_convention)
     summary: dict = {"dof": dof, "studies": {}}
     start = time.perf_counter()
     with stage_run(stage.tracking, "train", dof):
@@ -182,7 +182,9 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
                 for name, (_, fit) in fitted.items():
                     details[name].update(fit)
                 estimators = {name: estimator for name, (estimator, _) in fitted.items()}
-                bundle = KinematicsModel(dof, task.direction, train.encoding, family, estimators, details)
+                bundle = KinematicsModel(
+                    dof, task.direction, train.encoding, family, estimators, details, train.pose_convention
+                )
                 write_atomic(
                     PATHS.model(dof, task.direction, family), lambda tmp, b=bundle: joblib.dump(b, tmp)
                 )

@@ -84,7 +84,11 @@ def study_data(stage: TuneStage, target: StudyTarget) -> tuple[StudySpec, np.nda
         raise CarmkinError(
             f"study profile {target.profile!r} differs from params.yaml's profile {stage.tracking.profile!r}"
         )
-    task = Task(CarmTable(target.dof), target.direction, stage.train.encoding)
+    task = Task(
+        CarmTable(target.dof, pose_convention=stage.train.pose_convention),
+        target.direction,
+        stage.train.encoding,
+    )
     components = {c.name: c for c in task.components}
     if target.component not in components:
         raise UnknownChoiceError(f"{target.direction} component", target.component, components)
