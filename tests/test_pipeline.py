@@ -221,7 +221,8 @@ def test_tuning_records_every_models_optimum_and_training(smoke_project):
     summary = json.loads((smoke_project / "models/dof9/training.json").read_text())["studies"]
     for row in optima[optima["dof"] == 9].itertuples():
         chosen = summary[f"{row.direction}/{row.family}"][row.component]
-        assert json.loads(row.hyperparameters) == chosen["hyperparameters"] and row.cv_mse == chosen["cv_mse"]
+        assert json.loads(row.hyperparameters) == chosen["hyperparameters"]
+        assert row.cv_mse == pytest.approx(chosen["cv_mse"], rel=1e-9)  # the CSV keeps 10 digits
     mlps = training[training["family"].str.startswith("mlp")]
     assert (mlps["epochs"] >= mlps["best_epoch"]).all() and (mlps["ensemble"] >= 1).all()
     assert (mlps["final_lr"] > 0).all() and training["fit_s"].gt(0).all()
