@@ -30,23 +30,26 @@ from carmkin.learning.mlp import TorchMLPRegressor, fit_ensemble, torch_device
 def step_ms(
     members: int, hidden: tuple[int, ...], dropout: tuple[float, ...], steps: int, batch: int
 ) -> float:
-    """Milliseconds per Adam step of an ensemble of ``members`` networks (one epoch of ``steps`` batches)."""
+    """Milliseconds per Adam step of an ensemble of ``members`` networks: the time between the ends of its
+    second and fourth epochs (of ``steps`` batches each, the small validation pass included), over the
+    steps in between."""
     rng = np.random.default_rng(0)
     x = rng.normal(size=(steps * batch, 12))
     ys = [np.sin(x @ rng.normal(size=12)) for _ in range(members)]
     x_val, ys_val = x[:batch], [y[:batch] for y in ys]
 
-    def run(epochs: int) -> float:
-        estimators = [
-            TorchMLPRegressor(hidden=hidden, dropout=dropout, batch_size=batch, max_epochs=epochs, seed=m)
-            for m in range(members)
-        ]
-        start = time.perf_counter()
-        fit_ensemble(estimators, x, ys, x_val, ys_val)
-        return time.perf_counter() - start
+    estimators = [
+        TorchMLPRegressor(hidden=hidden, dropout=dropout, batch_size=batch, max_epochs=4, seed=m)
+        for m in range(members)
+    ]
+    ends: list[float] = []
 
-    run(1)  # warm-up
-    return (run(3) - run(1)) / (2 * steps) * 1e3  # two epochs' difference: set-up cost excluded
+    def on_epoch(member: int, epoch: int, loss: float) -> None:
+        if member == 0:
+            ends.append(time.perf_counter())
+
+    fit_ensemble(estimators, x, ys, x_val, ys_val, on_epoch=on_epoch)
+    return (ends[3] - ends[1]) / (2 * steps) * 1e3  # epochs 3 and 4: warmed up, set-up excluded
 
 
 def main(argv: list[str] | None = None) -> None:
