@@ -87,6 +87,8 @@ def _broken(composed, key, value):
         ("ik_solver.tolerance_mm", 0, "> 0"),
         ("ik_solver", {"max_iterations": 40}, "exactly the keys"),
         ("model.gbm.fixed.booster", "xgb", r"one of \['hist', 'exact'\]"),
+        ("model.knn.sampler", "random", r"one of \['tpe', 'grid'\]"),
+        ("model.ridge.sampler", "grid", "a grid needs discrete values"),
         ("baseline.max_poses", -1, "integer >= 1"),
     ],
 )

@@ -8,9 +8,16 @@ import optuna
 import pytest
 
 from carmkin.errors import ConfigError
-from carmkin.learning.tuning import StudySpec, optuna_storage, run_study
+from carmkin.learning.tuning import StudySpec, optuna_storage, run_study, study_spec
 from carmkin.reporting.screenshot import free_port  # a localhost port nothing listens on
-from carmkin.settings import Heartbeat, check_search_space
+from carmkin.settings import (
+    Encoding,
+    FamilySettings,
+    Heartbeat,
+    TrainSettings,
+    TuningSettings,
+    check_search_space,
+)
 from tests.conftest import ROOT
 
 HEARTBEAT = Heartbeat(interval_s=1, grace_period_s=2, retries=1)
@@ -160,3 +167,27 @@ def test_tune_refuses_an_unreachable_storage_before_any_work(tmp_path, monkeypat
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "optuna:***@127.0.0.1" in err and "secret" not in err
     assert list(tmp_path.iterdir()) == []  # nothing created: no MLflow store, no study
+
+
+def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
+    """sampler: grid runs each combination of a discrete space once: the budget is the grid's size,
+    whatever tuning.n_trials says, and a resumed study adds nothing."""
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(120, 3))
+    y = (x @ np.array([1.0, 0.5, -1.0]))[:, None]
+    space = {
+        "n_neighbors": {"type": "int", "low": 2, "high": 6, "step": 2},
+        "p": {"type": "categorical", "choices": [1, 2]},
+    }
+    families = {"knn": FamilySettings("knn", {}, space, "grid")}
+    tuning = TuningSettings("", HEARTBEAT, None, {"knn": 50}, 1, 1)
+    train = TrainSettings(("fk",), 0, Encoding("sincos", "matrix"), 3, 100, 1)
+    spec = study_spec("t", 5, "fk", "knn", "tx", families, tuning, train)
+    assert spec.n_trials == 6
+    storage = optuna_storage(f"sqlite:///{tmp_path / 'optuna.db'}", HEARTBEAT)
+    mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    assert run_study(spec, x, y, storage, {})[2] == 6
+    assert run_study(spec, x, y, storage, {})[2] == 6  # resumed: the grid is done
+    study = optuna.load_study(study_name=spec.study_name(x, y), storage=storage)
+    points = sorted((t.params["n_neighbors"], t.params["p"]) for t in study.trials)
+    assert points == [(k, p) for k in (2, 4, 6) for p in (1, 2)]

@@ -309,11 +309,28 @@ def training(params: Params) -> TrainSettings:
 
 @dataclass(frozen=True)
 class FamilySettings:
-    """``model.<family>``: hyperparameters held fixed, and the Optuna search space of the others."""
+    """``model.<family>``: hyperparameters held fixed, the Optuna search space of the others, and how it
+    is searched (``sampler``: ``tpe``, seeded, for ``tuning.n_trials`` trials; ``grid``: every point
+    of a discrete space exactly once, see :func:`grid_values`)."""
 
     name: str
     fixed: Mapping[str, object]
     search: Mapping[str, Mapping]
+    sampler: str = "tpe"
+
+
+SAMPLERS = ("tpe", "grid")
+
+
+def grid_values(space: Mapping[str, Mapping]) -> dict[str, list]:
+    """The values of each entry of a discrete search space: its ``choices``, or ``low`` to ``high`` by
+    ``step`` (default 1) for an int."""
+    return {
+        name: list(spec["choices"])
+        if spec["type"] == "categorical"
+        else list(range(int(spec["low"]), int(spec["high"]) + 1, int(spec.get("step", 1))))
+        for name, spec in space.items()
+    }
 
 
 def check_search_space(family: str, space: Mapping[str, Mapping]) -> None:
@@ -349,7 +366,17 @@ def families(params: Params) -> dict[str, FamilySettings]:
         fixed = dict(spec.get("fixed", {}))
         if family == "gbm" and fixed.get("booster", "hist") not in GBM_BOOSTERS:
             raise ConfigError("model.gbm.fixed.booster", fixed["booster"], f"one of {list(GBM_BOOSTERS)}")
-        out[family] = FamilySettings(family, fixed, search)
+        sampler = spec.get("sampler", "tpe")
+        if sampler not in SAMPLERS:
+            raise ConfigError(f"model.{family}.sampler", sampler, f"one of {list(SAMPLERS)}")
+        continuous = [name for name, entry in search.items() if entry["type"] == "float"]
+        if sampler == "grid" and continuous:
+            raise ConfigError(
+                f"model.{family}.search.{continuous[0]}",
+                dict(search[continuous[0]]),
+                "an int range or categorical choices (a grid needs discrete values; or sampler: tpe)",
+            )
+        out[family] = FamilySettings(family, fixed, search, sampler)
     return out
 
 

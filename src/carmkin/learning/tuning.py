@@ -27,7 +27,7 @@ from sklearn.model_selection import KFold
 
 from carmkin.errors import CarmkinError, UnknownChoiceError
 from carmkin.learning.models import fit_estimator, make_estimator, predict
-from carmkin.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings
+from carmkin.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings, grid_values
 
 PRUNED_FAMILIES = ("mlp", "mlp_pca")
 optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -111,11 +111,16 @@ def study_spec(
     fixed = dict(chosen.fixed)
     if family.startswith("mlp"):
         fixed["max_epochs"] = tuning.cv_epochs
+    config: dict = {"fixed": fixed, "search": dict(chosen.search)}
+    n_trials = tuning.n_trials[family]
+    if chosen.sampler == "grid":  # the budget is the grid
+        config["sampler"] = "grid"
+        n_trials = int(np.prod([len(v) for v in grid_values(chosen.search).values()]))
     return StudySpec(
         f"{profile}-dof{dof}-{direction}-{family}-{component}",
         family,
-        {"fixed": fixed, "search": dict(chosen.search)},
-        tuning.n_trials[family],
+        config,
+        n_trials,
         tuning.timeout_s,
         train.cv_folds,
         train.seed,
@@ -294,7 +299,9 @@ def run_study(
         storage=storage,
         direction="minimize",
         load_if_exists=True,
-        sampler=optuna.samplers.TPESampler(seed=spec.seed),
+        sampler=optuna.samplers.GridSampler(grid_values(space), seed=spec.seed)
+        if spec.model_config.get("sampler") == "grid"
+        else optuna.samplers.TPESampler(seed=spec.seed),
         pruner=optuna.pruners.MedianPruner(n_startup_trials=1, n_warmup_steps=0),
     )
     if not space:
