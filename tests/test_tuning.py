@@ -186,6 +186,7 @@ def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
     assert spec.n_trials == 6
     storage = optuna_storage(f"sqlite:///{tmp_path / 'optuna.db'}", HEARTBEAT)
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
+    mlflow.set_experiment("grid-test")
     assert run_study(spec, x, y, storage, {})[2] == 6
     assert run_study(spec, x, y, storage, {})[2] == 6  # resumed: the grid is done
     study = optuna.load_study(study_name=spec.study_name(x, y), storage=storage)
