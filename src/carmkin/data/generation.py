@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS
 from carmkin.data.samples import IK_LABELLED, IK_STATUSES, LABELS, ik_column
-from carmkin.kinematics.analytic import AnalyticIk, first_accepted
+from carmkin.kinematics.analytic import AnalyticIk, first_accepted, search_table
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable
@@ -48,9 +48,7 @@ class Labeller:
         self.ik = AnalyticIk(
             self.robot, RedundancyResolver(self.robot, settings.ik_preferred, settings.ik_weights)
         )
-        self.candidates = np.random.default_rng(settings.search_seed).uniform(
-            0.0, 1.0, (settings.search_candidates, 3)
-        )
+        self.candidates = search_table(settings.search_candidates, settings.search_seed)
 
     def label(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Labels, clearance (mm) and pair for configurations q (SI)."""

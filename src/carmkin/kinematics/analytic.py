@@ -70,12 +70,12 @@ class ChainFk:
         self.frames = [(f.parentJoint, f.placement.homogeneous) for f in frames]
         # a joint's axis in the table-top frame is d(translation)/dq (prismatic) or the angular velocity per
         # dq (revolute): + where the end-effector hangs below the joint, - where the table does, both: 0
-        below = [self._subtree(model, f.parentJoint) for f in frames]
+        below = [self._ancestors(model, f.parentJoint) for f in frames]
         self.signs = [float((joint in below[0]) - (joint in below[1])) for joint in range(1, model.njoints)]
         self.q_order = np.argsort([idx for _, _, idx in self.motions])  # joints in the order of q
 
     @staticmethod
-    def _subtree(model, joint: int) -> set[int]:
+    def _ancestors(model, joint: int) -> set[int]:
         """The joint and its ancestors (the joints whose motion moves ``joint``'s frame)."""
         chain = set()
         while joint > 0:
@@ -94,15 +94,9 @@ class ChainFk:
         motion[:, j, j], motion[:, j, k], motion[:, k, j], motion[:, k, k] = cos, -sin, sin, cos
         return motion
 
-    def placements_in_table(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """((N, 3) translation, (N, 3, 3) rotation) of the end-effector in the table-top frame (q in SI)."""
-        translation, rotation, _ = self.placements_and_axes(q)
-        return translation, rotation
-
-    def placements_and_axes(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """As :meth:`placements_in_table`, plus the (N, 3, nq) joint axes in the table-top frame, signed
-        (columns in the order of q): for a prismatic joint the derivative of the translation (exact, the
-        translation being affine in them), for a revolute one the rotation's angular velocity per rad."""
+    def _world(self, q: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, np.ndarray]:
+        """Every joint's (N, 4, 4) world placement, the table-relative translation and rotation, and
+        the transpose of the table's world rotation."""
         q = np.atleast_2d(q)
         world = [np.broadcast_to(np.eye(4), (len(q), 4, 4))]
         for parent, placement, (kind, axis, idx) in zip(self.parents, self.placements, self.motions):
@@ -110,10 +104,22 @@ class ChainFk:
         ee, table = (world[joint] @ placement for joint, placement in self.frames)
         rotation_t = np.swapaxes(table[:, :3, :3], 1, 2)
         translation = np.einsum("nij,nj->ni", rotation_t, ee[:, :3, 3] - table[:, :3, 3])
+        return world, translation, rotation_t @ ee[:, :3, :3], rotation_t
+
+    def placements_in_table(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """((N, 3) translation, (N, 3, 3) rotation) of the end-effector in the table-top frame (q in SI)."""
+        _, translation, rotation, _ = self._world(q)
+        return translation, rotation
+
+    def placements_and_axes(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """As :meth:`placements_in_table`, plus the (N, 3, nq) joint axes in the table-top frame, signed
+        (columns in the order of q): for a prismatic joint the derivative of the translation (exact, the
+        translation being affine in them), for a revolute one the rotation's angular velocity per rad."""
+        world, translation, rotation, rotation_t = self._world(q)
         axes = np.stack(
             [self.signs[j] * world[j + 1][:, :3, self.motions[j][1]] for j in self.q_order], axis=2
         )
-        return translation, rotation_t @ ee[:, :3, :3], rotation_t @ axes
+        return translation, rotation, rotation_t @ axes
 
 
 @dataclass
@@ -123,6 +129,12 @@ class AnalyticSolutions:
 
     q: np.ndarray
     status: np.ndarray
+
+
+def search_table(n_candidates: int, seed: int) -> np.ndarray:
+    """The seeded (n_candidates, 3) table of uniform points in [0, 1] that :meth:`AnalyticIk.alternatives`
+    scales to the free prismatic joints' limits (3 columns: at most 3 free joints, at 9 DoF)."""
+    return np.random.default_rng(seed).uniform(0.0, 1.0, (n_candidates, 3))
 
 
 def first_accepted(candidates: np.ndarray, rejects: Callable[[np.ndarray], bool]) -> np.ndarray | None:
@@ -269,8 +281,8 @@ class AnalyticIk:
         np.put_along_axis(x, np.repeat(free[:, None], x.shape[1], axis=1), x_free, axis=2)
         np.put_along_axis(x, np.repeat(dependent[:, None], x.shape[1], axis=1), x_dep, axis=2)
         within = np.all((x >= lo) & (x <= hi), axis=2)
-        goal = self.resolver.preferred if preferred is None else np.asarray(preferred)[:, None]
-        cost = np.where(within, np.sum(self.resolver.weights * (x - goal) ** 2, axis=2), np.inf)
+        goal = None if preferred is None else np.asarray(preferred)[:, None]
+        cost = np.where(within, self.resolver.distance(x, goal), np.inf)
         order = np.argsort(cost, axis=1, kind="stable")
         out = []
         for qi, xi, ranked, n_within in zip(q, x, order, within.sum(axis=1)):

@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
-from carmkin.kinematics.analytic import AnalyticIk, first_accepted
+from carmkin.kinematics.analytic import AnalyticIk, first_accepted, search_table
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable, rotation_matrices
@@ -241,8 +241,7 @@ class AnalyticSolver:
         self.ik = AnalyticIk(robot, RedundancyResolver(robot, rule.preferred, rule.weights))
         self.fk = self.ik.fk
         self.checker = checker or CollisionChecker(robot)
-        rng = np.random.default_rng(self.settings.seed)
-        self.candidates = rng.uniform(0.0, 1.0, (self.settings.search_candidates, 3))
+        self.candidates = search_table(self.settings.search_candidates, self.settings.seed)
 
     def solve(
         self, poses: np.ndarray, continuity: bool = False, previous: np.ndarray | None = None

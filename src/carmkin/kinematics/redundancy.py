@@ -88,11 +88,15 @@ class RedundancyResolver:
         self.redundancy = len(self.prismatic) - 3
         self.faces = list(_faces(len(self.prismatic), self.redundancy)) if self.redundancy > 0 else []
 
-    def cost(self, q: np.ndarray, preferred: np.ndarray | None = None) -> np.ndarray:
-        """(N,) weighted squared displacement of the prismatic joints from the preferred posture (or from
-        ``preferred``: (n_prismatic,) or (N, n_prismatic))."""
-        x = np.atleast_2d(q)[:, self.prismatic]
-        return np.sum(self.weights * (x - self._preferred(preferred, len(x))) ** 2, axis=1)
+    def cost(self, q: np.ndarray) -> np.ndarray:
+        """(N,) weighted squared displacement of the prismatic joints from the preferred posture."""
+        return self.distance(np.atleast_2d(q)[:, self.prismatic])
+
+    def distance(self, x: np.ndarray, preferred: np.ndarray | None = None) -> np.ndarray:
+        """The rule's weighted squared distance of prismatic joint values x (..., n_prismatic) from the
+        preferred posture, or from ``preferred`` (broadcast against x)."""
+        goal = self.preferred if preferred is None else preferred
+        return np.sum(self.weights * (x - goal) ** 2, axis=-1)
 
     def _preferred(self, preferred: np.ndarray | None, n: int) -> np.ndarray:
         return np.broadcast_to(self.preferred if preferred is None else preferred, (n, len(self.prismatic)))

@@ -174,6 +174,38 @@ def _forward(members: _Members, x: torch.Tensor, masks: list[torch.Tensor | None
     return h
 
 
+def _keep_masks(rate: float, rows: int, width: int, generators: list[torch.Generator]) -> torch.Tensor:
+    """(K, rows, width) dropout keep-masks, one draw per member from its own generator."""
+    return torch.stack([torch.rand(rows, width, generator=g, device=g.device) >= rate for g in generators])
+
+
+class _Progress:
+    """One member's epochs: early stopping on the validation loss (``patience`` epochs without an
+    improvement) and torch's ``ReduceLROnPlateau`` rule (mode min, relative threshold, no cooldown)."""
+
+    def __init__(self, patience: int, lr_patience: int):
+        self.patience, self.lr_patience = patience, lr_patience
+        self.best, self.schedule_best = np.inf, np.inf
+        self.stale = self.bad = self.epochs = self.best_epoch = 0
+
+    def end_epoch(self, loss: float) -> tuple[bool, bool, bool]:
+        """(improved: keep these weights, reduce the learning rate, stop) after an epoch's loss."""
+        self.epochs += 1
+        reduce = False
+        if loss < self.schedule_best * (1 - PLATEAU_THRESHOLD):
+            self.schedule_best, self.bad = loss, 0
+        else:
+            self.bad += 1
+            if self.bad > self.lr_patience:
+                reduce, self.bad = True, 0
+        improved = loss < self.best - 1e-12
+        if improved:
+            self.best, self.stale, self.best_epoch = loss, 0, self.epochs
+        else:
+            self.stale += 1
+        return improved, reduce, not improved and self.stale >= self.patience
+
+
 def fit_ensemble(
     estimators: Sequence[TorchMLPRegressor],
     x: np.ndarray,
@@ -219,11 +251,8 @@ def fit_ensemble(
     dropout_rng = [torch.Generator(device=device).manual_seed(e.seed) for e in estimators]
     rates = first.dropout_rates
     lr = torch.tensor([float(e.lr) for e in estimators], device=device)
-    best = np.full(k_all, np.inf)
-    schedule_best = np.full(k_all, np.inf)
-    stale, bad = np.zeros(k_all, int), np.zeros(k_all, int)
-    best_state: list[torch.Tensor | None] = [None] * k_all
-    epochs, best_epoch = np.zeros(k_all, int), np.zeros(k_all, int)
+    progress = [_Progress(e.patience, e.lr_patience) for e in estimators]
+    best_state: list[list[torch.Tensor] | None] = [None] * k_all
     active = list(range(k_all))
     y_active, y_val_active = yt, yv
     step = 0
@@ -236,12 +265,7 @@ def fit_ensemble(
             chunk_masks = [
                 None
                 if rate == 0
-                else torch.stack(
-                    [
-                        torch.rand(chunk_rows, w.shape[2], generator=dropout_rng[m], device=device) >= rate
-                        for m in active
-                    ]
-                )
+                else _keep_masks(rate, chunk_rows, w.shape[2], [dropout_rng[m] for m in active])
                 for rate, (w, _) in zip(rates, members.layers()[:-1])
             ]
             for start in range(chunk, chunk + chunk_rows, batch):
@@ -263,24 +287,15 @@ def fit_ensemble(
         stopped = []
         for slot, m in enumerate(active):
             loss_m = float(val_loss[slot])
-            epochs[m] = epoch + 1
             if on_epoch is not None:
                 on_epoch(m, epoch, loss_m)
-            # the plateau schedule (torch's ReduceLROnPlateau: mode min, relative threshold, no cooldown)
-            if loss_m < schedule_best[m] * (1 - PLATEAU_THRESHOLD):
-                schedule_best[m], bad[m] = loss_m, 0
-            else:
-                bad[m] += 1
-                if bad[m] > estimators[m].lr_patience:
-                    lr[m] *= float(estimators[m].lr_factor)
-                    bad[m] = 0
-            if loss_m < best[m] - 1e-12:
-                best[m], stale[m], best_epoch[m] = loss_m, 0, epoch + 1
+            improved, reduce, stop = progress[m].end_epoch(loss_m)
+            if reduce:
+                lr[m] *= float(estimators[m].lr_factor)
+            if improved:
                 best_state[m] = [p.detach()[slot : slot + 1].clone() for p in members.parameters]
-            else:
-                stale[m] += 1
-                if stale[m] >= estimators[m].patience:
-                    stopped.append(slot)
+            if stop:
+                stopped.append(slot)
         if stopped:
             keep = [slot for slot in range(len(active)) if slot not in stopped]
             active = [active[slot] for slot in keep]
@@ -296,6 +311,6 @@ def fit_ensemble(
                     layer.weight.copy_(w[0].T)
                     layer.bias.copy_(b[0])
         estimator.net_ = nets[m]
-        estimator.epochs_, estimator.best_epoch_ = int(epochs[m]), int(best_epoch[m])
-        estimator.final_lr_, estimator.best_val_loss_ = float(lr[m]), float(best[m])
+        estimator.epochs_, estimator.best_epoch_ = progress[m].epochs, progress[m].best_epoch
+        estimator.final_lr_, estimator.best_val_loss_ = float(lr[m]), progress[m].best
     return list(estimators)

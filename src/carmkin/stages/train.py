@@ -45,12 +45,11 @@ def refit(task: Task, family: str, chosen: dict, x, train_out, x_val, val_out, s
     components that share an architecture train as one vectorised ensemble
     (:func:`carmkin.learning.mlp.fit_ensemble`; fit_s is then the ensemble's time over its members)."""
     components = {c.name: c for c in task.components}
-    estimators = {
-        name: make_estimator(family, best, task.targets(components[name], train_out).shape[1], seed)
-        for name, best in chosen.items()
-    }
     ys = {name: task.targets(components[name], train_out) for name in chosen}
     ys_val = {name: task.targets(components[name], val_out) for name in chosen}
+    estimators = {
+        name: make_estimator(family, best, ys[name].shape[1], seed) for name, best in chosen.items()
+    }
     out = {}
     if family.startswith("mlp"):
         for group in ensemble_groups(estimators, {name: y.shape[1] for name, y in ys.items()}):
