@@ -253,6 +253,7 @@ stages:
       - src/carmkin/learning/metrics.py
       - src/carmkin/learning/mlp.py
       - src/carmkin/learning/models.py
+      - src/carmkin/learning/tuning.py
       - src/carmkin/paths.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
@@ -260,6 +261,7 @@ stages:
       - src/carmkin/stages/__init__.py
       - src/carmkin/stages/domain.py
       - src/carmkin/stages/runner.py
+      - src/carmkin/stages/train.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
       - data/raw/dof${item}
@@ -408,6 +410,70 @@ stages:
     - reports/tuning/training.csv:
         cache: false
 
+  headline:
+    cmd: python pipelines/headline.py
+    deps:
+    - pipelines/headline.py
+    - src/carmkin/__init__.py
+    - src/carmkin/choices.py
+    - src/carmkin/config.py
+    - src/carmkin/data/__init__.py
+    - src/carmkin/data/carm_table.shapes.yaml
+    - src/carmkin/data/carm_table.urdf
+    - src/carmkin/data/samples.py
+    - src/carmkin/data/splits.py
+    - src/carmkin/errors.py
+    - src/carmkin/files.py
+    - src/carmkin/kinematics/__init__.py
+    - src/carmkin/kinematics/robot.py
+    - src/carmkin/learning/__init__.py
+    - src/carmkin/learning/encoding.py
+    - src/carmkin/learning/metrics.py
+    - src/carmkin/learning/mlp.py
+    - src/carmkin/learning/models.py
+    - src/carmkin/learning/tuning.py
+    - src/carmkin/paths.py
+    - src/carmkin/process.py
+    - src/carmkin/provenance.py
+    - src/carmkin/reporting/__init__.py
+    - src/carmkin/reporting/plots.py
+    - src/carmkin/settings.py
+    - src/carmkin/stages/__init__.py
+    - src/carmkin/stages/headline.py
+    - src/carmkin/stages/runner.py
+    - src/carmkin/stages/train.py
+    - src/carmkin/tracking/__init__.py
+    - src/carmkin/tracking/runs.py
+    - data/raw/dof${headline.dof}
+    - data/splits/dof${headline.dof}
+    - models/dof${headline.dof}
+    - data/raw/dof${headline.epoch_cap_dof}
+    - data/splits/dof${headline.epoch_cap_dof}
+    - models/dof${headline.epoch_cap_dof}
+    params:
+    - headline
+    - dofs
+    - model
+    - train
+    - robot.pose_convention
+    - split.seed
+    - split.fractions
+    - split.n_strata
+    - split.domain
+    - tuning.timeout_s
+    - tuning.n_trials
+    - tuning.mlp_max_epochs
+    - evaluate.max_rows
+    - profile.name
+    outs:
+    - reports/headline:
+        cache: false
+    - reports/figures/headline_gbm_trees_dof${headline.dof}.png:
+        cache: false
+    metrics:
+    - reports/metrics/headline/dof${headline.dof}.json:
+        cache: false
+
   compare:
     cmd: python pipelines/compare.py
     deps:
@@ -422,6 +488,7 @@ stages:
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
     - src/carmkin/reporting/comparison.py
+    - src/carmkin/reporting/headline.py
     - src/carmkin/reporting/markdown.py
     - src/carmkin/reporting/paper.py
     - src/carmkin/settings.py
@@ -430,6 +497,11 @@ stages:
     - src/carmkin/stages/runner.py
     - reports/results.csv
     - reports/metrics/results.json
+    - reports/headline
+    - reports/tuning/optima.csv
+    - reports/metrics/split/dof${headline.dof}.json
+    params:
+    - headline.dof
     outs:
     - reports/results.md:
         cache: false
@@ -515,6 +587,7 @@ stages:
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
     - src/carmkin/reporting/comparison.py
+    - src/carmkin/reporting/headline.py
     - src/carmkin/reporting/markdown.py
     - src/carmkin/reporting/paper.py
     - src/carmkin/reporting/plots.py
@@ -556,6 +629,7 @@ metrics:
 - reports/metrics/evaluate
 - reports/metrics/revalidate
 - reports/metrics/baseline
+- reports/metrics/headline
 - reports/metrics/results.json
 
 plots:
@@ -569,9 +643,9 @@ plots:
       - fk_knn
       - fk_rf
       - fk_gbm
+      - fk_mlp_small
       - fk_mlp
       - fk_mlp_pca
-      - fk_ridge_kin
 - robustness_ik_dof9:
     template: linear
     x: sigma
@@ -581,6 +655,6 @@ plots:
       - ik_knn
       - ik_rf
       - ik_gbm
+      - ik_mlp_small
       - ik_mlp
       - ik_mlp_pca
-      - ik_ridge_kin

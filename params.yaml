@@ -25,10 +25,10 @@ train:
   - ik
   seed: 2026
   encoding:
-    revolute: sincos
-    rotation: matrix
+    revolute: degrees
+    rotation: euler
   cv_folds: 5
-  cv_rows: 3000
+  cv_rows: 10000
   torch_threads: 2
 tuning:
   storage: sqlite:///optuna.db
@@ -43,11 +43,17 @@ tuning:
     knn: 5
     rf: 3
     gbm: 4
+    mlp_small: 2
     mlp: 2
     mlp_pca: 2
   mlp_max_epochs:
-    cv: 15
-    refit: 40
+    cv: 10
+    refit:
+      dof5: 300
+      dof6: 120
+      dof7: 60
+      dof8: 30
+      dof9: 25
 evaluate:
   max_rows: 20000
   latency_samples: 100
@@ -83,12 +89,24 @@ ik_solver:
   max_seeds: 8
   seed: 2026
   search_candidates: 512
+headline:
+  dof: 9
+  families:
+  - gbm
+  - mlp_pca
+  seeds:
+  - 2027
+  - 2028
+  own_encoding:
+    revolute: sincos
+    rotation: matrix
+  epoch_cap_dof: 5
 baseline:
   max_poses: 2000
   fk_latency_samples: 1000
 robot:
   name: carm_table
-  pose_convention: zyx
+  pose_convention: xyz
   near_margin_mm: 20.0
   ik:
     preferred:
@@ -107,126 +125,222 @@ robot:
       TT: 10.0
 model:
   ridge:
-    fixed: {}
+    sampler: grid
     search:
       alpha:
-        type: float
-        low: 1.0e-06
-        high: 10.0
-        log: true
+        type: categorical
+        choices:
+        - 0.0001
+        - 0.001
+        - 0.01
+        - 0.1
+        - 1.0
+        - 10.0
+    paper:
+    - directions:
+      - fk
+      components:
+      - tx
+      - ty
+      - tz
+      values:
+        alpha: 0.01
+      source: 'section 3.6: 0.01 for translations'
+    - directions:
+      - fk
+      dofs:
+      - 8
+      - 9
+      components:
+      - rx
+      - ry
+      - rz
+      values:
+        alpha: 1.0
+      source: 'section 3.6: 1.0 for rotations at 8-9 DoF'
   knn:
-    fixed: {}
+    sampler: grid
     search:
       n_neighbors:
         type: int
-        low: 2
+        low: 1
         high: 15
       p:
         type: categorical
         choices:
         - 1
         - 2
+    paper:
+    - directions:
+      - fk
+      components:
+      - tx
+      - ty
+      - tz
+      values:
+        n_neighbors: 9
+      source: 'section 3.6: k = 9 for translations'
+    - directions:
+      - fk
+      components:
+      - rx
+      - ry
+      - rz
+      search:
+        n_neighbors:
+          type: int
+          low: 3
+          high: 5
+      source: 'section 3.6: k = 3-5 for rotations'
   rf:
+    sampler: grid
     fixed:
       n_jobs: 2
       max_leaf_nodes: 1024
       max_samples: 0.5
-    search:
-      n_estimators:
-        type: int
-        low: 20
-        high: 60
-        step: 10
-      max_features:
-        type: float
-        low: 0.4
-        high: 1.0
-      min_samples_leaf:
-        type: int
-        low: 1
-        high: 4
+      max_features: 1.0
+      min_samples_leaf: 1
+    search: {}
+    paper:
+    - search:
+        n_estimators:
+          type: categorical
+          choices:
+          - 100
+          - 150
+          - 200
+      source: 'section 3.6: 100-200 trees otherwise'
+    - directions:
+      - fk
+      dofs:
+      - 8
+      - 9
+      components:
+      - tx
+      - ty
+      - tz
+      values:
+        n_estimators: 300
+      source: 'section 3.6: 300 trees for translations at 8-9 DoF'
   gbm:
+    sampler: grid
     fixed:
-      booster: hist
+      booster: lightgbm
+      max_bin: 65535
+      n_jobs: 2
     search:
       learning_rate:
-        type: float
-        low: 0.03
-        high: 0.3
-        log: true
-      max_iter:
-        type: int
-        low: 100
-        high: 500
-        step: 50
-      max_leaf_nodes:
-        type: int
-        low: 15
-        high: 63
-      l2_regularization:
-        type: float
-        low: 1.0e-06
-        high: 1.0
-        log: true
-  mlp:
-    fixed:
-      hidden:
-      - 256
-      - 128
-      - 64
-      dropout:
-      - 0.3
-      - 0.2
-      patience: 30
-      lr_patience: 20
-      lr_factor: 0.9
-    search:
-      lr:
-        type: float
-        low: 0.0003
-        high: 0.003
-        log: true
-      batch_size:
         type: categorical
         choices:
+        - 0.1
+        - 0.2
+      n_estimators:
+        type: categorical
+        choices:
+        - 100
+        - 200
+        - 300
+      max_depth:
+        type: categorical
+        choices:
+        - 3
+        - 4
+        - 5
+    paper:
+    - directions:
+      - fk
+      dofs:
+      - 5
+      - 6
+      - 7
+      - 8
+      values:
+        learning_rate: 0.2
+      source: 'section 3.6: learning rate 0.2'
+    - directions:
+      - fk
+      dofs:
+      - 9
+      components:
+      - tx
+      - ty
+      - tz
+      values:
+        learning_rate: 0.2
+      source: 'section 3.6: learning rate 0.2'
+    - directions:
+      - fk
+      dofs:
+      - 9
+      components:
+      - rx
+      - ry
+      - rz
+      values:
+        learning_rate: 0.1
+      source: 'section 3.6: 0.1 for rotations at 9 DoF'
+  mlp_small:
+    fixed: {}
+    search: {}
+    paper:
+    - values:
+        hidden:
         - 128
+        - 64
+        - 32
+        dropout: []
+      source: 'section 3.5.5: the 128/64/32 variant'
+    - values:
+        patience: 30
+        lr_patience: 20
+        lr_factor: 0.9
+        lr: 0.001
+        batch_size: 32
+      source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+        patience 30, lr x0.9 after 20'
+  mlp:
+    fixed: {}
+    search: {}
+    paper:
+    - values:
+        hidden:
         - 256
+        - 128
+        - 64
+        dropout:
+        - 0.3
+        - 0.2
+      source: 'section 3.6: 256/128/64, dropout 0.3/0.2'
+    - values:
+        patience: 30
+        lr_patience: 20
+        lr_factor: 0.9
+        lr: 0.001
+        batch_size: 32
+      source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+        patience 30, lr x0.9 after 20'
   mlp_pca:
     fixed:
-      hidden:
-      - 256
-      - 128
-      - 64
-      dropout:
-      - 0.3
-      - 0.2
-      patience: 30
-      lr_patience: 20
-      lr_factor: 0.9
-    search:
-      lr:
-        type: float
-        low: 0.0003
-        high: 0.003
-        log: true
-      batch_size:
-        type: categorical
-        choices:
-        - 128
+      pca_variance: 0.99
+    search: {}
+    paper:
+    - values:
+        hidden:
         - 256
-      pca_variance:
-        type: float
-        low: 0.95
-        high: 0.9999
-  ridge_kin:
-    fixed:
-      degree: 3
-    search:
-      alpha:
-        type: float
-        low: 1.0e-12
-        high: 0.001
-        log: true
+        - 128
+        - 64
+        dropout:
+        - 0.3
+        - 0.2
+      source: 'section 3.6: 256/128/64, dropout 0.3/0.2, with PCA'
+    - values:
+        patience: 30
+        lr_patience: 20
+        lr_factor: 0.9
+        lr: 0.001
+        batch_size: 32
+      source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+        patience 30, lr x0.9 after 20'
 profile:
   name: paper
 dofs:

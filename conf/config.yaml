@@ -5,7 +5,8 @@ defaults:
   - _self_
   - robot: carm_table
   - model: [ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin]   # the families trained (model.<family>)
-  - profile: paper
+  - protocol: paper      # how models are trained: paper (Jaheen et al. 2026) | carmkin (this file as it is)
+  - profile: paper       # how much: paper (its dataset sizes) | smoke
 
 generate:
   seed: 2026
@@ -39,7 +40,7 @@ tuning:
   heartbeat: {interval_s: 30, grace_period_s: 120, retries: 3}
   timeout_s: 300                 # per study
   # Budgets sized so that the paper profile's whole study fits about an hour on 2 CPU cores.
-  n_trials: {ridge: 6, ridge_kin: 3, knn: 5, rf: 3, gbm: 4, mlp: 2, mlp_pca: 2}
+  n_trials: {ridge: 6, ridge_kin: 3, knn: 5, rf: 3, gbm: 4, mlp_small: 2, mlp: 2, mlp_pca: 2}   # TPE; a grid is its own budget
   mlp_max_epochs: {cv: 15, refit: 40}
 
 evaluate:
@@ -80,6 +81,13 @@ ik_solver:                     # carmkin ik and the baseline stage
   max_seeds: 8                 # hybrid: ML, mid-range, then uniform draws; numeric: mid-range, then draws
   seed: 2026                   # of those draws and of the analytic search's candidates
   search_candidates: 512       # analytic and the IK labels: the pose's other solutions tried where the rule's one collides
+
+headline:                      # stage headline: the headline cells beyond one run (results.md)
+  dof: 9
+  families: [gbm, mlp_pca]
+  seeds: [2027, 2028]          # more split and model seeds besides train.seed
+  own_encoding: {revolute: sincos, rotation: matrix}   # carmkin's encodings, same data, split, hyperparameters
+  epoch_cap_dof: 5             # its MLPs refit with the epoch cap of `dof`, beside the uncapped ones
 
 baseline:
   max_poses: 2000              # test poses per DoF solved by ml, numeric and hybrid

@@ -44,6 +44,15 @@ def robots() -> dict[int, CarmTable]:
     return {dof: CarmTable(dof) for dof in (5, 6, 7, 8, 9)}
 
 
+@pytest.fixture(scope="session")
+def cli_robots() -> dict[int, CarmTable]:
+    """The robots as ``carmkin fk/ik/show`` build them from the project's params.yaml (its convention)."""
+    from carmkin.config import compose
+
+    convention = compose([])["robot"]["pose_convention"]
+    return {dof: CarmTable(dof, pose_convention=convention) for dof in (5, 6, 7, 8, 9)}
+
+
 def tool_env() -> dict[str, str]:
     """Environment for subprocesses: this interpreter's bin folder first on PATH, no outside MLflow URI."""
     env = dict(os.environ)

@@ -19,8 +19,8 @@ def write_joints(path, rows: dict[str, list]) -> str:
     return str(path)
 
 
-def test_fk_writes_poses_collision_and_clearance(tmp_path, robots):
-    robot = robots[9]
+def test_fk_writes_poses_collision_and_clearance(tmp_path, cli_robots):
+    robot = cli_robots[9]
     q = robot.sample_uniform(np.random.default_rng(0), 40)
     q[0] = 0.0
     values = robot.from_si(q)
@@ -109,8 +109,8 @@ def write_poses(path, robot, q) -> str:
     return str(path)
 
 
-def test_ik_numeric_reaches_every_pose(tmp_path, robots):
-    robot = robots[7]
+def test_ik_numeric_reaches_every_pose(tmp_path, cli_robots):
+    robot = cli_robots[7]
     q = robot.sample_uniform(np.random.default_rng(1), 200)
     q = q[~CollisionChecker(robot).check(q).collides][:30]
     source = write_poses(tmp_path / "poses.csv", robot, q)
@@ -154,8 +154,8 @@ def test_ik_numeric_reaches_every_pose(tmp_path, robots):
     assert set(result.loc[good, "status"]) == {"ok"} and set(result["status"]) <= {"ok", "collides", "missed"}
 
 
-def test_ik_analytic_is_the_default_and_says_what_it_could_not_solve(tmp_path, robots):
-    robot = robots[9]
+def test_ik_analytic_is_the_default_and_says_what_it_could_not_solve(tmp_path, cli_robots):
+    robot = cli_robots[9]
     q = robot.sample_uniform(np.random.default_rng(2), 200)
     q = q[~CollisionChecker(robot).check(q).collides][:40]
     poses = pd.DataFrame(robot.fk(q).as_components(), columns=list(POSE_COMPONENTS))

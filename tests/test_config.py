@@ -86,9 +86,13 @@ def _broken(composed, key, value):
         ("revalidate.crosscheck_samples", 0, "integer >= 1"),
         ("ik_solver.tolerance_mm", 0, "> 0"),
         ("ik_solver", {"max_iterations": 40}, "exactly the keys"),
-        ("model.gbm.fixed.booster", "xgb", r"one of \['hist', 'exact'\]"),
+        ("model.gbm.fixed.booster", "xgb", r"one of \['hist', 'exact', 'lightgbm'\]"),
         ("model.knn.sampler", "random", r"one of \['tpe', 'grid'\]"),
-        ("model.ridge.sampler", "grid", "a grid needs discrete values"),
+        (
+            "model.ridge.search.alpha",
+            {"type": "float", "low": 1e-3, "high": 1.0},
+            "a grid needs discrete values",
+        ),
         ("baseline.max_poses", -1, "integer >= 1"),
     ],
 )
@@ -100,7 +104,7 @@ def test_bad_values_are_refused_naming_the_key(composed, key, value, message):
 
 def test_unknown_family_lists_the_choices(composed):
     with pytest.raises(
-        UnknownChoiceError, match="valid choices: ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin"
+        UnknownChoiceError, match="valid choices: ridge, knn, rf, gbm, mlp_small, mlp, mlp_pca, ridge_kin"
     ):
         check_params(_broken(composed, "model.svm", {"fixed": {}, "search": {}}))
 
@@ -129,10 +133,13 @@ def test_train_stage_and_workers_share_one_study_definition(composed):
 
     stage = configure(Params(composed), 9)
     spec = study_spec("paper", 9, "ik", "mlp", "TL", stage.families, stage.tuning, stage.train)
-    assert (
-        spec.name_prefix == "paper-dof9-ik-mlp-TL" and spec.n_trials == composed["tuning"]["n_trials"]["mlp"]
-    )
+    assert spec.name_prefix == "paper-dof9-ik-mlp-TL" and spec.n_trials == 0 and not spec.tunes
+    assert spec.source == "paper" and spec.model_config["fixed"]["batch_size"] == 32
     assert spec.model_config["fixed"]["max_epochs"] == composed["tuning"]["mlp_max_epochs"]["cv"]
+    gbm = study_spec("paper", 9, "ik", "gbm", "TL", stage.families, stage.tuning, stage.train)
+    assert (
+        gbm.source == "tuned" and gbm.n_trials == 18
+    )  # the grid: 2 learning rates x 3 tree counts x 3 depths
     assert spec.folds == composed["train"]["cv_folds"] and spec.seed == composed["train"]["seed"]
 
 
@@ -149,3 +156,41 @@ def test_a_sweep_job_is_one_dof_one_direction_and_generates_in_process(tmp_path)
     assert list(params["model"]) == ["knn"]
     assert params["generate"]["workers"] == 1  # no fork of a process that already runs threads
     assert params["tracking"]["uri"] == f"sqlite:///{(tmp_path / 'mlflow.db').resolve()}"
+
+
+def test_paper_entries_fix_their_values_and_narrow_the_search_in_order(composed):
+    from carmkin.settings import families
+
+    chosen = families(Params(composed))
+    fixed, search, given = chosen["rf"].study_space(9, "fk", "tx")
+    assert fixed["n_estimators"] == 300 and "n_estimators" not in search  # the later entry wins
+    assert given["n_estimators"]["source"].startswith("section 3.6")
+    fixed, search, given = chosen["rf"].study_space(9, "ik", "TL")
+    assert "n_estimators" not in fixed and search["n_estimators"]["choices"] == [100, 150, 200]
+    fixed, search, _ = chosen["gbm"].study_space(9, "fk", "rx")
+    assert fixed["learning_rate"] == 0.1 and set(search) == {"n_estimators", "max_depth"}
+    _, search, given = chosen["gbm"].study_space(9, "ik", "TL")
+    assert given == {} and set(search) == {"learning_rate", "n_estimators", "max_depth"}
+
+
+@pytest.mark.parametrize(
+    "entry, message",
+    [
+        ({"values": {"alpha": 1.0}}, "where the paper reports it"),
+        ({"values": {"alpha": 1.0}, "source": "x", "components": ["tw"]}, "a non-empty list drawn from"),
+        ({"source": "x"}, "values or search"),
+        ({"values": {"alpha": 1.0}, "source": "x", "units": "mm"}, "keys drawn from"),
+    ],
+)
+def test_a_bad_paper_entry_is_refused_naming_it(composed, entry, message):
+    with pytest.raises(ConfigError, match=message) as info:
+        check_params(_broken(composed, "model.ridge.paper", [entry]))
+    assert "model.ridge.paper[0]" in str(info.value)
+
+
+def test_an_epoch_cap_missing_for_a_trained_dof_is_refused_before_training(composed):
+    from carmkin.stages.train import configure
+
+    broken = _broken(composed, "tuning.mlp_max_epochs.refit", {"dof5": 300})
+    with pytest.raises(ConfigError, match="tuning.mlp_max_epochs.refit.dof9"):
+        configure(Params(broken), 9)

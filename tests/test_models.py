@@ -97,7 +97,7 @@ def test_kinematics_model_predicts_named_columns_and_pickles(fk_data):
 
 
 def test_unknown_family_lists_the_choices():
-    with pytest.raises(UnknownChoiceError, match="ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin"):
+    with pytest.raises(UnknownChoiceError, match="ridge, knn, rf, gbm, mlp_small, mlp, mlp_pca, ridge_kin"):
         make_estimator("svm", {}, 1, 0)
 
 
@@ -170,3 +170,55 @@ def test_the_budget_benchmark_prices_every_family_and_direction(capsys):
         (d, f) for d in ("fk", "ik") for f in ("gbm_exact", "gbm_hist", "rf", "mlp (ensemble)")
     }
     assert all(r["train_rows"] == 5046 and r["refit_min"] > 0 for r in rows)
+
+
+STAGED_HYPER = {
+    "rf": {**HYPER["rf"], "max_samples": 0.5, "max_leaf_nodes": 64},
+    "gbm exact": {"booster": "exact", "learning_rate": 0.2, "max_depth": 3},
+    "gbm lightgbm": {"booster": "lightgbm", "learning_rate": 0.2, "max_depth": 3, "n_jobs": 2},
+}
+
+
+@pytest.mark.parametrize("case", sorted(STAGED_HYPER))
+def test_the_first_k_trees_predict_as_a_model_fitted_with_k(fk_data, case):
+    """What staged tuning relies on: a model's first k trees are the k-tree model of the same seed."""
+    from carmkin.learning.models import staged_predictions
+
+    task, joints, pose = fk_data
+    x = task.features(joints)
+    y = task.targets(task.components[2], pose)
+    family = case.split()[0]
+    big = make_estimator(family, {**STAGED_HYPER[case], "n_estimators": 30}, 1, seed=3)
+    fit_estimator(big, x[:2000], y[:2000])
+    staged = staged_predictions(big, x[2000:], [10, 30])
+    small = make_estimator(family, {**STAGED_HYPER[case], "n_estimators": 10}, 1, seed=3)
+    fit_estimator(small, x[:2000], y[:2000])
+    assert np.allclose(staged[10], predict(small, x[2000:]), rtol=0, atol=1e-12)
+    assert np.allclose(staged[30], predict(big, x[2000:]), rtol=0, atol=1e-12)
+    assert not np.allclose(staged[10], staged[30])
+
+
+def test_a_staged_study_scores_every_tree_count_as_separate_cross_validations(fk_data):
+    from carmkin.learning.tuning import cv_mse, staged_cv_mse
+
+    task, joints, pose = fk_data
+    x = task.features(joints)[:1500]
+    y = task.targets(task.components[0], pose)[:1500]
+    hp = STAGED_HYPER["gbm lightgbm"]
+    staged = staged_cv_mse("gbm", hp, "n_estimators", [5, 20], x, y, folds=3, seed=1)
+    for k in (5, 20):
+        assert staged[k] == pytest.approx(cv_mse("gbm", {**hp, "n_estimators": k}, x, y, 3, 1), rel=1e-12)
+    assert staged[20] < staged[5]
+
+
+def test_lightgbm_impurity_importance_is_its_normalised_gain(fk_data):
+    from carmkin.learning.importance import impurity_importance
+
+    task, joints, pose = fk_data
+    x = task.features(joints)
+    y = task.targets(task.components[0], pose)
+    estimator = make_estimator("gbm", {**STAGED_HYPER["gbm lightgbm"], "n_estimators": 20}, 1, seed=0)
+    fit_estimator(estimator, x, y)
+    importance = impurity_importance(estimator)
+    gain = estimator[-1].booster_.feature_importance(importance_type="gain")
+    assert importance.sum() == pytest.approx(1.0) and np.allclose(importance, gain / gain.sum())

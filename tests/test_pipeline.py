@@ -152,7 +152,7 @@ def test_results_table_is_complete_and_finite(smoke_project):
     assert results["value"].notna().all() and (results["value"].abs() < float("inf")).all()
     assert set(results["profile"]) == {"smoke"}
     families = set(smoke_params()["model"])
-    assert families == {"ridge", "knn", "rf", "gbm", "mlp", "mlp_pca", "ridge_kin"}
+    assert families == {"ridge", "knn", "rf", "gbm", "mlp_small", "mlp", "mlp_pca"}  # the paper's protocol
     for dof in DOFS:
         for direction in ("fk", "ik"):
             part = results[(results["dof"] == dof) & (results["direction"] == direction)]
@@ -185,7 +185,9 @@ def test_mlflow_holds_studies_trials_and_registered_models(smoke_project):
     studies = [r for r in runs if "optuna_study" in r.data.tags and "optuna_trial" not in r.data.tags]
     trials = [r for r in runs if "optuna_trial" in r.data.tags]
     n_components = sum(6 + dof for dof in DOFS)  # FK: six pose components; IK: one per joint
-    assert len(studies) == n_components * 7 and len(trials) >= len(studies)
+    optima = pd.read_csv(smoke_project / "reports/tuning/optima.csv")
+    assert len(studies) == (optima["source"] == "tuned").sum() and len(trials) >= len(studies)
+    assert len(studies) >= n_components * 3  # knn, rf and gbm tune every component (the paper: MLPs none)
     for run in studies[:20]:
         assert {"dof", "direction", "family", "component", "profile"} <= set(run.data.tags)
         assert "best_cv_mse" in run.data.metrics
@@ -217,15 +219,51 @@ def test_tuning_records_every_models_optimum_and_training(smoke_project):
     n_models = sum(6 + dof for dof in DOFS) * len(smoke_params()["model"])
     keys = ["dof", "direction", "family", "component"]
     assert len(optima) == len(training) == n_models and not optima.duplicated(keys).any()
-    assert set(optima["source"]) <= {"tuned", "fixed"} and (optima["trials_complete"] >= 1).all()
+    assert set(optima["source"]) == {"tuned", "paper"}
+    tuned = optima[optima["source"] == "tuned"]
+    assert (tuned["trials_complete"] >= 1).all() and optima.loc[
+        optima["source"] == "paper", "cv_mse"
+    ].isna().all()
+    assert set(optima.loc[optima["source"] == "paper", "family"]) >= {"mlp_small", "mlp", "mlp_pca"}
+    for row in optima.itertuples():  # every value the paper gave is the one used, and names its source
+        chosen, given = json.loads(row.hyperparameters), json.loads(row.from_paper)
+        for name, entry in given.items():
+            assert entry["source"] and ("value" not in entry or chosen[name] == entry["value"])
     summary = json.loads((smoke_project / "models/dof9/training.json").read_text())["studies"]
     for row in optima[optima["dof"] == 9].itertuples():
         chosen = summary[f"{row.direction}/{row.family}"][row.component]
         assert json.loads(row.hyperparameters) == chosen["hyperparameters"]
-        assert row.cv_mse == pytest.approx(chosen["cv_mse"], rel=1e-9)  # the CSV keeps 10 digits
+        if row.source == "tuned":
+            assert row.cv_mse == pytest.approx(chosen["cv_mse"], rel=1e-9)  # the CSV keeps 10 digits
     mlps = training[training["family"].str.startswith("mlp")]
     assert (mlps["epochs"] >= mlps["best_epoch"]).all() and (mlps["ensemble"] >= 1).all()
     assert (mlps["final_lr"] > 0).all() and training["fit_s"].gt(0).all()
+
+
+def test_headline_cells_cover_the_seeds_the_own_encodings_and_the_epoch_cap(smoke_project):
+    params = smoke_params()
+    cells = pd.read_csv(smoke_project / "reports/headline/cells.csv")
+    h = params["headline"]
+    main = cells[cells["dof"] == h["dof"]]
+    seeds = {params["train"]["seed"], *h["seeds"]}
+    for (direction, family), part in main.groupby(["direction", "family"]):
+        assert set(part.loc[part["variant"] == "seed", "seed"]) == seeds, (direction, family)
+        assert (part["variant"] == "own_encoding").any()
+    assert set(main["family"]) == set(h["families"]) and set(main["direction"]) == {"fk", "ik"}
+    results = pd.read_csv(smoke_project / "reports/results.csv")
+    trained = main[(main["variant"] == "seed") & (main["seed"] == params["train"]["seed"])]
+    merged = trained.merge(results, on=["dof", "direction", "family", "component", "split", "metric"])
+    assert len(merged) == len(trained) and np.allclose(merged["value_x"], merged["value_y"], rtol=1e-9)
+    others = main[(main["variant"] == "seed") & (main["seed"] != params["train"]["seed"])]
+    assert not np.allclose(  # another split and seed: other models, other errors
+        others[others["metric"] == "mae"].groupby("seed")["value"].sum().to_numpy(),
+        trained.loc[trained["metric"] == "mae", "value"].sum(),
+    )
+    capped = cells[cells["dof"] == h["epoch_cap_dof"]]
+    assert set(capped["family"]) == {"mlp_small", "mlp", "mlp_pca"} and "uncapped" in set(capped["variant"])
+    trees = pd.read_csv(smoke_project / "reports/headline/gbm_trees.csv")
+    for _, part in trees.groupby(["direction", "component"]):
+        assert part["trees"].is_monotonic_increasing and part["mae"].iloc[-1] < part["mae"].iloc[0]
 
 
 def test_comparison_report_lists_every_paper_cell(smoke_project):
@@ -236,7 +274,9 @@ def test_comparison_report_lists_every_paper_cell(smoke_project):
         row = next(line for line in text.splitlines() if line.startswith(f"| {cell.dof}-DoF {cell.what} |"))
         assert "n/a" not in row and row.count("|") == 6
     for dof in DOFS:
-        assert f"| carmkin-ik-{dof}dof |" in text and f"| {dof} | ridge_kin |" in text
+        assert f"| carmkin-ik-{dof}dof |" in text and f"| {dof} | mlp_small |" in text
+    assert "## The headline cells three ways" in text and "**Leakage check**" in text
+    assert "**The MLP epoch cap**" in text and "| gbm | fk | rotations | 9 |" in text
 
 
 def cell(results: pd.DataFrame, **keys) -> float:
@@ -264,7 +304,7 @@ def test_robustness_noise_free_matches_evaluate_and_noise_hurts(smoke_project):
                 expected = evaluate_split(model.task, model.predict, *rows)["overall"]["mae"]
                 keys = dict(dof=dof, direction=direction, family=family, component="overall", split="test")
                 assert cell(results, **keys, metric="mae_noise0") == pytest.approx(expected, rel=1e-9)
-            for family in ("ridge", "ridge_kin"):  # smooth models: strong noise must hurt
+            for family in ("ridge", "mlp"):  # smooth models: strong noise must hurt
                 keys = dict(dof=dof, direction=direction, family=family, component="overall", split="test")
                 assert cell(results, **keys, metric="mae_noise0.1") > cell(
                     results, **keys, metric="mae_noise0"
@@ -479,7 +519,7 @@ def test_mlflow_server_serves_runs_tags_metrics_and_registered_models(smoke_proj
             "/api/2.0/mlflow/runs/search",
             {
                 "experiment_ids": [experiment["experiment_id"]],
-                "filter": "tags.stage = 'evaluate' and tags.family = 'ridge_kin'",
+                "filter": "tags.stage = 'evaluate' and tags.family = 'ridge'",
                 "max_results": 100,
             },
         )["runs"]
@@ -504,7 +544,7 @@ def test_dvc_plots_show_renders_the_plot_data(smoke_project):
         "reports/figures/report/heatmap_fk_mae_dof9.png",
     } <= set(shown)
     curve = shown["robustness_fk_dof9"][0]["content"]
-    assert "sigma" in json.dumps(curve) and "fk_ridge_kin" in json.dumps(curve)
+    assert "sigma" in json.dumps(curve) and "fk_mlp_small" in json.dumps(curve)
 
 
 def test_no_pose_is_shared_between_subsets(smoke_project):

@@ -52,15 +52,18 @@ FAMILY_LABELS = {
     "ridge": "Ridge",
     "knn": "k-nearest neighbours (distance-weighted)",
     "rf": "Random Forest",
-    "gbm": "Gradient boosting (scikit-learn HistGradientBoostingRegressor, or GradientBoostingRegressor)",
-    "mlp": "MLP (torch)",
+    "gbm": "Gradient boosting (HistGradientBoostingRegressor, GradientBoostingRegressor, or LightGBM)",
+    "mlp_small": "MLP 128/64/32 (torch)",
+    "mlp": "MLP 256/128/64 with dropout (torch)",
     "mlp_pca": "MLP with PCA on the inputs (torch)",
     "ridge_kin": "kinematics-informed Ridge (carmkin: sin/cos features, polynomial degree 3)",
 }
-PAPER_FAMILIES = ("ridge", "knn", "rf", "gbm", "mlp", "mlp_pca")
+PAPER_FAMILIES = ("ridge", "knn", "rf", "gbm", "mlp_small", "mlp", "mlp_pca")
+MLP_FAMILIES = ("mlp_small", "mlp", "mlp_pca")
 #: ``model.gbm.fixed.booster``: scikit-learn's histogram booster (every feature binned into at most 255
-#: values) or its exact-split ``GradientBoostingRegressor`` (the paper's, scikit-learn 1.4.2).
-GBM_BOOSTERS = ("hist", "exact")
+#: values), its exact-split ``GradientBoostingRegressor`` (the paper's, scikit-learn 1.4.2), or LightGBM
+#: grown the same way on fine bins (``max_bin``, default 65535).
+GBM_BOOSTERS = ("hist", "exact", "lightgbm")
 #: The result components summarised in DVC metrics and registry tags: one number per (direction, family).
 HEADLINE_COMPONENTS = ("overall", "rotation_geodesic", "task_position", "task_rotation", "task")
 

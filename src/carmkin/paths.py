@@ -56,6 +56,10 @@ class Paths:
         """``reports/train/<name>_dof<N>.csv``: the train stage's ``optima`` or ``training`` rows of a DoF."""
         return self.root / "reports/train" / f"{name}_dof{dof}.csv"
 
+    def headline(self, name: str) -> Path:
+        """``reports/headline/<name>.csv`` (stage ``headline``): ``cells`` or ``gbm_trees``."""
+        return self.root / "reports/headline" / f"{name}.csv"
+
     def tuning_table(self, name: str) -> Path:
         """``reports/tuning/<name>.csv``: every DoF's ``optima`` or ``training`` rows (results stage)."""
         return self.root / "reports/tuning" / f"{name}.csv"

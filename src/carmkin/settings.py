@@ -23,6 +23,7 @@ from carmkin.choices import (
     DOF_CONFIGURATIONS,
     FAMILY_LABELS,
     GBM_BOOSTERS,
+    JOINT_CODES,
     POSE_COMPONENTS,
     POSE_CONVENTIONS,
     REVOLUTE_ENCODINGS,
@@ -317,9 +318,82 @@ class FamilySettings:
     fixed: Mapping[str, object]
     search: Mapping[str, Mapping]
     sampler: str = "tpe"
+    paper: tuple[Reported, ...] = ()
+
+    def study_space(self, dof: int, direction: str, component: str) -> tuple[dict, dict, dict]:
+        """(fixed, search, from_paper) of one component's study: the family's settings with the matching
+        ``paper`` entries applied in order (their values fixed and taken out of the search; their search
+        ranges replacing the family's); ``from_paper`` holds what the paper gave, per hyperparameter:
+        ``{value | search, source}``."""
+        fixed, search, given = dict(self.fixed), dict(self.search), {}
+        for entry in self.paper:
+            if entry.matches(dof, direction, component):
+                for name, value in entry.values.items():
+                    fixed[name] = value
+                    search.pop(name, None)
+                    given[name] = {"value": value, "source": entry.source}
+                for name, spec in entry.search.items():
+                    search[name] = spec
+                    fixed.pop(name, None)
+                    given[name] = {"search": dict(spec), "source": entry.source}
+        return fixed, search, given
+
+
+@dataclass(frozen=True)
+class Reported:
+    """One entry of ``model.<family>.paper``: hyperparameter values (``values``) or search ranges
+    (``search``) the paper reports for some components (``components``; all when absent) of some
+    directions and DoFs, with where it says so (``source``)."""
+
+    values: Mapping[str, object]
+    search: Mapping[str, Mapping]
+    source: str
+    directions: tuple[str, ...] = DIRECTIONS
+    dofs: tuple[int, ...] = tuple(DOF_CONFIGURATIONS)
+    components: tuple[str, ...] | None = None
+
+    def matches(self, dof: int, direction: str, component: str) -> bool:
+        return (
+            dof in self.dofs
+            and direction in self.directions
+            and (self.components is None or component in self.components)
+        )
 
 
 SAMPLERS = ("tpe", "grid")
+REPORTED_KEYS = ("values", "search", "source", "directions", "dofs", "components")
+
+
+def reported(family: str, entries: object) -> tuple[Reported, ...]:
+    """``model.<family>.paper``: a list of :class:`Reported` entries, each checked."""
+    key = f"model.{family}.paper"
+    if not isinstance(entries, list):
+        raise ConfigError(key, entries, "a list of {values/search, source, directions, dofs, components}")
+    out = []
+    for i, entry in enumerate(entries):
+        at = f"{key}[{i}]"
+        if not isinstance(entry, Mapping) or set(entry) - set(REPORTED_KEYS):
+            raise ConfigError(at, entry, f"a mapping with keys drawn from {list(REPORTED_KEYS)}")
+        values, search = dict(entry.get("values") or {}), dict(entry.get("search") or {})
+        if not values and not search:
+            raise ConfigError(at, entry, "values or search (what the paper reports)")
+        check_search_space(family, search)
+        if not isinstance(entry.get("source"), str) or not entry["source"].strip():
+            raise ConfigError(f"{at}.source", entry.get("source"), "where the paper reports it (text)")
+        lists = {}
+        for name, allowed in (
+            ("directions", DIRECTIONS),
+            ("dofs", tuple(DOF_CONFIGURATIONS)),
+            ("components", POSE_COMPONENTS + JOINT_CODES),
+        ):
+            value = entry.get(name)
+            if value is None:
+                continue
+            if not isinstance(value, list) or not value or any(v not in allowed for v in value):
+                raise ConfigError(f"{at}.{name}", value, f"a non-empty list drawn from {list(allowed)}")
+            lists[name] = tuple(value)
+        out.append(Reported(values, search, entry["source"], **lists))
+    return tuple(out)
 
 
 def grid_values(space: Mapping[str, Mapping]) -> dict[str, list]:
@@ -370,13 +444,16 @@ def families(params: Params) -> dict[str, FamilySettings]:
         if sampler not in SAMPLERS:
             raise ConfigError(f"model.{family}.sampler", sampler, f"one of {list(SAMPLERS)}")
         continuous = [name for name, entry in search.items() if entry["type"] == "float"]
+        for entry in spec.get("paper") or []:
+            if isinstance(entry, Mapping):
+                continuous += [n for n, e in (entry.get("search") or {}).items() if e.get("type") == "float"]
         if sampler == "grid" and continuous:
             raise ConfigError(
                 f"model.{family}.search.{continuous[0]}",
                 dict(search[continuous[0]]),
                 "an int range or categorical choices (a grid needs discrete values; or sampler: tpe)",
             )
-        out[family] = FamilySettings(family, fixed, search, sampler)
+        out[family] = FamilySettings(family, fixed, search, sampler, reported(family, spec.get("paper", [])))
     return out
 
 
@@ -399,7 +476,7 @@ class TuningSettings:
     timeout_s: float | None
     n_trials: Mapping[str, int]
     cv_epochs: int
-    refit_epochs: int
+    refit_epochs: Mapping[int, int]  # per DoF
 
 
 def tuning(params: Params, trained: Mapping[str, FamilySettings]) -> TuningSettings:
@@ -423,11 +500,78 @@ def tuning(params: Params, trained: Mapping[str, FamilySettings]) -> TuningSetti
         timeout,
         n_trials,
         params.integer("tuning.mlp_max_epochs.cv"),
-        params.integer("tuning.mlp_max_epochs.refit"),
+        refit_epochs(params),
     )
 
 
+def refit_epochs(params: Params) -> dict[int, int]:
+    """``tuning.mlp_max_epochs.refit``: the MLP epoch cap of the refit, one integer for every DoF or a
+    mapping ``dofN: epochs`` (a DoF it leaves out is refused where it is trained: :func:`refit_cap`)."""
+    key = "tuning.mlp_max_epochs.refit"
+    value = params.get(key)
+    if not isinstance(value, Mapping):
+        epochs = params.integer(key)
+        return {d: epochs for d in DOF_CONFIGURATIONS}
+    unknown = [k for k in value if k not in {f"dof{d}" for d in DOF_CONFIGURATIONS}]
+    if unknown:
+        raise ConfigError(f"{key}.{unknown[0]}", value[unknown[0]], f"keys dof{list(DOF_CONFIGURATIONS)}")
+    return {int(k[3:]): params.integer(f"{key}.{k}") for k in value}
+
+
+def refit_cap(tuning: TuningSettings, dof: int) -> int:
+    """The refit's MLP epoch cap at ``dof``, or ConfigError naming the missing key."""
+    if dof not in tuning.refit_epochs:
+        raise ConfigError(
+            f"tuning.mlp_max_epochs.refit.dof{dof}",
+            None,
+            "an epoch cap for every trained DoF (an integer >= 1)",
+        )
+    return tuning.refit_epochs[dof]
+
+
 # ---- evaluation and the review stages ------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class HeadlineSettings:
+    """``headline``: the DoF and families whose test cells are rerun over more seeds (split and model),
+    with carmkin's own encodings, and the DoF whose MLPs are refit with ``dof``'s epoch cap."""
+
+    dof: int
+    families: tuple[str, ...]
+    seeds: tuple[int, ...]
+    own_encoding: Encoding
+    epoch_cap_dof: int
+
+
+def headline(params: Params, trained: tuple[str, ...]) -> HeadlineSettings:
+    pipeline = dofs(params)
+    chosen = {}
+    for name in ("dof", "epoch_cap_dof"):
+        value = params.get(f"headline.{name}")
+        if value not in pipeline:
+            raise ConfigError(f"headline.{name}", value, f"one of the pipeline's dofs {pipeline}")
+        chosen[name] = int(value)
+    families_ = params.get("headline.families")
+    if not isinstance(families_, list) or not families_ or any(f not in trained for f in families_):
+        raise ConfigError("headline.families", families_, f"a non-empty list drawn from {list(trained)}")
+    seeds = params.get("headline.seeds")
+    if (
+        not isinstance(seeds, list)
+        or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in seeds)
+        or len(set(seeds)) != len(seeds)
+        or seed(params) in seeds
+    ):
+        raise ConfigError(
+            "headline.seeds", seeds, f"a list of distinct integers >= 0 besides train.seed ({seed(params)})"
+        )
+    return HeadlineSettings(
+        chosen["dof"],
+        tuple(families_),
+        tuple(seeds),
+        Encoding(**params.mapping("headline.own_encoding", "a mapping with revolute and rotation")),
+        chosen["epoch_cap_dof"],
+    )
 
 
 @dataclass(frozen=True)
@@ -585,8 +729,10 @@ def validate(raw: object) -> None:
         generation(params, dof)
     split(params)
     trained = families(params)
-    tuning(params, trained)
-    training(params)
+    chosen_tuning = tuning(params, trained)
+    for dof in pipeline_dofs:
+        refit_cap(chosen_tuning, dof)
+    training(params)  # headline: checked by its stage (a one-DoF sandbox or a one-family sweep has none)
     evaluate(params)
     robustness(params)
     domain(params)

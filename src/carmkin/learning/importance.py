@@ -45,8 +45,12 @@ def permutation_importances(
 
 def impurity_importance(estimator) -> np.ndarray | None:
     """Normalised impurity decrease per feature of a fitted pipeline whose last step publishes
-    ``feature_importances_`` (Random Forest, ``GradientBoostingRegressor``); None for the others
-    (``HistGradientBoostingRegressor`` publishes none)."""
+    ``feature_importances_`` (Random Forest, ``GradientBoostingRegressor``) or is LightGBM (its total
+    split gain, the same decrease of squared error); None for the others (``HistGradientBoostingRegressor``
+    publishes none)."""
     final = estimator[-1] if hasattr(estimator, "steps") else estimator
+    if hasattr(final, "booster_"):  # LightGBM: feature_importances_ counts splits; the gain is the MDI
+        gain = np.asarray(final.booster_.feature_importance(importance_type="gain"), dtype=float)
+        return gain / gain.sum() if gain.sum() > 0 else gain
     importances = getattr(final, "feature_importances_", None)
     return None if importances is None else np.asarray(importances, dtype=float)

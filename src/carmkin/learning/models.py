@@ -24,7 +24,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import PolynomialFeatures, StandardScaler
 from threadpoolctl import ThreadpoolController
 
-from carmkin.choices import FAMILY_LABELS, GBM_BOOSTERS
+from carmkin.choices import FAMILY_LABELS, GBM_BOOSTERS, MLP_FAMILIES
 from carmkin.errors import UnknownChoiceError
 
 
@@ -64,7 +64,7 @@ def make_estimator(
     if family == "gbm":
         booster = gradient_booster(hp, seed)
         return make_pipeline(StandardScaler(), MultiOutputRegressor(booster) if n_outputs > 1 else booster)
-    if family in ("mlp", "mlp_pca"):
+    if family in MLP_FAMILIES:
         from carmkin.learning.mlp import TorchMLPRegressor  # torch is imported only where an MLP is built
 
         return TorchMLPRegressor(
@@ -84,7 +84,10 @@ def make_estimator(
 
 def gradient_booster(hp: Mapping[str, object], seed: int) -> BaseEstimator:
     """One booster of the gbm family. ``hist`` (default) reads learning_rate, max_iter, max_leaf_nodes,
-    l2_regularization; ``exact`` reads learning_rate, n_estimators, max_depth and optionally subsample."""
+    l2_regularization; ``exact`` reads learning_rate, n_estimators, max_depth and optionally subsample;
+    ``lightgbm`` the same as ``exact`` plus max_bin and n_jobs: LightGBM grown as scikit-learn's trees
+    (every node split down to max_depth, 2^max_depth leaves, no regularisation, one sample per leaf at
+    least) on up to max_bin bins per feature (``bench.gbm`` compares it with ``exact``)."""
     kind = str(hp.get("booster", "hist"))
     if kind == "hist":
         return HistGradientBoostingRegressor(
@@ -103,7 +106,65 @@ def gradient_booster(hp: Mapping[str, object], seed: int) -> BaseEstimator:
             subsample=float(hp.get("subsample", 1.0)),
             random_state=seed,
         )
+    if kind == "lightgbm":
+        from lightgbm import LGBMRegressor
+
+        depth = int(hp["max_depth"])
+        return LGBMRegressor(
+            n_estimators=int(hp["n_estimators"]),
+            learning_rate=float(hp["learning_rate"]),
+            max_depth=depth,
+            num_leaves=2**depth,
+            max_bin=int(hp.get("max_bin", 65535)),
+            min_child_samples=1,
+            min_data_in_bin=1,
+            min_child_weight=0.0,
+            min_split_gain=0.0,
+            reg_lambda=0.0,
+            subsample=float(hp.get("subsample", 1.0)),
+            subsample_freq=1 if float(hp.get("subsample", 1.0)) < 1 else 0,
+            n_jobs=int(hp.get("n_jobs", 1)),
+            deterministic=True,
+            force_row_wise=True,
+            random_state=seed,
+            verbose=-1,
+        )
     raise UnknownChoiceError("gbm booster", kind, GBM_BOOSTERS)
+
+
+#: The hyperparameter whose values a study of these families evaluates from one fit (first k trees).
+STAGED = {"gbm": "n_estimators", "rf": "n_estimators"}
+
+
+def staged_predictions(estimator: BaseEstimator, x: np.ndarray, counts) -> dict[int, np.ndarray]:
+    """{k: (N, outputs) predictions of the model made of the first k trees} of a fitted Random Forest or
+    ``exact``/``lightgbm`` booster (bare, in a pipeline, or one per output in MultiOutputRegressor).
+    Exactly the predictions of that model fitted with ``n_estimators = k`` and the same seed: boosting adds
+    one tree at a time, and a forest's first k trees draw the same seeds (tested)."""
+    steps = getattr(estimator, "steps", [(None, estimator)])
+    *scalers, (_, last) = steps
+    for _, step in scalers:
+        x = step.transform(x)
+    models = getattr(last, "estimators_", None) if isinstance(last, MultiOutputRegressor) else [last]
+    with _openmp().limit(limits=1, user_api="openmp"):
+        columns = [_staged(model, x, sorted(counts)) for model in models]
+    return {k: np.column_stack([c[k] for c in columns]) for k in counts}
+
+
+def _staged(model, x: np.ndarray, counts: list[int]) -> dict[int, np.ndarray]:
+    if isinstance(model, RandomForestRegressor):
+        total, out, done = np.zeros(len(x)), {}, 0
+        x32 = np.ascontiguousarray(x, dtype=np.float32)  # as the forest predicts
+        for k in counts:
+            for tree in model.estimators_[done:k]:
+                total += tree.predict(x32, check_input=False)
+            done = k
+            out[k] = total / k
+        return out
+    if isinstance(model, GradientBoostingRegressor):
+        wanted = set(counts)
+        return {i + 1: p for i, p in enumerate(model.staged_predict(x)) if i + 1 in wanted}
+    return {k: model.predict(x, num_iteration=k) for k in counts}  # LightGBM
 
 
 @functools.cache

@@ -9,6 +9,7 @@ stale one. Each study is an MLflow run with one nested run per trial.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import functools
 import hashlib
@@ -25,11 +26,11 @@ import numpy as np
 import optuna
 from sklearn.model_selection import KFold
 
+from carmkin.choices import MLP_FAMILIES
 from carmkin.errors import CarmkinError, UnknownChoiceError
-from carmkin.learning.models import fit_estimator, make_estimator, predict
+from carmkin.learning.models import STAGED, fit_estimator, make_estimator, predict, staged_predictions
 from carmkin.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings, grid_values
 
-PRUNED_FAMILIES = ("mlp", "mlp_pca")
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
 
@@ -64,16 +65,38 @@ def cv_mse(
         estimator = make_estimator(family, hyperparameters, y.shape[1], seed)
         fit_estimator(estimator, x[fit_rows], y[fit_rows])
         losses.append(float(np.mean((predict(estimator, x[held_rows]) - y[held_rows]) ** 2)))
-        if trial is not None and family in PRUNED_FAMILIES:
+        if trial is not None and family in MLP_FAMILIES:
             trial.report(float(np.mean(losses)), k)
             if trial.should_prune():
                 raise optuna.TrialPruned()
     return float(np.mean(losses))
 
 
+def staged_cv_mse(
+    family: str,
+    hyperparameters: Mapping,
+    name: str,
+    counts,
+    x: np.ndarray,
+    y: np.ndarray,
+    folds: int,
+    seed: int,
+) -> dict[int, float]:
+    """{k: :func:`cv_mse` with ``name`` (a tree count) = k} for every k of ``counts``, from one fit per fold
+    with the largest count (:func:`carmkin.learning.models.staged_predictions`)."""
+    losses: dict[int, list[float]] = {k: [] for k in counts}
+    for fit_rows, held_rows in KFold(folds, shuffle=True, random_state=seed).split(x):
+        estimator = make_estimator(family, {**hyperparameters, name: max(counts)}, y.shape[1], seed)
+        fit_estimator(estimator, x[fit_rows], y[fit_rows])
+        for k, p in staged_predictions(estimator, x[held_rows], counts).items():
+            losses[k].append(float(np.mean((p - y[held_rows]) ** 2)))
+    return {k: float(np.mean(v)) for k, v in losses.items()}
+
+
 @dataclass
 class StudySpec:
-    """What one study tunes, and on which rows."""
+    """What one study tunes, and on which rows; ``from_paper``: the values and ranges the paper gave it,
+    ``source``: ``paper`` (nothing left to tune), ``tuned`` or ``fixed`` (no search space)."""
 
     name_prefix: str
     family: str
@@ -82,6 +105,13 @@ class StudySpec:
     timeout_s: float | None
     folds: int
     seed: int
+    from_paper: Mapping = dataclasses.field(default_factory=dict)
+    source: str = "tuned"
+
+    @property
+    def tunes(self) -> bool:
+        """Whether anything is left to tune (else the fixed values are the model's, without a study)."""
+        return bool(self.model_config.get("search"))
 
     def study_name(self, x: np.ndarray, y: np.ndarray) -> str:
         blob = json.dumps(
@@ -108,14 +138,15 @@ def study_spec(
     if family not in families:
         raise UnknownChoiceError("model family (params.yaml model)", family, families)
     chosen = families[family]
-    fixed = dict(chosen.fixed)
-    if family.startswith("mlp"):
+    fixed, search, from_paper = chosen.study_space(dof, direction, component)
+    if family in MLP_FAMILIES:
         fixed["max_epochs"] = tuning.cv_epochs
-    config: dict = {"fixed": fixed, "search": dict(chosen.search)}
-    n_trials = tuning.n_trials[family]
-    if chosen.sampler == "grid":  # the budget is the grid
+    config: dict = {"fixed": fixed, "search": search}
+    n_trials = tuning.n_trials[family] if search else 0
+    if chosen.sampler == "grid" and search:  # the budget is the grid
         config["sampler"] = "grid"
-        n_trials = int(np.prod([len(v) for v in grid_values(chosen.search).values()]))
+        n_trials = int(np.prod([len(v) for v in grid_values(search).values()]))
+    source = "tuned" if search else ("paper" if from_paper else "fixed")
     return StudySpec(
         f"{profile}-dof{dof}-{direction}-{family}-{component}",
         family,
@@ -124,6 +155,8 @@ def study_spec(
         tuning.timeout_s,
         train.cv_folds,
         train.seed,
+        from_paper,
+        source,
     )
 
 
@@ -285,15 +318,34 @@ def run_study(
     """Tune (resuming an existing study in ``storage``, an :func:`optuna_storage`), logging each trial as
     a nested MLflow run.
 
-    Runs trials until the study holds ``until`` finished trials (default ``spec.n_trials``; one for a
-    family without a search space), counting every worker's, or exactly ``add_trials`` more. Returns
-    (best hyperparameters including the fixed ones, best CV MSE, number of trials in the study).
+    Runs trials until the study holds ``until`` finished trials (default ``spec.n_trials``), counting
+    every worker's, or exactly ``add_trials`` more. Returns (best hyperparameters including the fixed
+    ones, best CV MSE, number of trials in the study). A tree count of the Random Forest or the
+    ``exact``/``lightgbm`` booster in a discrete space is staged: the CV MSE of every count comes from
+    one fit with the largest (:func:`staged_cv_mse`, cached per setting of the other hyperparameters in
+    this process), the same values separate fits give. Raises CarmkinError when nothing is left to tune.
     """
     import mlflow
 
     fixed = dict(spec.model_config.get("fixed", {}))
     space = dict(spec.model_config.get("search", {}))
     name = spec.study_name(x, y)
+    if not space:
+        raise CarmkinError(
+            f"study {name}: nothing to tune, every hyperparameter is fixed "
+            f"({json.dumps(fixed, sort_keys=True, default=str)}; from the paper: {sorted(spec.from_paper)})"
+        )
+    staged = STAGED.get(spec.family)
+    counts = (
+        grid_values({staged: space[staged]})[staged]
+        if space.get(staged, {}).get("type")
+        in (
+            "int",
+            "categorical",
+        )
+        else None
+    )
+    staged_cache: dict[str, dict[int, float]] = {}
     study = optuna.create_study(
         study_name=name,
         storage=storage,
@@ -304,9 +356,7 @@ def run_study(
         else optuna.samplers.TPESampler(seed=spec.seed),
         pruner=optuna.pruners.MedianPruner(n_startup_trials=1, n_warmup_steps=0),
     )
-    if not space:
-        until, add_trials = 1, None
-    elif add_trials is None and until is None:
+    if add_trials is None and until is None:
         until = spec.n_trials
 
     def objective(trial: optuna.Trial) -> float:
@@ -318,7 +368,15 @@ def run_study(
         ):
             mlflow.log_params({k: v for k, v in params.items() if k in space})
             try:
-                value = cv_mse(spec.family, params, x, y, spec.folds, spec.seed, trial)
+                if counts:
+                    others = json.dumps({k: v for k, v in params.items() if k != staged}, sort_keys=True)
+                    if others not in staged_cache:
+                        staged_cache[others] = staged_cv_mse(
+                            spec.family, params, staged, counts, x, y, spec.folds, spec.seed
+                        )
+                    value = staged_cache[others][int(params[staged])]
+                else:
+                    value = cv_mse(spec.family, params, x, y, spec.folds, spec.seed, trial)
             except optuna.TrialPruned:
                 mlflow.set_tag("optuna_state", "PRUNED")
                 raise

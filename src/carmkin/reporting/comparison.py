@@ -6,6 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from carmkin.choices import FAMILY_LABELS, PAPER_FAMILIES
+from carmkin.reporting.headline import explanation_lines, headline_lines, optima_lines
 from carmkin.reporting.markdown import cell_values, table_rows, value_range, worst
 from carmkin.reporting.paper import PAPER_CELLS, PRISMATIC_9DOF, REVOLUTE_9DOF, ROTATIONS, TRANSLATIONS
 
@@ -40,10 +41,16 @@ def _targets(results: pd.DataFrame) -> list[str]:
             "<= 0.005 deg",
             f"{fk[best_fk][1]:.3g} deg ({best_fk})",
         ),
-        (
-            "FK, informed Ridge, translation MAE",
-            "<= 0.001 mm",
-            f"{worst(results, 9, 'fk', 'ridge_kin', TRANSLATIONS, 'mae'):.3g} mm",
+        *(
+            [
+                (
+                    "FK, informed Ridge, translation MAE",
+                    "<= 0.001 mm",
+                    f"{worst(results, 9, 'fk', 'ridge_kin', TRANSLATIONS, 'mae'):.3g} mm",
+                )
+            ]
+            if (results["family"] == "ridge_kin").any()
+            else []
         ),
         ("IK, prismatic joint MAE", "<= 1 mm", f"{ik[best_ik][0]:.3g} mm ({best_ik})"),
         ("IK, revolute joint MAE", "<= 0.05 deg", f"{ik[best_ik][1]:.3g} deg ({best_ik})"),
@@ -75,17 +82,21 @@ def paper_cell_lines(results: pd.DataFrame) -> list[str]:
             for f in families
         }
         pick = (max if cell.metric == "r2" else min)(per_family, key=lambda f: per_family[f].mean())
-        paper = f"{cell.low:g}" if cell.low == cell.high else f"{cell.low:g} - {cell.high:g}"
-        unit = f" {cell.unit}" if cell.unit else ""
-        lines.append(
-            f"| {cell.dof}-DoF {cell.what} | {cell.metric.upper()} | {paper}{unit} | "
-            f"{value_range(ours)}{unit} | {value_range(per_family[pick])}{unit} ({pick}) |"
-        )
+        start, unit = cell.row_start()
+        lines.append(f"{start} {value_range(ours)}{unit} | {value_range(per_family[pick])}{unit} ({pick}) |")
     return lines
 
 
-def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, commit: str) -> str:
-    """The comparison report as Markdown text."""
+def comparison_markdown(
+    results: pd.DataFrame,
+    registered: dict,
+    command: str,
+    commit: str,
+    headline: dict[str, pd.DataFrame] | None = None,
+    split_summary: dict | None = None,
+) -> str:
+    """The comparison report as Markdown text; with ``headline`` (``cells``, ``gbm_trees`` and ``optima``
+    tables) the headline cells three ways, the chosen hyperparameters and the measured explanations."""
     profile = ", ".join(sorted(set(results["profile"])))
     lines = [
         "# carmkin results beside Jaheen et al. 2026",
@@ -98,6 +109,24 @@ def comparison_markdown(results: pd.DataFrame, registered: dict, command: str, c
         "",
         *paper_cell_lines(results),
     ]
+    if headline is not None:
+        lines += [
+            "",
+            "## The headline cells three ways: the paper, carmkin with its protocol, carmkin's encodings",
+            "",
+            *headline_lines(headline["cells"]),
+            "",
+            "## Why the cells differ: measured",
+            "",
+            *explanation_lines(headline["cells"], headline["gbm_trees"], split_summary),
+            "## Hyperparameters: chosen by the grid, or reported by the paper (Table 5)",
+            "",
+            "`reports/tuning/optima.csv` has every model's values, CV score and trials. Source `paper`: "
+            "every value from the paper; `tuned`: an exhaustive grid (5-fold CV) over what it leaves "
+            "open, with its reported values and ranges fixed (column `from_paper`).",
+            "",
+            *optima_lines(headline["optima"]),
+        ]
     lines += _targets(results)
     lines += [
         "",

@@ -27,6 +27,12 @@ class PaperCell:
     unit: str
     what: str
 
+    def row_start(self) -> tuple[str, str]:
+        """(the row's first cells up to the paper's value with its unit, `` unit`` for carmkin's)."""
+        paper = f"{self.low:g}" if self.low == self.high else f"{self.low:g} - {self.high:g}"
+        unit = f" {self.unit}" if self.unit else ""
+        return f"| {self.dof}-DoF {self.what} | {self.metric.upper()} | {paper}{unit} |", unit
+
 
 PAPER_CELLS = (
     PaperCell(9, "fk", "gbm", TRANSLATIONS, "mae", 0.0, 0.07, "mm", "FK, GBM, translations"),

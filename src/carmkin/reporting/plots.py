@@ -255,3 +255,19 @@ def success_against_time(table: pd.DataFrame, title: str, path: str | Path) -> P
     ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
     return _save(fig, path)
+
+
+def tree_curve(curve: pd.DataFrame, path: str | Path) -> Path:
+    """Test MAE against the number of boosting trees, one panel per direction and unit, one line per
+    component (``headline`` stage)."""
+    panels = list(curve.groupby(["direction", "unit"], sort=False))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 3.2), squeeze=False)
+    for ax, ((direction, unit), part) in zip(axes[0], panels):
+        for component, line in part.groupby("component", sort=False):
+            ax.plot(line["trees"], line["mae"], marker="o", ms=3, label=component)
+        ax.set_title(f"{direction.upper()}, test MAE ({unit})", fontsize=9)
+        ax.set_xlabel("trees", fontsize=8)
+        ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"gradient boosting, {int(curve['dof'].iloc[0])}-DoF: error against trees")
+    return _save(fig, path)

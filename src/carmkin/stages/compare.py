@@ -16,16 +16,31 @@ from carmkin.reporting.comparison import comparison_markdown
 
 @dataclass(frozen=True)
 class CompareStage:
-    """Reads no settings: everything it reports is in its input files."""
+    """The headline DoF (whose split's leakage check is reported); everything else is in its input files."""
+
+    headline_dof: int
 
 
 def configure(params: settings.Params) -> CompareStage:
-    return CompareStage()
+    return CompareStage(params.integer("headline.dof"))
 
 
 def run(stage: CompareStage) -> str:
     results = pd.read_csv(PATHS.results)
     registered = json.loads(PATHS.registry_summary.read_text())["registered"]
-    text = comparison_markdown(results, registered, "make repro", git_commit())
+    headline = {
+        "cells": pd.read_csv(PATHS.headline("cells")),
+        "gbm_trees": pd.read_csv(PATHS.headline("gbm_trees")),
+        "optima": pd.read_csv(PATHS.tuning_table("optima")),
+    }
+    split_summary = json.loads(PATHS.metrics("split", stage.headline_dof).read_text())
+    text = comparison_markdown(
+        results,
+        registered,
+        "make repro",
+        git_commit(),
+        headline,
+        {**split_summary, "dof": stage.headline_dof},
+    )
     write_atomic(PATHS.results_markdown, lambda tmp: tmp.write_text(text))
     return text

@@ -1,4 +1,5 @@
-"""Stage ``domain``: refit every family (its tuned hyperparameters) on the domain split's training
+"""Stage ``domain``: refit every family (its chosen hyperparameters; MLPs as ensembles, see
+:func:`carmkin.stages.train.refit`) on the domain split's training
 clusters; metrics on held-in validation rows (split ``domain_val``) and on the withheld workspace
 clusters (split ``domain_test``)."""
 
@@ -13,8 +14,9 @@ from carmkin import settings
 from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.files import write_csv
 from carmkin.learning.metrics import evaluate_split, tidy
-from carmkin.learning.models import KinematicsModel, fit_estimator, load_model, make_estimator
+from carmkin.learning.models import load_model
 from carmkin.paths import PATHS
+from carmkin.stages.train import refit_bundle
 from carmkin.tracking.runs import log_table, stage_run
 
 
@@ -37,26 +39,6 @@ def configure(params: settings.Params, dof: int) -> DomainStage:
     )
 
 
-def refit(
-    tuned: KinematicsModel,
-    train: tuple[pd.DataFrame, pd.DataFrame],
-    val: tuple[pd.DataFrame, pd.DataFrame],
-    seed: int,
-) -> KinematicsModel:
-    """The same family with the same tuned hyperparameters, fit on other training rows."""
-    task = tuned.task
-    x, x_val = task.features(train[0]), task.features(val[0])
-    estimators = {}
-    for component in task.components:
-        y = task.targets(component, train[1])
-        estimator = make_estimator(
-            tuned.family, tuned.details[component.name]["hyperparameters"], y.shape[1], seed
-        )
-        fit_estimator(estimator, x, y, x_val, task.targets(component, val[1]))
-        estimators[component.name] = estimator
-    return KinematicsModel(tuned.dof, tuned.direction, tuned.encoding, tuned.family, estimators, {})
-
-
 def run(stage: DomainStage, dof: int) -> pd.DataFrame:
     chosen, seed = stage.domain, stage.seed
     samples, index = learning_data(PATHS, dof)
@@ -71,7 +53,7 @@ def run(stage: DomainStage, dof: int) -> pd.DataFrame:
             evaluated = {f"domain_{s}": subsample(frames[s], chosen.max_rows, seed) for s in ("val", "test")}
             for family in stage.families:
                 tuned = load_model(PATHS.model(dof, direction, family))
-                model = refit(tuned, train, evaluated["domain_val"], seed)
+                model = refit_bundle(tuned, tuned.task, train, evaluated["domain_val"], seed)
                 metrics = {s: evaluate_split(tuned.task, model.predict, *f) for s, f in evaluated.items()}
                 tables.append(
                     tidy(metrics, profile=stage.tracking.profile, dof=dof, direction=direction, family=family)

@@ -13,6 +13,7 @@ import torch
 from tqdm import tqdm
 
 from carmkin import settings
+from carmkin.choices import MLP_FAMILIES
 from carmkin.data.samples import learning_data, learning_frames
 from carmkin.files import write_atomic, write_csv, write_json
 from carmkin.kinematics.robot import CarmTable
@@ -34,9 +35,9 @@ class TrainStage:
 
 def configure(params: settings.Params, dof: int) -> TrainStage:
     families = settings.families(params)
-    return TrainStage(
-        settings.tracking(params), settings.training(params), settings.tuning(params, families), families
-    )
+    tuning = settings.tuning(params, families)
+    settings.refit_cap(tuning, dof)  # refused before any work
+    return TrainStage(settings.tracking(params), settings.training(params), tuning, families)
 
 
 def refit(task: Task, family: str, chosen: dict, x, train_out, x_val, val_out, seed: int) -> dict:
@@ -51,7 +52,7 @@ def refit(task: Task, family: str, chosen: dict, x, train_out, x_val, val_out, s
         name: make_estimator(family, best, ys[name].shape[1], seed) for name, best in chosen.items()
     }
     out = {}
-    if family.startswith("mlp"):
+    if family in MLP_FAMILIES:
         for group in ensemble_groups(estimators, {name: y.shape[1] for name, y in ys.items()}):
             start = time.perf_counter()
             fit_ensemble(
@@ -76,6 +77,34 @@ def refit(task: Task, family: str, chosen: dict, x, train_out, x_val, val_out, s
     return out
 
 
+def refit_bundle(
+    tuned: KinematicsModel,
+    task: Task,
+    train: tuple[pd.DataFrame, pd.DataFrame],
+    val: tuple[pd.DataFrame, pd.DataFrame],
+    seed: int,
+    max_epochs: int | None = None,
+) -> KinematicsModel:
+    """``tuned``'s family with its chosen hyperparameters (MLPs: ``max_epochs`` instead when given) refit
+    with :func:`refit` on other rows, for ``task`` (its encoding may differ from ``tuned``'s)."""
+    chosen = {}
+    for name, d in tuned.details.items():
+        chosen[name] = dict(d["hyperparameters"])
+        if max_epochs is not None and tuned.family in MLP_FAMILIES:
+            chosen[name]["max_epochs"] = max_epochs
+    x, x_val = task.features(train[0]), task.features(val[0])
+    fitted = refit(task, tuned.family, chosen, x, train[1], x_val, val[1], seed)
+    return KinematicsModel(
+        tuned.dof,
+        task.direction,
+        task.encoding,
+        tuned.family,
+        {name: estimator for name, (estimator, _) in fitted.items()},
+        {name: {**tuned.details[name], **fit} for name, (_, fit) in fitted.items()},
+        task.robot.pose_convention,
+    )
+
+
 def ensemble_groups(estimators: dict, widths: dict[str, int]) -> list[list[str]]:
     """Component names grouped so that each group can train as one ensemble: the same architecture and
     the same number of target columns (first come, first grouped)."""
@@ -90,14 +119,15 @@ def ensemble_groups(estimators: dict, widths: dict[str, int]) -> list[list[str]]
     return groups
 
 
-OPTIMA_COLUMNS = ("source", "trials_complete", "trials_pruned", "cv_mse", "hyperparameters")
+OPTIMA_COLUMNS = ("source", "trials_complete", "trials_pruned", "cv_mse", "from_paper", "hyperparameters")
 TRAINING_COLUMNS = ("n_train", "fit_s", "epochs", "best_epoch", "final_lr", "ensemble")
 
 
 def record_tables(profile: str, dof: int, studies: dict) -> dict[str, pd.DataFrame]:
     """``optima`` (per model: where its hyperparameters come from, its study's trials, the best CV MSE
-    and the chosen values as JSON) and ``training`` (per fitted model: rows, fit seconds and, for MLPs,
-    epochs run, best epoch, final learning rate and ensemble size) rows of one DoF."""
+    (empty without a study), what the paper gave and the chosen values, as JSON) and ``training`` (per
+    fitted model: rows, fit seconds and, for MLPs, epochs run, best epoch, final learning rate and
+    ensemble size) rows of one DoF."""
     tables: dict[str, list[dict]] = {"optima": [], "training": []}
     for key, components in studies.items():
         direction, family = key.split("/")
@@ -112,7 +142,8 @@ def record_tables(profile: str, dof: int, studies: dict) -> dict[str, pd.DataFra
             tables["optima"].append(
                 {
                     **ids,
-                    **{c: d[c] for c in OPTIMA_COLUMNS[:-1]},
+                    **{c: d[c] for c in OPTIMA_COLUMNS[:-2]},
+                    "from_paper": json.dumps(d["from_paper"], sort_keys=True),
                     "hyperparameters": json.dumps(d["hyperparameters"], sort_keys=True),
                 }
             )
@@ -161,18 +192,23 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
                         "component": component.name,
                         "profile": profile,
                     }
-                    best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], storage, tags)
-                    counts = study_counts(spec, x[cv_rows], y[cv_rows], storage)
-                    if family.startswith("mlp"):
-                        best["max_epochs"] = tuning.refit_epochs
+                    if spec.tunes:
+                        best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], storage, tags)
+                        counts = study_counts(spec, x[cv_rows], y[cv_rows], storage)
+                    else:  # the paper (or the config) gives every value: no study
+                        best, best_mse, n_trials = dict(spec.model_config["fixed"]), None, 0
+                        counts = {"complete": 0, "pruned": 0}
+                    if family in MLP_FAMILIES:
+                        best["max_epochs"] = settings.refit_cap(tuning, dof)
                     chosen[component.name] = best
                     details[component.name] = {
                         "hyperparameters": best,
+                        "from_paper": dict(spec.from_paper),
                         "cv_mse": best_mse,
                         "n_trials": n_trials,
                         "trials_complete": counts["complete"],
                         "trials_pruned": counts["pruned"],
-                        "source": "tuned" if families[family].search else "fixed",
+                        "source": spec.source,
                         "n_train": len(x),
                     }
                     bar.update()

@@ -1,0 +1,19 @@
+# @package _global_
+# The paper's protocol (Jaheen et al. 2026, sections 3.3-3.6 and Table 5), literally where it says
+# something, tuned by an exhaustive grid (Optuna's GridSampler, 5-fold CV on >= 10,000 training rows)
+# where it leaves a value open. Each `paper:` entry names where the paper reports it; optima.csv
+# records per model which values came from the paper (`from_paper`) and which were tuned.
+defaults:
+  - override /model: [paper_ridge, paper_knn, paper_rf, paper_gbm, paper_mlp_small, paper_mlp, paper_mlp_pca]
+
+robot:
+  pose_convention: xyz     # MATLAB "XYZ" Euler angles, R = Rx(rx) Ry(ry) Rz(rz) (section 3.3)
+
+train:
+  encoding: {revolute: degrees, rotation: euler}   # raw joint angles and Euler angles, as the paper had them
+  cv_rows: 10000
+
+tuning:
+  # The recipe's 300 epochs where they fit the 150-minute budget; capped at the larger DoFs (README:
+  # the cost table, and the `headline` stage's capped-against-uncapped comparison at 5 DoF).
+  mlp_max_epochs: {cv: 10, refit: {dof5: 300, dof6: 120, dof7: 60, dof8: 30, dof9: 25}}

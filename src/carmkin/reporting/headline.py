@@ -1,0 +1,157 @@
+"""``reports/results.md`` sections from the ``headline`` stage and the tuning record: the paper's headline
+cells three ways (the paper; carmkin under the paper's protocol, mean +- std over seeds; carmkin's own
+encodings), the chosen hyperparameters beside the paper's reported ones, and measured explanations."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+
+from carmkin.reporting.markdown import value_range
+from carmkin.reporting.paper import PAPER_CELLS
+
+#: The paper's reported optima (section 3.6), as it states them.
+PAPER_OPTIMA = {
+    "ridge": "alpha 1.0 for rotations at 8-9 DoF; as small as 0.01 for translations",
+    "gbm": "learning rate 0.2; 0.1 for 9-DoF rotations",
+    "knn": "k = 9 for translations; 3-5 for rotations",
+    "rf": "300 trees for 8-9 DoF translations; 100-200 otherwise",
+    "mlp": "Adam lr 1e-3, batch 32, <= 300 epochs, patience 30, lr x0.9 after 20",
+}
+
+
+def _mean_std(values: pd.DataFrame) -> str:
+    """'mean +- std' over seeds of the cell's range ends (the per-seed min and max over components)."""
+    per_seed = values.groupby("seed")["value"].agg(["min", "max"])
+    if per_seed.empty:
+        return "n/a"
+    parts = []
+    for end in ("min", "max"):
+        v = per_seed[end]
+        parts.append(f"{v.mean():.3g} +- {v.std(ddof=1):.2g}" if len(v) > 1 else f"{v.mean():.3g}")
+    return parts[0] if parts[0] == parts[1] else f"{parts[0]} to {parts[1]}"
+
+
+def headline_lines(cells: pd.DataFrame) -> list[str]:
+    """The paper's cells of the headline families beside carmkin's (paper protocol over seeds; own
+    encodings on the same data, split and hyperparameters)."""
+    seeds = sorted(cells.loc[cells["variant"] == "seed", "seed"].unique())
+    lines = [
+        f"Test split; carmkin with the paper's protocol over {len(seeds)} split and model seeds "
+        f"({', '.join(map(str, seeds))}): mean +- std of the lowest and highest component; carmkin's own "
+        "encodings (sin/cos joints, rotation matrices) on the first seed's data, split and hyperparameters.",
+        "",
+        "| cell | metric | paper | carmkin, paper protocol | carmkin, own encodings |",
+        "|---|---|---|---|---|",
+    ]
+    for cell in PAPER_CELLS:
+        part = cells[(cells["dof"] == cell.dof) & (cells["direction"] == cell.direction)]
+        part = part[(part["family"] == cell.family) & (part["metric"] == cell.metric)]
+        part = part[part["component"].isin(cell.components)]
+        if part.empty:
+            continue
+        own = part[part["variant"] == "own_encoding"]["value"]
+        start, unit = cell.row_start()
+        lines.append(
+            f"{start} {_mean_std(part[part['variant'] == 'seed'])}{unit} | {value_range(own)}{unit} |"
+        )
+    return lines
+
+
+def _group(direction: str, component: str) -> str:
+    if direction == "fk":
+        return "translations" if component.startswith("t") else "rotations"
+    return "revolute" if component in ("CW", "CT", "CO") else "prismatic"
+
+
+def optima_lines(optima: pd.DataFrame) -> list[str]:
+    """Table-5-like: per family, direction, component group and DoF the chosen values (each with how
+    many components chose it) and where they came from."""
+    lines = [
+        "| family | direction | components | DoF | chosen (components) | source | paper (section 3.6) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    optima = optima.assign(group=[_group(d, c) for d, c in zip(optima["direction"], optima["component"])])
+    for (family, direction, group, dof), part in optima.groupby(
+        ["family", "direction", "group", "dof"], sort=False
+    ):
+        shown: dict[str, int] = {}
+        for text, given in zip(part["hyperparameters"], part["from_paper"]):
+            chosen = json.loads(text)
+            tuned_or_paper = {k: chosen[k] for k in sorted(chosen) if k in _interesting(family)}
+            key = ", ".join(f"{k} {v}" for k, v in tuned_or_paper.items())
+            shown[key] = shown.get(key, 0) + 1
+        sources = ", ".join(sorted(set(part["source"])))
+        paper = PAPER_OPTIMA.get("mlp" if family.startswith("mlp") else family, "")
+        lines.append(
+            f"| {family} | {direction} | {group} | {dof} | "
+            f"{'; '.join(f'{k} ({n})' for k, n in shown.items())} | {sources} | {paper} |"
+        )
+    return lines
+
+
+def _interesting(family: str) -> tuple[str, ...]:
+    """The hyperparameters a Table-5-like row shows per family."""
+    return {
+        "ridge": ("alpha",),
+        "ridge_kin": ("alpha",),
+        "knn": ("n_neighbors", "p"),
+        "rf": ("n_estimators",),
+        "gbm": ("learning_rate", "n_estimators", "max_depth", "max_iter"),
+    }.get(family, ("lr", "batch_size", "max_epochs", "pca_variance"))
+
+
+def explanation_lines(cells: pd.DataFrame, trees: pd.DataFrame, split_summary: dict | None) -> list[str]:
+    """Measured reasons behind the cells: error against trees, the leakage check, encodings, epoch cap."""
+    lines: list[str] = []
+    if len(trees):
+        lines += [
+            "**Gradient boosting's error against its number of trees** (stage `headline`, test MAE of the "
+            "trained models' first k trees; figure `reports/figures/headline_gbm_trees_dof9.png`):",
+            "",
+            "| direction | component | trees: MAE |",
+            "|---|---|---|",
+        ]
+        for (direction, component), part in trees.groupby(["direction", "component"], sort=False):
+            unit = part["unit"].iloc[0]
+            points = ", ".join(f"{int(k)}: {v:.3g}" for k, v in zip(part["trees"], part["mae"]))
+            lines.append(f"| {direction} | {component} ({unit}) | {points} |")
+        lines.append("")
+    if split_summary:
+        near = split_summary["nearest_train"]
+        lines += [
+            f"**Leakage check** (stage `split`, {split_summary['dof']}-DoF): distance from each row to its "
+            "nearest training row, standardized on train; a test set leaking training rows would sit "
+            "closer than the validation set does.",
+            "",
+            "| features | subset | exact duplicates | p5 | median | p95 |",
+            "|---|---|---|---|---|---|",
+        ]
+        for features, subsets in near.items():
+            for subset, d in subsets.items():
+                lines.append(
+                    f"| {features} | {subset} | {d['duplicates']} | {d['p5']:.3g} | {d['median']:.3g} | "
+                    f"{d['p95']:.3g} |"
+                )
+        lines.append("")
+    overall = cells[(cells["component"] == "overall") & (cells["metric"] == "mae")]
+    capped = overall[overall["variant"].str.startswith("epochs") | (overall["variant"] == "uncapped")]
+    if len(capped):
+        lines += [
+            "**The MLP epoch cap** (stage `headline`): the larger DoFs' cap applied at "
+            f"{int(capped['dof'].iloc[0])}-DoF, beside the uncapped recipe (test overall MAE; epochs run, "
+            "the most over components).",
+            "",
+            "| direction | family | uncapped | capped |",
+            "|---|---|---|---|",
+        ]
+        for (direction, family), part in capped.groupby(["direction", "family"], sort=False):
+            row = {v: (r["value"], r["epochs_max"]) for v, r in part.set_index("variant").iterrows()}
+            cap = next(v for v in row if v.startswith("epochs"))
+            lines.append(
+                f"| {direction} | {family} | {row['uncapped'][0]:.3g} ({int(row['uncapped'][1])} epochs) | "
+                f"{row[cap][0]:.3g} ({int(row[cap][1])} epochs) |"
+            )
+        lines.append("")
+    return lines
