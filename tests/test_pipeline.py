@@ -343,8 +343,8 @@ def test_interpretability_tables_and_trees(smoke_project):
     assert set(permutation["family"]) == set(smoke_params()["model"])
     assert len(permutation) == 7 * 6 * 9 and set(permutation["joint"]) == set(joints)
     impurity = table[table["kind"] == "impurity"]
-    # through public API only: RF publishes feature_importances_ and its trees, HistGradientBoosting neither
-    assert set(impurity["family"]) == {"rf"}
+    # through public API only: RF publishes feature_importances_ and its trees, LightGBM its split gains
+    assert set(impurity["family"]) == {"rf", "gbm"}
     for _, part in impurity.groupby(["family", "component"]):
         assert part["value"].sum() == pytest.approx(1.0) and (part["value"] >= 0).all()
     figures = {p.stem for p in (smoke_project / "reports/figures/interpret/dof9").glob("*.png")}

@@ -17,7 +17,9 @@ import yaml
 
 from carmkin.cli.sandbox import make_sandbox
 from carmkin.files import sha256_file
-from carmkin.learning.tuning import optuna_storage
+from carmkin.learning.tuning import optuna_storage, study_spec
+from carmkin.settings import Params
+from carmkin.stages.train import configure
 from tests.conftest import ROOT, output, run_tool, start, tool_env, wait_for
 
 pytestmark = pytest.mark.e2e
@@ -92,16 +94,19 @@ def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_proj
     statuses = sorted(r.info.status for r in runs(small_project, "train"))
     assert statuses == ["FINISHED", "KILLED"]
     storage = f"sqlite:///{small_project / 'optuna.db'}"
-    budget = yaml.safe_load((small_project / "params.yaml").read_text())["tuning"]["n_trials"]
+    stage = configure(Params(yaml.safe_load((small_project / "params.yaml").read_text())), 5)
     failed = 0
     for summary in optuna.get_all_study_summaries(storage):
         trials = optuna.load_study(study_name=summary.study_name, storage=storage).trials
         states = [t.state for t in trials]
-        family = summary.study_name.split("-")[3]
-        # every study reaches its budget; the trial SIGTERM interrupted is FAIL and not counted
+        profile, _, direction, family, component = summary.study_name.split("-")[:5]
+        budget = study_spec(
+            profile, 5, direction, family, component, stage.families, stage.tuning, stage.train
+        )
+        # every study reaches its budget (a grid: its size); the trial SIGTERM ended is FAIL, not counted
         assert (
             states.count(optuna.trial.TrialState.COMPLETE) + states.count(optuna.trial.TrialState.PRUNED)
-            == budget[family]
+            == budget.n_trials
         )
         failed += states.count(optuna.trial.TrialState.FAIL)
     assert failed <= 1 and finished_trials(small_project) >= before
