@@ -165,6 +165,7 @@ model:
         type: int
         low: 1
         high: 15
+        step: 2
       p:
         type: categorical
         choices:
@@ -244,7 +245,6 @@ model:
         type: categorical
         choices:
         - 3
-        - 4
         - 5
     paper:
     - directions:

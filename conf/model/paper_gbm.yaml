@@ -8,7 +8,7 @@ fixed: {booster: lightgbm, max_bin: 65535, n_jobs: 2}
 search:
   learning_rate: {type: categorical, choices: [0.1, 0.2]}
   n_estimators: {type: categorical, choices: [100, 200, 300]}
-  max_depth: {type: categorical, choices: [3, 4, 5]}
+  max_depth: {type: categorical, choices: [3, 5]}   # the paper names none: scikit-learn's default and a deeper one
 paper:
   - {directions: [fk], dofs: [5, 6, 7, 8], values: {learning_rate: 0.2}, source: "section 3.6: learning rate 0.2"}
   - {directions: [fk], dofs: [9], components: [tx, ty, tz], values: {learning_rate: 0.2}, source: "section 3.6: learning rate 0.2"}
