@@ -50,10 +50,10 @@ tuning:
     cv: 10
     refit:
       dof5: 300
-      dof6: 120
-      dof7: 60
-      dof8: 30
-      dof9: 25
+      dof6: 40
+      dof7: 20
+      dof8: 10
+      dof9: 8
 evaluate:
   max_rows: 20000
   latency_samples: 100

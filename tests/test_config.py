@@ -138,8 +138,8 @@ def test_train_stage_and_workers_share_one_study_definition(composed):
     assert spec.model_config["fixed"]["max_epochs"] == composed["tuning"]["mlp_max_epochs"]["cv"]
     gbm = study_spec("paper", 9, "ik", "gbm", "TL", stage.families, stage.tuning, stage.train)
     assert (
-        gbm.source == "tuned" and gbm.n_trials == 18
-    )  # the grid: 2 learning rates x 3 tree counts x 3 depths
+        gbm.source == "tuned" and gbm.n_trials == 12
+    )  # the grid: 2 learning rates x 3 tree counts x 2 depths
     assert spec.folds == composed["train"]["cv_folds"] and spec.seed == composed["train"]["seed"]
 
 

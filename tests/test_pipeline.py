@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+import sys
 
 import numpy as np
 import pandas as pd
@@ -625,3 +626,17 @@ def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project
     # stated tolerance: 1e-9 relative (same seeds, same single-threaded fits; torch on CPU is
     # deterministic here)
     assert np.allclose(accuracy["value_first"], accuracy["value_second"], rtol=1e-9, atol=1e-12)
+
+
+def test_the_booster_comparison_runs_on_the_projects_data(smoke_project):
+    out = run_tool(
+        [sys.executable, "-m", "carmkin.bench.gbm", "--dof", "5", "--trees", "10", "--seeds", "2"],
+        cwd=smoke_project,
+    ).stdout
+    rows = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    verdicts = [r for r in rows if "within_spread" in r]
+    assert {r["component"] for r in verdicts} == {"tx", "ty", "tz", "rx", "ry", "rz"}
+    scored = [r for r in rows if "booster" in r]
+    assert {r["booster"] for r in scored} == {"exact", "lightgbm"} and all(
+        r["test_mae_mean"] > 0 for r in scored
+    )

@@ -14,6 +14,7 @@ train:
   cv_rows: 10000
 
 tuning:
-  # The recipe's 300 epochs where they fit the 150-minute budget; capped at the larger DoFs (README:
-  # the cost table, and the `headline` stage's capped-against-uncapped comparison at 5 DoF).
-  mlp_max_epochs: {cv: 10, refit: {dof5: 300, dof6: 120, dof7: 60, dof8: 30, dof9: 25}}
+  # The recipe's 300 epochs at 5 DoF (early stopping ends them); capped at the larger DoFs to fit the
+  # 150-minute budget (README: measured 9-DoF training, and the `headline` stage's capped-against-uncapped
+  # comparison at 5 DoF).
+  mlp_max_epochs: {cv: 10, refit: {dof5: 300, dof6: 40, dof7: 20, dof8: 10, dof9: 8}}
