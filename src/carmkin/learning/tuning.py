@@ -336,15 +336,8 @@ def run_study(
             f"({json.dumps(fixed, sort_keys=True, default=str)}; from the paper: {sorted(spec.from_paper)})"
         )
     staged = STAGED.get(spec.family)
-    counts = (
-        grid_values({staged: space[staged]})[staged]
-        if space.get(staged, {}).get("type")
-        in (
-            "int",
-            "categorical",
-        )
-        else None
-    )
+    discrete = staged in space and space[staged]["type"] != "float"
+    counts = grid_values({staged: space[staged]})[staged] if discrete else None
     staged_cache: dict[str, dict[int, float]] = {}
     study = optuna.create_study(
         study_name=name,

@@ -10,7 +10,7 @@ beyond the one trained run, each refit with the hyperparameters the train stage 
 - ``gbm_trees``: the trained gradient-boosting models' test MAE per component against the number of trees.
 
 Writes ``reports/headline/cells.csv`` (test metrics with columns ``variant`` and ``seed``),
-``reports/headline/gbm_trees.csv``, ``reports/metrics/headline.json`` and a figure of the trees.
+``reports/headline/gbm_trees.csv``, ``reports/metrics/headline/dof<N>.json`` and a figure of the trees.
 """
 
 from __future__ import annotations
@@ -95,11 +95,12 @@ def tree_curve(model: KinematicsModel, test: tuple[pd.DataFrame, pd.DataFrame]) 
         counts = [k for k in TREE_COUNTS if k < trees] + [trees]
         staged = staged_predictions(model.estimators[component.name], x, counts)
         true = test[1][component.name].to_numpy(dtype=float)
-        scale = 1.0 if component.is_angle else 1000.0
+        unit = "deg" if component.is_angle else "mm"
         for k, predicted in staged.items():
             error = task.error(component, task.decode(component, predicted), true)
-            rows.append({"component": component.name, "trees": k, "mae": float(np.mean(np.abs(error)))})
-            rows[-1]["unit"] = "deg" if scale == 1.0 else "mm"
+            rows.append(
+                {"component": component.name, "trees": k, "mae": float(np.mean(np.abs(error))), "unit": unit}
+            )
     return rows
 
 
@@ -108,40 +109,43 @@ def run(stage: HeadlineStage) -> pd.DataFrame:
     torch.set_num_threads(stage.train.torch_threads)
     seeds = (stage.train.seed, *h.seeds)
     mlps = [f for f in stage.families if f in MLP_FAMILIES]
-    bar = tqdm(total=2 * len(h.families) * (len(seeds) + 1) + 2 * len(mlps), desc="headline", unit="fit")
+    directions = stage.train.directions
+    fits = len(directions) * (len(h.families) * (len(seeds) + 1) + 2 * len(mlps))
+    bar = tqdm(total=fits, desc="headline", unit="fit")
     tables, trees = [], []
     with stage_run(stage.tracking, "headline", h.dof):
         samples, main_index = learning_data(PATHS, h.dof)
+        trained = {(d, f): load_model(PATHS.model(h.dof, d, f)) for d in directions for f in h.families}
         for seed in seeds:
             index = split_index(samples, main_index, stage.split, seed)
-            for direction in stage.train.directions:
+            for direction in directions:
                 frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
                 frames["test"] = subsample(frames["test"], stage.max_rows, seed)
                 for family in h.families:
-                    tuned = load_model(PATHS.model(h.dof, direction, family))
+                    tuned = trained[direction, family]
                     keys = {"profile": profile, "dof": h.dof, "direction": direction, "family": family}
-                    variants = {"seed": tuned} if seed == stage.train.seed else {}
-                    if seed != stage.train.seed:
-                        variants["seed"] = refit_bundle(
-                            tuned, tuned.task, frames["train"], frames["val"], seed
-                        )
-                    else:
+                    if seed == stage.train.seed:
                         own = Task(tuned.task.robot, direction, h.own_encoding)
-                        variants["own_encoding"] = refit_bundle(
-                            tuned, own, frames["train"], frames["val"], seed
-                        )
+                        variants = {
+                            "seed": tuned,
+                            "own_encoding": refit_bundle(tuned, own, frames["train"], frames["val"], seed),
+                        }
                         if (
                             family == "gbm"
                             and "n_estimators" in next(iter(tuned.details.values()))["hyperparameters"]
                         ):
                             trees += [{**keys, **r} for r in tree_curve(tuned, frames["test"])]
+                    else:
+                        variants = {
+                            "seed": refit_bundle(tuned, tuned.task, frames["train"], frames["val"], seed)
+                        }
                     for variant, model in variants.items():
                         bar.set_postfix_str(f"{variant} {seed} {direction} {family}")
                         tables.append(test_rows(model, frames, variant, seed, **keys))
                         bar.update()
         capped_epochs = settings.refit_cap(stage.tuning, h.dof)
         samples, index = learning_data(PATHS, h.epoch_cap_dof)
-        for direction in stage.train.directions:
+        for direction in directions:
             frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
             frames["test"] = subsample(frames["test"], stage.max_rows, stage.train.seed)
             for family in mlps:
