@@ -5,16 +5,20 @@
 Starts `mlflow server` on a free localhost port, picks the `evaluate` runs of one DoF and
 direction (every family), opens `#/compare-runs` for them in Chromium (`/usr/bin/chromium`,
 Debian's package) and saves the page. Used for the README's screenshot (`make screenshot`).
+The MLflow Assistant's panel, which opens by itself on a first visit, is kept closed: a page served
+first on the same address stores the UI's own settings for it in the browser profile.
 """
 
 from __future__ import annotations
 
 import argparse
+import http.server
 import json
 import shutil
 import socket
 import subprocess
 import tempfile
+import threading
 import time
 import urllib.parse
 import urllib.request
@@ -35,6 +39,14 @@ CHROMIUM_FLAGS = [
 ]
 
 
+#: The MLflow UI's local-storage settings (key ``<name>_v<version>``, JSON values): the Assistant's
+#: panel closed, its first-visit opening already done.
+UI_SETTINGS = {
+    "mlflow.assistant.panelOpen_v1": "false",
+    "mlflow.assistant.fab.autoOpenedOnFirstLoad_v1": "true",
+}
+
+
 def free_port() -> int:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
@@ -51,6 +63,44 @@ def wait_for_server(base: str, server: subprocess.Popen, timeout: float = 120) -
             if server.poll() is not None or time.monotonic() > deadline:
                 raise RuntimeError(f"mlflow server at {base} did not start") from None
             time.sleep(0.5)
+
+
+def store_ui_settings(chromium: str, profile: str, port: int) -> None:
+    """Write :data:`UI_SETTINGS` into the local storage of ``127.0.0.1:port`` in a Chromium profile."""
+    script = "".join(
+        f"localStorage.setItem({json.dumps(k)}, {json.dumps(v)});" for k, v in UI_SETTINGS.items()
+    )
+    page = f"<html><body><script>{script}document.title='stored';</script></body></html>".encode()
+
+    class Page(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:  # noqa: N802 (http.server's name)
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html")
+            self.end_headers()
+            self.wfile.write(page)
+
+        def log_message(self, *args) -> None:
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", port), Page)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        subprocess.run(
+            [
+                chromium,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                "--dump-dom",
+                f"http://127.0.0.1:{port}/",
+            ],
+            check=True,
+            capture_output=True,
+            timeout=120,
+        )
+    finally:
+        server.shutdown()
+        server.server_close()
 
 
 def compare_url(base: str, dof: int, direction: str) -> str:
@@ -91,6 +141,15 @@ def main(argv: list[str] | None = None) -> Path:
     args = parser.parse_args(argv)
     chromium = shutil.which("chromium") or "/usr/bin/chromium"
     port = free_port()
+    with tempfile.TemporaryDirectory() as profile:
+        store_ui_settings(chromium, profile, port)
+        take_screenshot(chromium, profile, port, args)
+    print(f"wrote {args.out}")
+    return args.out
+
+
+def take_screenshot(chromium: str, profile: str, port: int, args: argparse.Namespace) -> None:
+    """Start ``mlflow server`` on ``port`` and save its comparison view with the browser profile."""
     base = f"http://127.0.0.1:{port}"
     server = subprocess.Popen(
         [
@@ -112,26 +171,23 @@ def main(argv: list[str] | None = None) -> Path:
         wait_for_server(base, server)
         url = compare_url(base, args.dof, args.direction)
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory() as profile:
-            subprocess.run(
-                [
-                    chromium,
-                    *CHROMIUM_FLAGS,
-                    f"--user-data-dir={profile}",
-                    "--window-size=1600,1400",
-                    "--virtual-time-budget=20000",
-                    f"--screenshot={args.out.resolve()}",
-                    url,
-                ],
-                check=True,
-                capture_output=True,
-                timeout=180,
-            )
+        subprocess.run(
+            [
+                chromium,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                "--window-size=1600,1400",
+                "--virtual-time-budget=20000",
+                f"--screenshot={args.out.resolve()}",
+                url,
+            ],
+            check=True,
+            capture_output=True,
+            timeout=180,
+        )
     finally:
         server.terminate()
         server.wait(timeout=30)
-    print(f"wrote {args.out}")
-    return args.out
 
 
 if __name__ == "__main__":
