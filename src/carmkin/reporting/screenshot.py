@@ -70,7 +70,7 @@ def store_ui_settings(chromium: str, profile: str, port: int) -> None:
     script = "".join(
         f"localStorage.setItem({json.dumps(k)}, {json.dumps(v)});" for k, v in UI_SETTINGS.items()
     )
-    page = f"<html><body><script>{script}document.title='stored';</script></body></html>".encode()
+    page = f"<html><body><script>{script}</script></body></html>".encode()
 
     class Page(http.server.BaseHTTPRequestHandler):
         def do_GET(self) -> None:  # noqa: N802 (http.server's name)
@@ -105,7 +105,6 @@ def store_ui_settings(chromium: str, profile: str, port: int) -> None:
 
 def compare_url(base: str, dof: int, direction: str) -> str:
     """The UI address comparing the ``evaluate`` runs of one DoF and direction."""
-    body = json.dumps({"experiment_ids": [], "max_results": 1}).encode()
     experiment = json.loads(
         urllib.request.urlopen(
             base + "/api/2.0/mlflow/experiments/get-by-name?experiment_name=carmkin", timeout=30
