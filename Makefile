@@ -35,11 +35,15 @@ lint: setup  ## ruff (line length 110, import order, unused names) and the impor
 # pytest-xdist, one module per worker at a time: a module's shared sandbox fixture is built once
 # (`--dist loadgroup` is not used: with pytest 9.2 it no longer groups anything).
 TEST_WORKERS ?= 2
+# The tests keep more busy processes than cores (two workers, the background determinism run, the
+# stages they start); OpenMP threads that spin while they wait (LightGBM's, n_jobs 2) then cost 5-10x.
+# Passive waiting changes scheduling only, never a result.
+TEST_ENV := OMP_WAIT_POLICY=PASSIVE
 test: lint browser  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
-	python -m pytest -n $(TEST_WORKERS) --dist loadfile
+	$(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 test-fast: lint browser  ## lint, then every test but the end-to-end pipelines (marked e2e)
-	python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
+	$(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
 	carmkin sandbox build/smoke profile=smoke
