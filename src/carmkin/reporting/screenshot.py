@@ -65,6 +65,16 @@ def wait_for_server(base: str, server: subprocess.Popen, timeout: float = 120) -
             time.sleep(0.5)
 
 
+def run_chromium(chromium: str, profile: str, *args: str, timeout: float) -> None:
+    """Headless Chromium (:data:`CHROMIUM_FLAGS`) on the browser profile ``profile`` with ``args``."""
+    subprocess.run(
+        [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args],
+        check=True,
+        capture_output=True,
+        timeout=timeout,
+    )
+
+
 def store_ui_settings(chromium: str, profile: str, port: int) -> None:
     """Write :data:`UI_SETTINGS` into the local storage of ``127.0.0.1:port`` in a Chromium profile."""
     script = "".join(
@@ -86,18 +96,7 @@ def store_ui_settings(chromium: str, profile: str, port: int) -> None:
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     try:
-        subprocess.run(
-            [
-                chromium,
-                *CHROMIUM_FLAGS,
-                f"--user-data-dir={profile}",
-                "--dump-dom",
-                f"http://127.0.0.1:{port}/",
-            ],
-            check=True,
-            capture_output=True,
-            timeout=120,
-        )
+        run_chromium(chromium, profile, "--dump-dom", f"http://127.0.0.1:{port}/", timeout=120)
     finally:
         server.shutdown()
         server.server_close()
@@ -142,20 +141,23 @@ def main(argv: list[str] | None = None) -> Path:
     port = free_port()
     with tempfile.TemporaryDirectory() as profile:
         store_ui_settings(chromium, profile, port)
-        take_screenshot(chromium, profile, port, args)
+        take_screenshot(chromium, profile, port, args.store, args.out, args.dof, args.direction)
     print(f"wrote {args.out}")
     return args.out
 
 
-def take_screenshot(chromium: str, profile: str, port: int, args: argparse.Namespace) -> None:
-    """Start ``mlflow server`` on ``port`` and save its comparison view with the browser profile."""
+def take_screenshot(
+    chromium: str, profile: str, port: int, store: str, out: Path, dof: int, direction: str
+) -> None:
+    """Start ``mlflow server`` on ``store`` at ``port`` and save its comparison view of ``dof``-DoF
+    ``direction`` to ``out`` with the browser profile."""
     base = f"http://127.0.0.1:{port}"
     server = subprocess.Popen(
         [
             "mlflow",
             "server",
             "--backend-store-uri",
-            args.store,
+            store,
             "--host",
             "127.0.0.1",
             "--port",
@@ -168,20 +170,15 @@ def take_screenshot(chromium: str, profile: str, port: int, args: argparse.Names
     )
     try:
         wait_for_server(base, server)
-        url = compare_url(base, args.dof, args.direction)
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        subprocess.run(
-            [
-                chromium,
-                *CHROMIUM_FLAGS,
-                f"--user-data-dir={profile}",
-                "--window-size=1600,1400",
-                "--virtual-time-budget=20000",
-                f"--screenshot={args.out.resolve()}",
-                url,
-            ],
-            check=True,
-            capture_output=True,
+        url = compare_url(base, dof, direction)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        run_chromium(
+            chromium,
+            profile,
+            "--window-size=1600,1400",
+            "--virtual-time-budget=20000",
+            f"--screenshot={out.resolve()}",
+            url,
             timeout=180,
         )
     finally:
