@@ -22,6 +22,7 @@ stages:
       - src/carmkin/kinematics/collision.py
       - src/carmkin/kinematics/redundancy.py
       - src/carmkin/kinematics/robot.py
+      - src/carmkin/kinematics/search.py
       - src/carmkin/paths.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
@@ -42,6 +43,9 @@ stages:
       - robot.pose_convention
       - ik_solver.search_candidates
       - ik_solver.seed
+      - ik_solver.search_evaluations
+      - ik_solver.tol_mm
+      - ik_solver.tol_deg
       - profile.name
       outs:
       - data/raw/dof${item}
@@ -527,6 +531,7 @@ stages:
       - src/carmkin/kinematics/ik.py
       - src/carmkin/kinematics/redundancy.py
       - src/carmkin/kinematics/robot.py
+      - src/carmkin/kinematics/search.py
       - src/carmkin/learning/__init__.py
       - src/carmkin/learning/encoding.py
       - src/carmkin/learning/mlp.py

@@ -89,6 +89,10 @@ ik_solver:
   max_seeds: 8
   seed: 2026
   search_candidates: 512
+  search_evaluations: 200
+  clearance_floor_mm: 0.5
+  tol_mm: 0.001
+  tol_deg: 0.001
 headline:
   dof: 9
   families:

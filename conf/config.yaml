@@ -81,6 +81,10 @@ ik_solver:                     # carmkin ik and the baseline stage
   max_seeds: 8                 # hybrid: ML, mid-range, then uniform draws; numeric: mid-range, then draws
   seed: 2026                   # of those draws and of the analytic search's candidates
   search_candidates: 512       # analytic and the IK labels: the pose's other solutions tried where the rule's one collides
+  search_evaluations: 200      # ... then at most this many distance queries of the clearance ascent per pose
+  clearance_floor_mm: 0.5      # analytic: the ascent stops at this clearance (the IK labels: at robot.near_margin_mm)
+  tol_mm: 1.0e-3               # analytic and the IK labels: a pose is solved when a configuration within the limits
+  tol_deg: 1.0e-3              #   reaches it within these; else unreachable, with its distance (docs: Command line)
 
 headline:                      # stage headline: the headline cells beyond one run (results.md)
   dof: 9

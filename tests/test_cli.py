@@ -144,6 +144,7 @@ def test_ik_numeric_reaches_every_pose(tmp_path, cli_robots):
         "collides",
         "iterations",
         "time_us",
+        "clearance_mm",
         "status",
     ]
     reached = robot.fk(robot.to_si(result[list(robot.codes)].to_numpy()))
@@ -166,10 +167,31 @@ def test_ik_analytic_is_the_default_and_says_what_it_could_not_solve(tmp_path, c
     assert main([*args, "--params", str(ROOT / "params.yaml"), "--no-progress"]) == 0
     result = pd.read_csv(out)
     assert result["status"].iloc[-1] == "unreachable" and result[list(robot.codes)].iloc[-1].isna().all()
+    assert result["pos_err_mm"].iloc[-1] > 1000.0  # its distance: metres from anything reachable
     solved = result.iloc[:-1]
     assert set(solved["status"]) <= {"ok", "collides"} and (solved["status"] == "ok").mean() >= 0.9
     assert (solved["pos_err_mm"] < 1e-6).all() and (solved["rot_err_deg"] < 1e-6).all()
     assert solved["within_limits"].all() and (solved["iterations"] == 0).all()
+
+
+def test_ik_tolerance_flags_decide_what_is_solved(tmp_path, cli_robots):
+    """6-DoF poses made with CW 0.01 deg beyond its limit: unreachable at the default tolerance, with the
+    distance in the output; solved with --tol-deg 0.02, CW on its limit."""
+    robot = cli_robots[6]
+    q = robot.sample_uniform(np.random.default_rng(4), 400)
+    q = q[~CollisionChecker(robot).check(q).collides]
+    q = q[np.abs(np.cos(q[:, robot.codes.index("CT")])) > 0.3][:10]
+    q[:, robot.codes.index("CW")] = np.deg2rad(10.01)
+    source = write_poses(tmp_path / "poses.csv", robot, q)
+    args = ["ik", "--dof", "6", "--input", source, "--params", str(ROOT / "params.yaml"), "--no-progress"]
+    assert main([*args, "--output", str(tmp_path / "tight.csv")]) == 0
+    tight = pd.read_csv(tmp_path / "tight.csv")
+    assert (tight["status"] == "unreachable").all() and tight["CW"].isna().all()
+    assert ((tight["rot_err_deg"] > 1e-3) | (tight["pos_err_mm"] > 1e-3)).all()
+    assert main([*args, "--output", str(tmp_path / "loose.csv"), "--tol-deg", "0.02"]) == 0
+    loose = pd.read_csv(tmp_path / "loose.csv")
+    assert (loose["status"] != "unreachable").all() and (loose["rot_err_deg"] <= 0.02).all()
+    assert (loose["CW"] == 10.0).all()
 
 
 @pytest.mark.parametrize(
@@ -183,6 +205,16 @@ def test_ik_analytic_is_the_default_and_says_what_it_could_not_solve(tmp_path, c
             ["--dof", "5", "--method", "numeric", "--continuity"],
             {c: [0.1] for c in POSE_COMPONENTS},
             "--continuity needs --method analytic (got --method numeric)",
+        ),
+        (
+            ["--dof", "5", "--tol-mm", "0"],
+            {c: [0.1] for c in POSE_COMPONENTS},
+            "--tol-mm must be a number > 0 (got 0.0)",
+        ),
+        (
+            ["--dof", "5", "--method", "numeric", "--tol-deg", "0.1"],
+            {c: [0.1] for c in POSE_COMPONENTS},
+            "--tol-deg needs --method analytic (got --method numeric)",
         ),
         (
             ["--dof", "5", "--method", "hybrid", "--model", "models:/no-such-model@best"],

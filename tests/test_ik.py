@@ -78,15 +78,18 @@ def test_retries_solve_the_poses_a_colliding_first_seed_leaves_unsolved(robots):
     assert retried.success.mean() >= 0.95
 
 
-def analytic_for(robot):
-    from carmkin.kinematics.ik import AnalyticSolver
+def rule_for(robot):
     from carmkin.settings import IkRule
     from tests.conftest import IK_PREFERRED, IK_WEIGHTS
 
     codes = [j.code for j in robot.joints if not j.is_revolute]
-    return AnalyticSolver(
-        robot, IkRule({c: IK_PREFERRED[c] for c in codes}, {c: IK_WEIGHTS[c] for c in codes})
-    )
+    return IkRule({c: IK_PREFERRED[c] for c in codes}, {c: IK_WEIGHTS[c] for c in codes})
+
+
+def analytic_for(robot):
+    from carmkin.kinematics.ik import AnalyticSolver
+
+    return AnalyticSolver(robot, rule_for(robot))
 
 
 @pytest.mark.parametrize("dof", [5, 6, 7, 8, 9])
@@ -154,12 +157,17 @@ def test_the_ik_benchmark_reports_both_methods_on_the_same_poses(capsys):
 
     from carmkin.bench.ik import main
 
-    main(["--dofs", "7", "--poses", "30", "--numeric-poses", "5", "--params", str(ROOT / "params.yaml")])
-    row = json.loads(capsys.readouterr().out.strip())
+    argv = ["--dofs", "7", "--poses", "30", "--numeric-poses", "5", "--views", "60", "--near", "20"]
+    main([*argv, "--params", str(ROOT / "params.yaml")])
+    row, *sets = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines()]
     assert row["dof"] == 7 and row["poses"] == 30 and sum(row["analytic_status"].values()) == 30
     assert row["analytic_status"]["unreachable"] == 0 and row["analytic_max_pos_err_mm"] < 1e-4
-    assert row["speedup_vs_numeric_p50"] == pytest.approx(row["numeric_p50_us"] / row["analytic_p50_us"])
-    assert row["analytic_p50_us"] <= row["analytic_p99_us"]
+    assert row["numeric_poses"] == 5 and row["numeric_success"] >= 0.8
+    assert [(s["set"], s["noise"]) for s in sets] == [
+        ("views", 0.0), ("views", 1e-9), ("views", 1e-7), ("views", 1e-5), ("near_table", 1e-8)
+    ]
+    assert all(s["solved"] == s["poses"] > 0 for s in sets[:3] + sets[4:]), sets  # noise <= 1e-7, near
+    assert sets[3]["refused_reachable"] == 0 and sets[3]["unreachable_without_distance"] == 0
 
 
 def pose_steps(poses):
@@ -244,3 +252,132 @@ def test_ik_reads_poses_in_the_papers_xyz_convention(method):
     assert np.allclose(
         robot.fk(solved.q[solved.reached]).as_components()[:, :3], poses[solved.reached, :3], atol=1e-6
     )
+
+
+# ---- poses carmkin did not make (carmkin.bench.poses): noise, standard views, the gimbal, the table ----
+
+
+@pytest.mark.parametrize("dof", [5, 6, 7, 8, 9])
+def test_standard_views_are_solved_under_noise_up_to_1e7(robots, dof):
+    """Standard views (angles on 0/+-45/+-90/180/270 deg, CW on its limits, prismatic joints on their limits
+    and mid-range; a seeded subset of the product, those >= 0.1 mm from the table), their poses perturbed by
+    1e-9 and 1e-7 (m and rad): every one solved within the tolerance, within the limits, collision-free,
+    re-checked with Pinocchio's FK and a fresh collision checker."""
+    from carmkin.bench.poses import assess, perturbed_poses, standard_views
+
+    robot = robots[dof]
+    solver = analytic_for(robot)
+    source = standard_views(robot, 300, seed=dof)
+    assert len(source) >= 100
+    for noise in (1e-9, 1e-7):
+        result = assess(solver, source, perturbed_poses(robot, source, noise, seed=dof))
+        assert result["solved"] == result["poses"], (noise, result)
+
+
+@pytest.mark.parametrize("dof", [5, 6, 9])
+def test_at_noise_1e5_a_view_is_solved_or_unreachable_with_its_distance(robots, dof):
+    """1e-5 (m, rad) moves many views with joints on their limits out of reach by more than the tolerance:
+    each row is then solved or unreachable with a finite distance, and no row is refused that the view's own
+    configuration reaches within the tolerance; the distance is at most the view's own residual."""
+    from carmkin.bench.poses import assess, perturbed_poses, standard_views
+
+    robot = robots[dof]
+    solver = analytic_for(robot)
+    source = standard_views(robot, 200, seed=dof)
+    poses = perturbed_poses(robot, source, 1e-5, seed=dof)
+    result = assess(solver, source, poses)
+    assert result["status"]["unreachable"] > 0  # the set does test the refusal
+    assert result["solved"] + result["status"]["unreachable"] == result["poses"], result
+    assert result["refused_reachable"] == 0 and result["unreachable_without_distance"] == 0, result
+    out = solver.solve(poses)
+    far = out.status == "unreachable"
+    own = robot.fk(source[far])
+    own_mm = np.linalg.norm(own.translation - poses[far, :3], axis=1) * 1000.0
+    assert np.all(out.pos_err_mm[far] <= own_mm + 1e-9)  # the nearest found is no farther than the view's own
+
+
+@pytest.mark.parametrize("dof", [7, 8, 9])
+def test_poses_millimetres_from_the_table_are_solved_collision_free(robots, dof):
+    """Seeded configurations 0.1-20 mm from the table, poses with noise 1e-8: every one solved and free
+    (the search finds the free solution where the rule's collides)."""
+    from carmkin.bench.poses import assess, near_table, perturbed_poses
+
+    robot = robots[dof]
+    solver = analytic_for(robot)
+    source, clearance_mm = near_table(robot, 150, seed=dof)
+    assert clearance_mm.min() >= 0.1 and clearance_mm.max() <= 20.0
+    result = assess(solver, source, perturbed_poses(robot, source, 1e-8, seed=dof))
+    assert result["solved"] == result["poses"], result
+
+
+def test_the_clearance_ascent_frees_poses_the_candidates_leave(robots):
+    """With one seeded candidate (plus the polytope's lattice), near-table poses whose rule solution collides
+    and whose candidates all collide go to the clearance ascent: it never answers with a configuration in
+    contact, its best clearance is at least the best candidate's, and it frees some of them."""
+    from dataclasses import replace
+
+    from carmkin.bench.poses import near_table, perturbed_poses
+    from carmkin.kinematics.ik import AnalyticSolver
+
+    robot = robots[9]
+    exact = analytic_for(robot).ik
+    settings = replace(analytic_for(robot).settings, search_candidates=1)
+    solver = AnalyticSolver(robot, rule_for(robot), settings=settings)
+    checker = CollisionChecker(robot)
+    source = near_table(robot, 300, seed=1)[0]
+    poses = perturbed_poses(robot, source, 1e-8, seed=1)
+    freed, left = 0, 0
+    for q in exact.solve(poses[:, :3], robot.fk(source).rotation).q:
+        if not checker.collides(q):
+            continue
+        candidates = exact.alternatives(q[None], solver.search.table)[0]
+        if any(not checker.collides(c) for c in candidates):
+            continue  # the first phase answers these
+        best_candidate = max(checker.pair_distances(c).min() for c in [q, *candidates])
+        result = solver.search.find(q, checker.collides, solver.floor_m)
+        assert result.clearance_m >= best_candidate - 1e-12 and result.evaluations > 0
+        if result.q is not None:
+            assert not CollisionChecker(robot).collides(result.q) and result.clearance_m > 0
+            freed += 1
+        else:
+            left += 1
+    assert freed >= 2, (freed, left)
+
+
+def test_near_the_gimbal_at_5_dof_every_pose_is_solved(robots):
+    """Uniform collision-free 5-DoF configurations with CT within 5 deg of +-90 deg, poses with noise 1e-8:
+    the CW/CO split is ill-conditioned there, the nonlinear fallback solves every one."""
+    from carmkin.bench.poses import assess, near_gimbal, perturbed_poses
+
+    robot = robots[5]
+    source = near_gimbal(robot, 400, seed=5)
+    result = assess(analytic_for(robot), source, perturbed_poses(robot, source, 1e-8, seed=5))
+    assert result["solved"] == result["poses"], result
+
+
+def test_a_pose_out_of_reach_reports_how_far_and_the_tolerance_decides(robots):
+    """6-DoF poses made with CW at 10.01 deg, 0.01 deg beyond its limit: unreachable at the default 1e-3 mm
+    and 1e-3 deg, with a distance beyond the tolerance but no farther (in units of the tolerance) than the
+    configuration with CW put on its limit, which misses by 0.01 deg; with a 0.02 deg tolerance every one is
+    solved within it, CW exactly on its limit."""
+    from dataclasses import replace
+
+    from carmkin.kinematics.ik import AnalyticSolver
+
+    robot = robots[6]
+    solver = analytic_for(robot)
+    q = free_configurations(robot, 200, seed=8)
+    cw, ct = robot.codes.index("CW"), robot.codes.index("CT")
+    q = q[np.abs(np.cos(q[:, ct])) > 0.3][:20]
+    q[:, cw] = np.deg2rad(10.01)
+    pose = robot.fk(q).as_components()
+    tight = solver.solve(pose)
+    assert (tight.status == "unreachable").all() and np.isnan(tight.q).all()
+    scaled = np.hypot(tight.pos_err_mm / 1e-3, tight.rot_err_deg / 1e-3)
+    assert np.all((tight.pos_err_mm > 1e-3) | (tight.rot_err_deg > 1e-3))  # beyond the tolerance ...
+    assert np.all(scaled <= 10.0 + 1e-6), scaled  # ... and no farther than CW on its limit (0.01 deg)
+    loosened = replace(solver.settings, tol_deg=0.02)
+    loose = AnalyticSolver(robot, rule_for(robot), settings=loosened).solve(pose)
+    assert (loose.status != "unreachable").all()
+    assert np.all(loose.rot_err_deg <= 0.02) and np.all(loose.pos_err_mm <= 1e-3)
+    assert np.all(loose.q[:, cw] == robot.upper[cw]) and robot.within_limits(loose.q, tol=0.0).all()

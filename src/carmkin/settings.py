@@ -165,6 +165,9 @@ class GenerationSettings:
     ik_weights: Mapping[str, float] = field(default_factory=dict)
     search_candidates: int = 512  # IK labels: the pose's other solutions tried where the rule's is not free
     search_seed: int = 2026
+    search_evaluations: int = 200  # IK labels: distance queries of the clearance ascent per pose
+    tol_mm: float = 1.0e-3  # IK labels: the analytic IK's tolerance (ik_solver.tol_mm, tol_deg)
+    tol_deg: float = 1.0e-3
     pose_convention: str = "zyx"  # of the pose columns rx ry rz
     workers: int = 1
 
@@ -201,8 +204,9 @@ def near_margin_mm(params: Params) -> float:
 
 
 def generation(params: Params, dof: int) -> GenerationSettings:
-    """``generate`` (seed, batch size, target of one DoF, workers), ``robot`` and the IK labels' search
-    (``ik_solver.search_candidates``, ``ik_solver.seed``) for one DoF."""
+    """``generate`` (seed, batch size, target of one DoF, workers), ``robot`` and the IK labels' analytic IK
+    (``ik_solver.search_candidates``, ``seed``, ``search_evaluations``, ``tol_mm``, ``tol_deg``) for one
+    DoF."""
     rule = ik_rule(params)
     return GenerationSettings(
         dof=dof,
@@ -214,6 +218,9 @@ def generation(params: Params, dof: int) -> GenerationSettings:
         ik_weights=rule.weights,
         search_candidates=params.integer("ik_solver.search_candidates", minimum=0),
         search_seed=params.integer("ik_solver.seed", minimum=0),
+        search_evaluations=params.integer("ik_solver.search_evaluations", minimum=0),
+        tol_mm=params.number("ik_solver.tol_mm"),
+        tol_deg=params.number("ik_solver.tol_deg"),
         pose_convention=pose_convention(params),
         workers=params.integer("generate.workers"),
     )
@@ -688,6 +695,10 @@ class SolverSettings:
     max_seeds: int = 8  # seeds tried per pose before giving up
     seed: int = 2026  # of the uniform retry seeds (rng([seed, pose index])) and of the analytic search
     search_candidates: int = 512  # analytic: other solutions tried when the rule's one collides
+    search_evaluations: int = 200  # analytic: distance queries of the clearance ascent per pose
+    clearance_floor_mm: float = 0.5  # analytic: the clearance at which the ascent stops
+    tol_mm: float = 1.0e-3  # analytic: a pose is solved when FK is within this (mm) ...
+    tol_deg: float = 1.0e-3  # ... and this (deg) of it; else unreachable, with that distance
 
 
 def solver(params: Params) -> SolverSettings:
@@ -703,6 +714,10 @@ def solver(params: Params) -> SolverSettings:
         max_seeds=params.integer("ik_solver.max_seeds"),
         seed=params.integer("ik_solver.seed", minimum=0),
         search_candidates=params.integer("ik_solver.search_candidates", minimum=0),
+        search_evaluations=params.integer("ik_solver.search_evaluations", minimum=0),
+        clearance_floor_mm=params.number("ik_solver.clearance_floor_mm"),
+        tol_mm=params.number("ik_solver.tol_mm"),
+        tol_deg=params.number("ik_solver.tol_deg"),
     )
 
 

@@ -4,6 +4,7 @@ carmkin.kinematics.ik)."""
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -57,13 +58,21 @@ def ik_command(
     params_path: Path = Path("params.yaml"),
     progress: bool = True,
     continuity: bool = False,
+    tol_mm: float | None = None,
+    tol_deg: float | None = None,
 ) -> int:
     """Solve every pose of ``input_path`` and write the joints and flags to ``output_path``; return the
     rows. ``continuity`` (analytic only): the rows are a path, each solution the one closest to the
-    previous row's (see :meth:`AnalyticSolver.solve`)."""
+    previous row's (see :meth:`AnalyticSolver.solve`); ``tol_mm``, ``tol_deg`` (analytic only): the
+    tolerance instead of ``ik_solver.tol_mm`` and ``tol_deg``."""
     dof, method = check_dof(dof), check_method(method)
     if continuity and method != "analytic":
         raise CarmkinError(f"--continuity needs --method analytic (got --method {method})")
+    for flag, value in (("--tol-mm", tol_mm), ("--tol-deg", tol_deg)):
+        if value is not None and method != "analytic":
+            raise CarmkinError(f"{flag} needs --method analytic (got --method {method})")
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise CarmkinError(f"{flag} must be a number > 0 (got {value})")
     expected, what, units = list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg"
     n_rows = sum(
         len(chunk) for _, chunk, _ in read_checked(input_path, expected, what, units)
@@ -78,6 +87,11 @@ def ik_command(
             "model"
         )
     settings = solver_settings(params) if params_path.is_file() else SolverSettings()
+    settings = replace(
+        settings,
+        tol_mm=settings.tol_mm if tol_mm is None else tol_mm,
+        tol_deg=settings.tol_deg if tol_deg is None else tol_deg,
+    )
     robot = CarmTable(dof, pose_convention=convention)
     solver = NumericIk(robot, settings)
     analytic = (

@@ -54,7 +54,10 @@ def build_parser() -> argparse.ArgumentParser:
         "joints against the pose), converged, within_limits, collides, iterations, time_us and "
         "status (ok, collides, unreachable, missed). analytic (default): the closed form, revolute "
         "joints from the rotation and the redundancy rule (params.yaml robot.ik) for the prismatic "
-        "ones, exact; unreachable where no joint vector within the limits reaches the pose. ml: the "
+        "ones, exact; a pose is solved where a configuration within the limits reaches it within --tol-mm "
+        "and --tol-deg (pos_err_mm, rot_err_deg: the residual); unreachable beyond them, its errors then the "
+        "distance to the nearest configuration within the limits; clearance_mm: measured where the rule's "
+        "solution collided and another was searched. ml: the "
         "registered model's prediction (clipped to the limits); numeric: Levenberg-Marquardt on "
         "Pinocchio Jacobians from mid-range; hybrid: the prediction as its seed. numeric and "
         "hybrid retry from further seeds when a solution collides or misses the pose (missed). "
@@ -69,6 +72,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--continuity",
         action="store_true",
         help="analytic: treat the rows as a path (each solution closest to the previous one)",
+    )
+    ik.add_argument(
+        "--tol-mm",
+        type=float,
+        default=None,
+        help="analytic: a pose is solved when FK is within this many mm of it (default ik_solver.tol_mm)",
+    )
+    ik.add_argument(
+        "--tol-deg",
+        type=float,
+        default=None,
+        help="analytic: ... and within this many deg (default ik_solver.tol_deg)",
     )
     ik.add_argument(
         "--model", default=None, help="MLflow model URI (default models:/carmkin-ik-<dof>dof@best)"
@@ -177,6 +192,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 args.params,
                 progress=not args.no_progress,
                 continuity=args.continuity,
+                tol_mm=args.tol_mm,
+                tol_deg=args.tol_deg,
             )
             print(f"wrote {rows} rows to {args.output}")
         elif args.verb == "show":

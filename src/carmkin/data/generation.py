@@ -9,8 +9,10 @@ a filter, not a loss:
 
 A free sample's IK label is ``analytic(pose(q))``, the closed form with the redundancy rule
 (:mod:`carmkin.kinematics.analytic`, the same code as ``carmkin ik --method analytic``); where that
-solution is not free, the search's lowest-cost free one (``ik_status`` ``searched``); the sample loses
-its IK label only when the search finds none (``collides`` / ``near``: counted in the summary).
+solution is not free, the search's (:mod:`carmkin.kinematics.search`, the same as ``carmkin ik``'s, with
+"free" for "collision-free": its lowest-cost free candidate, else the clearance ascent's point if that is
+free; ``ik_status`` ``searched``); the sample loses its IK label only when the search finds none
+(``collides`` / ``near``: counted in the summary).
 
 Batch ``b`` of DoF ``d`` draws from ``numpy.random.default_rng([seed, d, b])``, and batches
 are consumed in order until the target count of ``free`` samples is reached (the last
@@ -31,10 +33,11 @@ from tqdm import tqdm
 
 from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS
 from carmkin.data.samples import IK_LABELLED, IK_STATUSES, LABELS, ik_column
-from carmkin.kinematics.analytic import AnalyticIk, first_accepted, search_table
+from carmkin.kinematics.analytic import AnalyticIk, Tolerance, search_table
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable
+from carmkin.kinematics.search import FreeSolutionSearch
 from carmkin.settings import GenerationSettings
 
 
@@ -46,9 +49,16 @@ class Labeller:
         self.robot = CarmTable(settings.dof, pose_convention=settings.pose_convention)
         self.checker = CollisionChecker(self.robot)
         self.ik = AnalyticIk(
-            self.robot, RedundancyResolver(self.robot, settings.ik_preferred, settings.ik_weights)
+            self.robot,
+            RedundancyResolver(self.robot, settings.ik_preferred, settings.ik_weights),
+            Tolerance.from_file_units(settings.tol_mm, settings.tol_deg),
         )
-        self.candidates = search_table(settings.search_candidates, settings.search_seed)
+        self.search = FreeSolutionSearch(
+            self.ik,
+            self.checker,
+            search_table(settings.search_candidates, settings.search_seed),
+            settings.search_evaluations,
+        )
 
     def label(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Labels, clearance (mm) and pair for configurations q (SI)."""
@@ -82,8 +92,9 @@ class Labeller:
             labels = self.label(q_ik[moved])[0]
             rejected = moved[labels != "free"]
             status[rejected] = np.where(labels[labels != "free"] == "colliding", "collides", "near")
-            for i, candidates in zip(rejected, self.ik.alternatives(q_ik[rejected], self.candidates)):
-                alternative = first_accepted(candidates, self._not_free)
+            margin_m = self.settings.near_margin_mm / 1000.0
+            for i in rejected:
+                alternative = self.search.find(q_ik[i], self._not_free, margin_m).q
                 if alternative is not None:
                     q_ik[i], status[i] = alternative, "searched"
         q_ik[~np.isin(status, IK_LABELLED)] = np.nan

@@ -4,8 +4,9 @@ In the table-top frame the C-arm's rotation is exactly ``R = Rx(CW) Ry(CT) Rz(CO
 or table joint rotates it), so the revolute joints follow from the pose's rotation:
 
 - ``CT = atan2(R02, s |(R00, R01)|)``, ``CW = atan2(-s R12, s R22)``, ``CO = atan2(-s R01, s R00)``
-  with ``s = sign(cos CT)``; CW's +-10 deg range leaves one branch: s is the sign for which CW is
-  within its limits. CT is reported in [-90, 270) deg (its range), so CT = -90 rather than 270.
+  with ``s = sign(cos CT)``; CW's +-10 deg range leaves one branch: the one whose CW is nearer its
+  range. CT is reported in [-90, 270) deg (its range), so CT = -90 rather than 270. The angles are
+  clipped to their limits (a rotation out of reach then shows in the residual).
 - At the gimbal (``|cos CT| < GIMBAL_TOL``, CT = +-90 deg) only ``CW + CO`` (CT = 90) or
   ``CO - CW`` (CT = -90) is fixed. The rule there: CW as close to 0 as CO's limits allow.
 
@@ -13,42 +14,96 @@ The URDF holds that structure to about 1e-11, so Newton steps on the chain's own
 revolute joints exact for the model (:meth:`AnalyticIk.refine_revolute`). With them fixed the
 translation is affine in the prismatic joints, ``t = c + M x`` (``c`` and ``M`` from one vectorised
 forward pass at x = 0: a column of ``M`` is the prismatic joint's axis in the table-top frame,
-negated for the table's joints). Then: 5 DoF, two prismatic joints for three equations: least
-squares, the pose unreachable where the residual exceeds ``residual_tol_m``;
-6 DoF: the 3 x 3 system; 7-9 DoF: the redundancy rule's QP (:mod:`carmkin.kinematics.redundancy`,
-the same code that labels the dataset). Values within ``SNAP_TOL`` outside a limit are put on it
-(standard views sit exactly on limits: CV = 0, CT = 270 deg). A pose without a solution within
-the limits is ``unreachable``, never an exception.
+negated for the table's joints). Then (:meth:`AnalyticIk.with_prismatic`): 5 DoF, two prismatic
+joints for three equations: least squares; 6 DoF: the 3 x 3 system; 7-9 DoF: the redundancy rule's
+QP (:mod:`carmkin.kinematics.redundancy`, the same code that labels the dataset). Where no point
+within the limits reaches the translation: the nearest point within them (bounded least squares,
+active bounds exact) and at 7-9 DoF the rule's solution among those that reach it.
+
+**Tolerance, not knife edges.** A pose is ``ok`` where FK of the result is within the
+:class:`Tolerance` (``ik_solver.tol_mm``, ``tol_deg``). Rows beyond it get the nonlinear fallback
+(:meth:`AnalyticIk.nearest`: bounded least squares over every joint from the closed form and, near
+the gimbal, from a scan of CW); a row still beyond it is ``unreachable`` and reports the residual of
+the nearest configuration found within the limits: its distance from the reachable set. Never an
+exception.
 
 Where the rule's solution collides, :meth:`AnalyticIk.alternatives` lists the pose's other
 solutions: with the revolute joints fixed they are the ``x`` within the limits with ``M x = t - c``,
 a polytope of dimension n_prismatic - 3 (1 at 7 DoF, 2 at 8, 3 at 9). n_prismatic - 3 of the
-prismatic joints take the points of a fixed, seeded table of ``ik_solver.search_candidates``
-points, uniform within their limits, and the other three follow from the equations (for this
-robot's pairs CL/TL, CV/TV, CH/TT most candidates are feasible; uniform draws in the polytope's
-bounding box in the null space of ``M`` were 0.2% feasible near the table). Those within the limits
-are checked for collision in order of the rule's cost and the first free one is taken
-(:func:`first_accepted`): deterministic, bounded, and the lowest-cost free solution among them.
-At the gimbal the search keeps the rule's CW (the CW/CO freedom is not searched).
+prismatic joints take the lattice {0, 1/2, 1} of their ranges and then the points of a fixed,
+seeded table of ``ik_solver.search_candidates`` points, uniform within their limits, and the other
+three follow from the equations (uniform draws in the polytope's bounding box in the null space of
+``M`` were 0.2% feasible near the table). :mod:`carmkin.kinematics.search` checks them in order of
+cost and, where none is free, climbs the clearance over the polytope. At the gimbal the search keeps
+the solution's CW (the CW/CO freedom is not searched).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
 from dataclasses import dataclass
-from itertools import combinations
+from itertools import combinations, product
 
 import numpy as np
+import pinocchio as pin
 
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable
 
 #: |cos CT| below which the pose is at the gimbal (only CW + CO or CO - CW is defined).
 GIMBAL_TOL = 1e-7
-#: A joint value this far (rad or m) outside a limit is put on the limit instead of refused.
+#: A prismatic value the closed form puts this far (m) outside a limit is put on the limit; further out, the
+#: bounded least squares (:func:`bounded_lstsq`) finds the nearest point within the limits.
 SNAP_TOL = 1e-9
+#: A search candidate whose joints follow up to this fraction of the position tolerance outside their limits
+#: is moved onto the nearest solution within them (the rule's QP with the candidate as the preferred posture).
+CANDIDATE_SLACK = 1.0
+#: After the nonlinear fallback, a joint this close to a limit (m or rad) is put on it where that keeps the
+#: residual within the tolerance (least squares' iterates stay strictly inside the bounds).
+LIMIT_SNAP = 1e-7
 #: Newton steps on the revolute joints after the closed form (see :meth:`AnalyticIk.refine_revolute`).
 REFINE_STEPS = 1
+#: Evaluations per start of the nonlinear fallback (scipy's dogbox): near a solution it converges in a few.
+FALLBACK_STEPS = 20
+#: |cos CT| below which the nonlinear fallback also starts from a scan of CW (the closed form's CW/CO split is
+#: ill-conditioned there: a rotation error e moves CW by about e / |cos CT|).
+NEAR_GIMBAL = np.sin(np.deg2rad(10.0))
+#: CW values of that scan (over its range, 1 deg apart).
+GIMBAL_SCAN = 21
+#: The least squares starts this fraction of each range inside the limits (from a bound, scipy's dogbox can
+#: hold a joint there that has to move).
+START_MARGIN = 1e-3
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """The ceiling on a solved pose's residual: position (m) and rotation (rad) of FK(q) against the pose
+    (``ik_solver.tol_mm`` and ``tol_deg``)."""
+
+    position_m: float
+    rotation_rad: float
+
+    @classmethod
+    def from_file_units(cls, tol_mm: float, tol_deg: float) -> Tolerance:
+        return cls(tol_mm / 1000.0, float(np.deg2rad(tol_deg)))
+
+    def within(self, pos_err_m: np.ndarray, rot_err_rad: np.ndarray) -> np.ndarray:
+        return (pos_err_m <= self.position_m) & (rot_err_rad <= self.rotation_rad)
+
+
+def rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) geodesic angle (rad) between (N, 3, 3) rotations, from the chord ``||A - B||_F = 2 sqrt(2)
+    sin(angle / 2)``: exact near 0, unlike arccos of the trace."""
+    chord = np.linalg.norm(a - b, axis=(-2, -1)) / (2.0 * np.sqrt(2.0))
+    return 2.0 * np.arcsin(np.clip(chord, 0.0, 1.0))
+
+
+def bounded_lstsq(jac: np.ndarray, target: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """(n,) x within [lower, upper] minimising ``||jac x - target||`` (scipy's bounded-variable least squares:
+    active bounds hold exactly)."""
+    from scipy.optimize import lsq_linear
+
+    return np.clip(lsq_linear(jac, target, bounds=(lower, upper), method="bvls").x, lower, upper)
 
 
 class ChainFk:
@@ -124,11 +179,15 @@ class ChainFk:
 
 @dataclass
 class AnalyticSolutions:
-    """Joints (N, nq; SI, NaN where unreachable) and per-row status: ``ok`` or ``unreachable`` (the
-    collision check that may turn ``ok`` into ``collides`` is the caller's)."""
+    """Joints (N, nq; SI, NaN where unreachable), per-row status ``ok`` or ``unreachable``, and the residual
+    of FK against the pose, ``pos_err_m`` (m) and ``rot_err_rad`` (rad): the solution's where ``ok``, the
+    nearest configuration's found within the limits where ``unreachable`` (how far the pose is out of
+    reach). The collision check that may turn ``ok`` into ``collides`` is the caller's."""
 
     q: np.ndarray
     status: np.ndarray
+    pos_err_m: np.ndarray
+    rot_err_rad: np.ndarray
 
 
 def search_table(n_candidates: int, seed: int) -> np.ndarray:
@@ -137,31 +196,30 @@ def search_table(n_candidates: int, seed: int) -> np.ndarray:
     return np.random.default_rng(seed).uniform(0.0, 1.0, (n_candidates, 3))
 
 
-def first_accepted(candidates: np.ndarray, rejects: Callable[[np.ndarray], bool]) -> np.ndarray | None:
-    """The first row of ``candidates`` that ``rejects`` does not reject, or None."""
-    for candidate in candidates:
-        if not rejects(candidate):
-            return candidate
-    return None
-
-
 class AnalyticIk:
-    """Closed-form IK of one :class:`CarmTable` with the redundancy rule of ``resolver``."""
+    """Closed-form IK of one :class:`CarmTable` with the redundancy rule of ``resolver``: a pose is solved
+    where a configuration within the limits reaches it within ``tolerance``."""
 
-    def __init__(self, robot: CarmTable, resolver: RedundancyResolver, residual_tol_m: float = 1e-7):
-        self.robot, self.resolver, self.residual_tol_m = robot, resolver, residual_tol_m
+    def __init__(self, robot: CarmTable, resolver: RedundancyResolver, tolerance: Tolerance):
+        self.robot, self.resolver, self.tolerance = robot, resolver, tolerance
         self.fk = ChainFk(robot)
         self.cw, self.ct, self.co = (robot.codes.index(c) for c in ("CW", "CT", "CO"))
+        self.revolute_joints = [self.cw, self.ct, self.co]
         self.prismatic = resolver.prismatic
 
-    def revolute(self, rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(N, 3) CW, CT, CO (rad) from (N, 3, 3) table-relative rotations, and where they exist."""
+    def revolute(self, rotation: np.ndarray) -> np.ndarray:
+        """(N, 3) CW, CT, CO (rad) within their limits from (N, 3, 3) table-relative rotations: the closed
+        form, on the branch whose CW is nearer its range, clipped to the limits (a rotation out of reach then
+        shows in the residual)."""
         lo, hi = self.robot.lower, self.robot.upper
         r = rotation
         k = np.hypot(r[:, 0, 0], r[:, 0, 1])
         cw = np.arctan2(-r[:, 1, 2], r[:, 2, 2])  # the branch cos CT > 0
-        flip = np.abs(cw) > max(abs(lo[self.cw]), abs(hi[self.cw])) + SNAP_TOL
-        cw = np.where(flip, np.angle(np.exp(1j * (cw + np.pi))), cw)
+        cw_max = max(abs(lo[self.cw]), abs(hi[self.cw]))
+        flipped = np.angle(np.exp(1j * (cw + np.pi)))
+        outside = np.abs(cw) - cw_max
+        flip = (outside > SNAP_TOL) & (np.abs(flipped) - cw_max < outside)
+        cw = np.where(flip, flipped, cw)
         s = np.where(flip, -1.0, 1.0)
         ct = np.arctan2(r[:, 0, 2], s * k)
         co = np.arctan2(-s * r[:, 0, 1], s * r[:, 0, 0])
@@ -177,34 +235,75 @@ class AnalyticIk:
         ct = np.where(gimbal, np.where(up, np.pi / 2, -np.pi / 2), ct)
         co = np.where(gimbal, np.where(up, phi - cw_g, phi + cw_g), co)
         ct = np.where(ct < lo[self.ct] - SNAP_TOL, ct + 2 * np.pi, ct)  # CT in [-90, 270) deg
-        angles = np.column_stack([cw, ct, co])
-        return angles, ~gimbal | (cw_lo <= cw_hi)
+        return self._clip_revolute(np.column_stack([cw, ct, co]))
 
-    def solve(self, translation: np.ndarray, rotation: np.ndarray) -> AnalyticSolutions:
+    def _clip_revolute(self, angles: np.ndarray) -> np.ndarray:
+        rev = self.revolute_joints
+        return np.clip(angles, self.robot.lower[rev], self.robot.upper[rev])
+
+    def solve(
+        self, translation: np.ndarray, rotation: np.ndarray, time_us: np.ndarray | None = None
+    ) -> AnalyticSolutions:
         """Joints for (N, 3) translations (m) and (N, 3, 3) rotations of the end-effector in the table-top
-        frame."""
+        frame: the closed form, vectorised; where its residual exceeds the tolerance (the gimbal, a pose a
+        little outside the reachable set), the nonlinear fallback (:meth:`nearest`) for that row. ``time_us``
+        (N,), if given, gets each row's share of the vectorised work plus its own fallback."""
+        start = time.perf_counter()
         translation, rotation = np.atleast_2d(translation), np.asarray(rotation).reshape(-1, 3, 3)
-        n, nq = len(translation), self.robot.nq
-        q = np.zeros((n, nq))
-        angles, ok = self.revolute(rotation)
-        q[:, [self.cw, self.ct, self.co]] = angles
-        q = self.refine_revolute(q, rotation, ok)
-        base, jac = self.prismatic_jacobians(q)  # t = base + jac x, prismatic joints at 0 in q
+        q = np.zeros((len(translation), self.robot.nq))
+        q[:, self.revolute_joints] = self.revolute(rotation)
+        q = self.refine_revolute(q, rotation)
+        q[:, self.revolute_joints] = self._clip_revolute(q[:, self.revolute_joints])
+        q = self.with_prismatic(q, translation)
+        pos_err, rot_err = self.residual(q, translation, rotation)
+        if time_us is not None:
+            time_us += (time.perf_counter() - start) * 1e6 / max(len(q), 1)
+        for i in np.flatnonzero(~self.tolerance.within(pos_err, rot_err)):
+            start = time.perf_counter()
+            q[i], pos_err[i], rot_err[i] = self.nearest(q[i], translation[i], rotation[i])
+            if time_us is not None:
+                time_us[i] += (time.perf_counter() - start) * 1e6
+        ok = self.tolerance.within(pos_err, rot_err)
+        q[~ok] = np.nan
+        return AnalyticSolutions(q, np.where(ok, "ok", "unreachable"), pos_err, rot_err)
+
+    def residual(
+        self, q: np.ndarray, translation: np.ndarray, rotation: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(N,) position (m) and rotation (rad) errors of FK(q) against the poses."""
+        reached_t, reached_r = self.fk.placements_in_table(q)
+        return np.linalg.norm(reached_t - translation, axis=1), rotation_angle(reached_r, rotation)
+
+    def with_prismatic(self, q: np.ndarray, translation: np.ndarray) -> np.ndarray:
+        """q (N, nq) with its prismatic joints set for the translations, the revolute joints as given: the
+        redundancy rule's QP (7-9 DoF) or the linear solve (5, 6 DoF); where no point within the limits
+        reaches the translation, the nearest point within them (:func:`bounded_lstsq`), and at 7-9 DoF the
+        rule's solution among those that reach it."""
+        q = q.copy()
+        q[:, self.prismatic] = 0.0
+        base, jac = self.prismatic_jacobians(q)  # t = base + jac x
         target = translation - base
+        lo, hi = self.resolver.lower, self.resolver.upper
         if len(self.prismatic) > 3:
             x, feasible = self.resolver.minimise(jac, target)
+            out = np.flatnonzero(~feasible)
+            if len(out):
+                x[out] = [bounded_lstsq(jac[i], target[i], lo, hi) for i in out]
+                reached = np.einsum("nij,nj->ni", jac[out], x[out])
+                near = out[np.linalg.norm(reached - target[out], axis=1) <= self.tolerance.position_m]
+                x_rule, ok = self.resolver.minimise(jac[near], np.einsum("nij,nj->ni", jac[near], x[near]))
+                x[near] = np.where(ok[:, None], x_rule, x[near])  # the rule among the points that reach
         else:
             gram = np.einsum("nki,nkj->nij", jac, jac)
             regular = np.abs(np.linalg.det(gram)) > 1e-12
             gram[~regular] = np.eye(len(self.prismatic))
             x = np.linalg.solve(gram, np.einsum("nki,nk->ni", jac, target)[..., None])[..., 0]
-            residual = np.linalg.norm(np.einsum("nij,nj->ni", jac, x) - target, axis=1)
-            feasible = regular & (residual <= self.residual_tol_m)
+            outside = ~regular | np.any((x < lo - SNAP_TOL) | (x > hi + SNAP_TOL), axis=1)
+            for i in np.flatnonzero(outside):
+                x[i] = bounded_lstsq(jac[i], target[i], lo, hi)
+            x = np.clip(x, lo, hi)
         q[:, self.prismatic] = x
-        q = self._snap(q)
-        ok &= feasible & self.robot.within_limits(q, tol=0.0)
-        q[~ok] = np.nan
-        return AnalyticSolutions(q, np.where(ok, "ok", "unreachable"))
+        return q
 
     def closest(self, q: np.ndarray, previous: np.ndarray) -> np.ndarray | None:
         """The solution of q's pose (q: a solution, (nq,)) whose prismatic joints are closest to those of
@@ -219,7 +318,7 @@ class AnalyticIk:
             return None
         closest = q.copy()
         closest[self.prismatic] = x[0]
-        return self._snap(closest[None])[0]
+        return closest
 
     def prismatic_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """For (N, nq) configurations: their (N, 3) translations and the (N, 3, n_prismatic) translation
@@ -227,11 +326,12 @@ class AnalyticIk:
         translation, _, axes = self.fk.placements_and_axes(q)
         return translation, axes[:, :, self.prismatic]
 
-    def refine_revolute(self, q: np.ndarray, rotation: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """q with CW, CT, CO moved by Newton steps on the chain's own rotation towards ``rotation`` at
-        ``rows`` (N bools): the closed form assumes ``Rx Ry Rz`` exactly, the URDF's placements hold it
-        to about 1e-11, worth 1e-8 rad near the gimbal; the steps make the joints exact for the model."""
-        revolute = [self.cw, self.ct, self.co]
+    def refine_revolute(self, q: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """q with CW, CT, CO moved by Newton steps on the chain's own rotation towards ``rotation`` (away from
+        the gimbal, where the step is singular): the closed form assumes ``Rx Ry Rz`` exactly, the URDF's
+        placements hold it to about 1e-11, worth 1e-8 rad near the gimbal; the steps make the joints exact for
+        the model."""
+        revolute = self.revolute_joints
         for _ in range(REFINE_STEPS):
             _, current, axes = self.fk.placements_and_axes(q)
             error = rotation @ np.swapaxes(current, 1, 2)  # = exp([w]) for the small angular error w
@@ -244,7 +344,7 @@ class AnalyticIk:
                 axis=1,
             )
             jac = axes[:, :, revolute]
-            regular = rows & (np.abs(np.linalg.det(jac)) > GIMBAL_TOL)
+            regular = np.abs(np.linalg.det(jac)) > GIMBAL_TOL
             jac[~regular] = np.eye(3)
             step = np.linalg.solve(jac, w[..., None])[..., 0]
             q[:, revolute] += np.where(regular[:, None], step, 0.0)
@@ -259,8 +359,12 @@ class AnalyticIk:
 
         The solutions of a pose are ``M x = M x0``: n_prismatic - 3 of the prismatic joints are free, the
         other three (those whose columns of ``M`` are best conditioned, per pose) follow. The free ones
-        take the rows of ``table`` (n_candidates, >= n_prismatic - 3; uniform in [0, 1]) scaled to their
-        limits; a candidate is kept where the three that follow are within theirs."""
+        take the lattice {0, 1/2, 1} of their ranges (corners and edges of the polytope, where clinical
+        views put their joints), then the rows of ``table`` (n_candidates, >= n_prismatic - 3; uniform in
+        [0, 1]) scaled to their limits; a candidate is kept where the three that follow are within theirs
+        (to :data:`SNAP_TOL`; up to :data:`CANDIDATE_SLACK` of the position tolerance outside, the nearest
+        solution within them: a pose given to 1e-7 moves a vertex of the polytope, where views put their
+        joints, that far)."""
         q = np.atleast_2d(q)
         n = len(self.prismatic)
         k = n - 3
@@ -274,13 +378,22 @@ class AnalyticIk:
         free = np.array([[i for i in range(n) if i not in row] for row in dependent])  # (M, k)
         take = np.take_along_axis
         jac_dep, jac_free = take(jac, dependent[:, None], axis=2), take(jac, free[:, None], axis=2)
-        x_free = lo[free][:, None] + table[None, :, :k] * (hi[free] - lo[free])[:, None]  # (M, C, k)
+        points = np.vstack([np.array(list(product((0.0, 0.5, 1.0), repeat=k))), table[:, :k]])
+        x_free = lo[free][:, None] + points[None] * (hi[free] - lo[free])[:, None]  # (M, C, k)
         rhs = np.einsum("mij,mj->mi", jac, x0)[:, None] - np.einsum("mij,mcj->mci", jac_free, x_free)
         x_dep = np.linalg.solve(jac_dep[:, None], rhs[..., None])[..., 0]  # (M, C, 3)
         x = np.empty(x_free.shape[:2] + (n,))
         np.put_along_axis(x, np.repeat(free[:, None], x.shape[1], axis=1), x_free, axis=2)
         np.put_along_axis(x, np.repeat(dependent[:, None], x.shape[1], axis=1), x_dep, axis=2)
-        within = np.all((x >= lo) & (x <= hi), axis=2)
+        within = np.all((x >= lo - SNAP_TOL) & (x <= hi + SNAP_TOL), axis=2)
+        slack = CANDIDATE_SLACK * self.tolerance.position_m
+        rows, cols = np.nonzero(~within & np.all((x >= lo - slack) & (x <= hi + slack), axis=2))
+        if len(rows):  # the nearest solution within the limits: the QP, the candidate its preferred posture
+            reach = np.einsum("mij,mj->mi", jac, x0)
+            moved, ok = self.resolver.minimise(jac[rows], reach[rows], x[rows, cols])
+            x[rows[ok], cols[ok]] = moved[ok]
+            within[rows[ok], cols[ok]] = True
+        x = np.clip(x, lo, hi)
         goal = None if preferred is None else np.asarray(preferred)[:, None]
         cost = np.where(within, self.resolver.distance(x, goal), np.inf)
         order = np.argsort(cost, axis=1, kind="stable")
@@ -291,7 +404,91 @@ class AnalyticIk:
             out.append(candidates)
         return out
 
+    def nearest(
+        self, q0: np.ndarray, translation: np.ndarray, rotation: np.ndarray
+    ) -> tuple[np.ndarray, float, float]:
+        """The configuration within the limits nearest to one pose (q, position error m, rotation error rad).
+        Starts: q0 (the closed form's, within the limits) and, near the gimbal, the best points of a scan of
+        CW over its range (:meth:`_gimbal_scan`); a start within the tolerance is the answer, else bounded
+        nonlinear least squares over every joint (scipy's dogbox, the residual in units of the tolerance,
+        started a little inside the limits), joints within :data:`LIMIT_SNAP` of a limit put on it, and the
+        prismatic joints set by :meth:`with_prismatic` (the rule at 7-9 DoF)."""
+        from scipy.optimize import least_squares
+
+        lo, hi = self.robot.lower, self.robot.upper
+        inner_lo, inner_hi = lo + START_MARGIN * (hi - lo), hi - START_MARGIN * (hi - lo)
+        best = (q0, np.inf, np.inf)
+        for start in [q0, *self._gimbal_scan(q0, translation, rotation)]:
+            fitted = None
+            for q in (start, "snapped", "fitted"):
+                if isinstance(q, str):
+                    if fitted is None:
+                        fitted = least_squares(
+                            self._scaled_error,
+                            np.clip(start, inner_lo, inner_hi),
+                            self._scaled_jacobian,
+                            bounds=(lo, hi),
+                            method="dogbox",
+                            max_nfev=FALLBACK_STEPS,
+                            args=(translation, rotation),
+                        ).x
+                    q = fitted if q == "fitted" else self._snap(fitted)
+                    q = self.with_prismatic(q[None], translation[None])[0]
+                errors = self.residual(q[None], translation[None], rotation[None])
+                pos_err, rot_err = float(errors[0][0]), float(errors[1][0])
+                if self._scaled(pos_err, rot_err) < self._scaled(best[1], best[2]):
+                    best = (q, pos_err, rot_err)
+                if self.tolerance.within(pos_err, rot_err):
+                    return best
+        return best
+
     def _snap(self, q: np.ndarray) -> np.ndarray:
         lo, hi = self.robot.lower, self.robot.upper
-        q = np.where((q < lo) & (q >= lo - SNAP_TOL), lo, q)
-        return np.where((q > hi) & (q <= hi + SNAP_TOL), hi, q)
+        return np.where(q - lo < LIMIT_SNAP, lo, np.where(hi - q < LIMIT_SNAP, hi, q))
+
+    def _scaled(self, pos_err: float, rot_err: float) -> float:
+        return float(np.hypot(pos_err / self.tolerance.position_m, rot_err / self.tolerance.rotation_rad))
+
+    def _gimbal_scan(self, q0: np.ndarray, translation: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """Where |cos CT| < :data:`NEAR_GIMBAL`: the rotation fixes only one angle, CW + CO at CT = 90 deg
+        or CO - CW at -90 deg, so CW takes :data:`GIMBAL_SCAN` values over its range, CO follows (within its
+        limits), CT is q0's and the prismatic joints are set by :meth:`with_prismatic`, all at once; the
+        best three by residual (within the tolerance: CW nearest 0 first, the gimbal rule), (<= 3, nq).
+        Elsewhere none."""
+        if np.hypot(rotation[0, 0], rotation[0, 1]) >= NEAR_GIMBAL:
+            return np.empty((0, self.robot.nq))
+        up = rotation[0, 2] > 0
+        phi = np.arctan2(rotation[1, 0], rotation[1, 1])
+        n_scan = GIMBAL_SCAN if len(self.prismatic) <= 3 else 3  # 7-9 DoF (a QP each): CW at 0 and its limits
+        cw = np.linspace(self.robot.lower[self.cw], self.robot.upper[self.cw], n_scan)
+        scan = np.repeat(q0[None], n_scan, axis=0)
+        scan[:, self.cw] = cw
+        scan[:, self.co] = np.angle(np.exp(1j * (phi - cw if up else phi + cw)))
+        scan[:, self.revolute_joints] = self._clip_revolute(scan[:, self.revolute_joints])
+        scan = self.with_prismatic(scan, np.repeat(translation[None], n_scan, axis=0))
+        pos_err, rot_err = self.residual(scan, translation[None], rotation[None])
+        within = self.tolerance.within(pos_err, rot_err)
+        scaled = np.hypot(pos_err / self.tolerance.position_m, rot_err / self.tolerance.rotation_rad)
+        order = np.lexsort((np.where(within, np.abs(cw), scaled), ~within))
+        return scan[order[:3]]
+
+    def _scaled_error(self, q: np.ndarray, translation: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """The 6D error of FK(q) (Pinocchio) against the pose: position (m) and the rotation vector
+        ``log3(R_target^T R(q))`` (rad), each over its tolerance."""
+        placement = self.robot.relative_placement(q)
+        return np.concatenate(
+            [
+                (placement.translation - translation) / self.tolerance.position_m,
+                pin.log3(rotation.T @ placement.rotation) / self.tolerance.rotation_rad,
+            ]
+        )
+
+    def _scaled_jacobian(self, q: np.ndarray, translation: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """(6, nq) derivative of :meth:`_scaled_error`, from the body Jacobian: dt = R v, d log3 = Jlog3 w."""
+        placement, body = self.robot.relative_placement_and_jacobian(q)
+        return np.vstack(
+            [
+                placement.rotation @ body[:3] / self.tolerance.position_m,
+                pin.Jlog3(rotation.T @ placement.rotation) @ body[3:] / self.tolerance.rotation_rad,
+            ]
+        )

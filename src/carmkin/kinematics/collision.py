@@ -81,6 +81,11 @@ class CollisionChecker:
         k = pin.computeDistances(self.robot.model, self.robot.data, self.geometry, self.geometry_data, q)
         return k, float(self.geometry_data.distanceResults[k].min_distance)
 
+    def pair_distances(self, q: np.ndarray) -> np.ndarray:
+        """(n_pairs,) signed distance (m; negative: penetration depth) of every C-arm/table pair at q (SI)."""
+        pin.computeDistances(self.robot.model, self.robot.data, self.geometry, self.geometry_data, q)
+        return np.array([result.min_distance for result in self.geometry_data.distanceResults])
+
     def check(self, q: np.ndarray) -> CollisionReport:
         """Collision status, clearance and pair for (N, nq) configurations (SI)."""
         q = np.atleast_2d(q)

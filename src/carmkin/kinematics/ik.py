@@ -22,10 +22,11 @@ import pinocchio as pin
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
-from carmkin.kinematics.analytic import AnalyticIk, first_accepted, search_table
+from carmkin.kinematics.analytic import AnalyticIk, Tolerance, search_table
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable, rotation_matrices
+from carmkin.kinematics.search import FreeSolutionSearch
 from carmkin.settings import IkRule, SolverSettings
 
 METHODS = ("analytic", "ml", "numeric", "hybrid")
@@ -39,11 +40,13 @@ OUTPUT_EXTRAS = (
     "collides",
     "iterations",
     "time_us",
+    "clearance_mm",
     "status",
 )
 #: Per-row ``status``: ``ok`` (exact, within limits, collision-free), ``collides`` (reaches the pose
 #: within the limits but touches the table), ``unreachable`` (analytic: no joint vector within the limits
-#: reaches the pose), ``missed`` (the iterative methods did not reach it; it may still be reachable).
+#: reaches the pose within the tolerance; its errors are then the distance to the nearest configuration within
+#: the limits), ``missed`` (the iterative methods did not reach it; it may still be reachable).
 STATUSES = ("ok", "collides", "unreachable", "missed")
 
 
@@ -66,11 +69,19 @@ class IkSolutions:
     iterations: np.ndarray
     time_us: np.ndarray
     unreachable: np.ndarray | None = None  # known to have no solution (analytic only)
+    clearance_mm: np.ndarray | None = None  # analytic: measured where the search ran, else NaN
+    tol_mm: float = SUCCESS_MM  # reached: FK within these of the pose
+    tol_deg: float = SUCCESS_DEG
+
+    def __post_init__(self) -> None:
+        if self.clearance_mm is None:
+            self.clearance_mm = np.full(len(self.q), np.nan)
 
     @property
     def reached(self) -> np.ndarray:
-        """(N,) within 0.01 mm and 0.01 deg of the pose and within the limits."""
-        return (self.pos_err_mm < SUCCESS_MM) & (self.rot_err_deg < SUCCESS_DEG) & self.within_limits
+        """(N,) within ``tol_mm`` and ``tol_deg`` of the pose (0.01 mm and 0.01 deg; analytic: its
+        tolerance) and within the limits."""
+        return (self.pos_err_mm <= self.tol_mm) & (self.rot_err_deg <= self.tol_deg) & self.within_limits
 
     @property
     def success(self) -> np.ndarray:
@@ -116,18 +127,11 @@ class NumericIk:
         self._eye = self.settings.damping * np.eye(robot.nq)
 
     def _error_and_jacobian(self, q: np.ndarray, target: pin.SE3) -> tuple[np.ndarray, np.ndarray | None]:
-        model, data, robot = self.robot.model, self.robot.data, self.robot
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        ee, table = data.oMf[robot.ee_frame], data.oMf[robot.table_frame]
-        relative = table.actInv(ee)
+        relative, jacobian = self.robot.relative_placement_and_jacobian(q)
         error = pin.log6(relative.actInv(target)).vector
         if np.linalg.norm(error[:3]) < self._tol_m and np.linalg.norm(error[3:]) < self._tol_rad:
             return error, None
-        j_ee = pin.getFrameJacobian(model, data, robot.ee_frame, pin.ReferenceFrame.LOCAL)
-        j_table = pin.getFrameJacobian(model, data, robot.table_frame, pin.ReferenceFrame.LOCAL)
-        # body velocity of T_table^-1 T_ee in the end-effector frame
-        return error, j_ee - relative.inverse().action @ j_table
+        return error, jacobian
 
     def refine(self, target: pin.SE3, q0: np.ndarray) -> tuple[np.ndarray, int, np.ndarray]:
         """Iterate from ``q0`` (clipped to the limits); return q, the iterations taken and the 6D error at
@@ -224,11 +228,13 @@ class NumericIk:
 
 
 class AnalyticSolver:
-    """``carmkin ik --method analytic``: the closed form over a chunk of poses, the collision check of every
-    solution (coal), and for a colliding one the search among the pose's other solutions
-    (:meth:`AnalyticIk.alternatives`, ``settings.search_candidates`` seeded candidates, checked in order of
-    cost). ``time_us`` per pose: its share of the chunk's vectorised work (closed form, search table)
-    plus its own collision checks, so p50 and p99 show the pose without and with a search."""
+    """``carmkin ik --method analytic``: the closed form over a chunk of poses (a pose is solved where a
+    configuration within the limits reaches it within ``settings.tol_mm`` and ``tol_deg``), the collision
+    check of every solution (coal), and for a colliding one the search for a free solution of the same pose
+    (:class:`carmkin.kinematics.search.FreeSolutionSearch`: candidates in order of cost, then clearance
+    ascent towards ``settings.clearance_floor_mm``). ``time_us`` per pose: its share of the chunk's
+    vectorised work plus its own fallback, collision checks and search, so p50 and p99 show the pose
+    without and with a search."""
 
     def __init__(
         self,
@@ -238,10 +244,17 @@ class AnalyticSolver:
         settings: SolverSettings | None = None,
     ):
         self.robot, self.settings = robot, settings or SolverSettings()
-        self.ik = AnalyticIk(robot, RedundancyResolver(robot, rule.preferred, rule.weights))
+        self.tolerance = Tolerance.from_file_units(self.settings.tol_mm, self.settings.tol_deg)
+        self.ik = AnalyticIk(robot, RedundancyResolver(robot, rule.preferred, rule.weights), self.tolerance)
         self.fk = self.ik.fk
         self.checker = checker or CollisionChecker(robot)
-        self.candidates = search_table(self.settings.search_candidates, self.settings.seed)
+        self.search = FreeSolutionSearch(
+            self.ik,
+            self.checker,
+            search_table(self.settings.search_candidates, self.settings.seed),
+            self.settings.search_evaluations,
+        )
+        self.floor_m = self.settings.clearance_floor_mm / 1000.0
 
     def solve(
         self, poses: np.ndarray, continuity: bool = False, previous: np.ndarray | None = None
@@ -249,70 +262,51 @@ class AnalyticSolver:
         """Solve (N, 6) poses (tx ty tz in m, rx ry rz in deg in the robot's pose convention). With
         ``continuity`` the rows are a path: each solution is the collision-free one closest to the previous
         row's, the first row's closest to ``previous`` (the path's last solution so far, (nq,) SI) or,
-        without one, the rule's."""
+        without one, the rule's. Unreachable rows keep NaN joints and report, as their errors, the distance
+        to the nearest configuration within the limits."""
         n = len(poses)
-        time_us = np.zeros(n)
         start = time.perf_counter()
         rotations = rotation_matrices(
             pd.DataFrame(poses, columns=list(POSE_COMPONENTS)), self.robot.pose_convention
         )
-        solved = self.ik.solve(poses[:, :3], rotations)
-        time_us += (time.perf_counter() - start) * 1e6 / max(n, 1)
+        time_us = np.full(n, (time.perf_counter() - start) * 1e6 / max(n, 1))
+        solved = self.ik.solve(poses[:, :3], rotations, time_us)
         found = solved.status == "ok"
+        rule_q = solved.q.copy()
         collides = np.zeros(n, dtype=bool)
-        if continuity:
-            self._follow(solved.q, found, collides, time_us, previous)
-        else:
-            self._check_and_search(solved.q, found, collides, time_us)
-        translation, rotation = self.fk.placements_in_table(np.nan_to_num(solved.q))
-        pos_err = np.linalg.norm(translation - poses[:, :3], axis=1) * 1000.0
-        # geodesic angle from the chord, ||R - R'||_F = 2 sqrt(2) sin(angle / 2): exact near 0, unlike arccos
-        chord = np.linalg.norm(rotation - rotations, axis=(1, 2)) / (2.0 * np.sqrt(2.0))
-        rot_err = np.rad2deg(2.0 * np.arcsin(np.clip(chord, 0.0, 1.0)))
+        clearance = np.full(n, np.nan)
+        for i in np.flatnonzero(found):
+            start = time.perf_counter()
+            if continuity and previous is not None:
+                closest = self.ik.closest(solved.q[i], previous)
+                if closest is not None:
+                    solved.q[i] = closest
+            collides[i] = self.checker.collides(solved.q[i])
+            if collides[i]:
+                preferred = previous[self.ik.prismatic] if continuity and previous is not None else None
+                result = self.search.find(solved.q[i], self.checker.collides, self.floor_m, preferred)
+                clearance[i] = result.clearance_m
+                if result.q is not None:
+                    solved.q[i], collides[i] = result.q, False
+            if continuity:
+                previous = solved.q[i].copy()
+            time_us[i] += (time.perf_counter() - start) * 1e6
+        pos_err, rot_err = self.ik.residual(np.nan_to_num(solved.q), poses[:, :3], rotations)
+        moved_off = np.flatnonzero(found & ~self.tolerance.within(pos_err, rot_err))
+        if len(moved_off):  # a candidate that no longer reaches the pose (a safeguard; none seen)
+            solved.q[moved_off], collides[moved_off] = rule_q[moved_off], True
+            pos_err, rot_err = self.ik.residual(np.nan_to_num(solved.q), poses[:, :3], rotations)
         return IkSolutions(
             solved.q,
-            np.where(found, pos_err, np.nan),
-            np.where(found, rot_err, np.nan),
+            np.where(found, pos_err, solved.pos_err_m) * 1000.0,
+            np.rad2deg(np.where(found, rot_err, solved.rot_err_rad)),
             found,
             found,
             collides,
             np.zeros(len(poses), np.int64),
             time_us,
             unreachable=~found,
+            clearance_mm=clearance * 1000.0,
+            tol_mm=self.settings.tol_mm,
+            tol_deg=self.settings.tol_deg,
         )
-
-    def _check_and_search(self, q: np.ndarray, found, collides, time_us) -> None:
-        """Collision check of every found solution, the search for each one that collides (in place)."""
-        for i in np.flatnonzero(found):
-            start = time.perf_counter()
-            collides[i] = self.checker.collides(q[i])
-            time_us[i] += (time.perf_counter() - start) * 1e6
-        searched = np.flatnonzero(collides)
-        start = time.perf_counter()
-        alternatives = self.ik.alternatives(q[searched], self.candidates)
-        time_us[searched] += (time.perf_counter() - start) * 1e6 / max(len(searched), 1)
-        for i, candidates in zip(searched, alternatives):
-            start = time.perf_counter()
-            alternative = first_accepted(candidates, self.checker.collides)
-            if alternative is not None:
-                q[i], collides[i] = alternative, False
-            time_us[i] += (time.perf_counter() - start) * 1e6
-
-    def _follow(self, q: np.ndarray, found, collides, time_us, previous: np.ndarray | None) -> None:
-        """Row by row: the solution closest to the previous one (the rule's QP with the previous joints
-        as the preferred posture), and where it collides the free candidate closest to them (in place)."""
-        for i in np.flatnonzero(found):
-            start = time.perf_counter()
-            if previous is not None:
-                closest = self.ik.closest(q[i], previous)
-                if closest is not None:
-                    q[i] = closest
-            collides[i] = self.checker.collides(q[i])
-            if collides[i]:
-                goal = None if previous is None else previous[None, self.ik.prismatic]
-                candidates = self.ik.alternatives(q[i][None], self.candidates, goal)[0]
-                alternative = first_accepted(candidates, self.checker.collides)
-                if alternative is not None:
-                    q[i], collides[i] = alternative, False
-            previous = q[i].copy()
-            time_us[i] += (time.perf_counter() - start) * 1e6

@@ -39,6 +39,8 @@ from carmkin.settings import IkRule
 FEASIBILITY_TOL = 1e-9
 #: Tolerance of the KKT sign test on a held bound's multiplier (weight x m).
 KKT_TOL = 1e-12
+#: Batches of at most this many poses solve every face at once (:meth:`RedundancyResolver.minimise`).
+SMALL_BATCH = 8
 
 
 def check_ik_rule(rule: IkRule, robot: CarmTable) -> None:
@@ -87,6 +89,15 @@ class RedundancyResolver:
         self.upper = robot.upper[self.prismatic]
         self.redundancy = len(self.prismatic) - 3
         self.faces = list(_faces(len(self.prismatic), self.redundancy)) if self.redundancy > 0 else []
+        n = len(self.prismatic)
+        self._held = np.zeros((len(self.faces), n), dtype=bool)  # the faces as masks, for small batches
+        self._held_value = np.zeros((len(self.faces), n))
+        self._pushes_up = np.zeros((len(self.faces), n), dtype=bool)
+        for f, (held, side) in enumerate(self.faces):
+            for joint, bound in zip(held, side):
+                self._held[f, joint] = True
+                self._held_value[f, joint] = (self.lower, self.upper)[bound][joint]
+                self._pushes_up[f, joint] = bound == 0
 
     def cost(self, q: np.ndarray) -> np.ndarray:
         """(N,) weighted squared displacement of the prismatic joints from the preferred posture."""
@@ -114,6 +125,8 @@ class RedundancyResolver:
         that point is the unique minimiser, so later faces are only solved for unsettled poses."""
         n_samples, n = len(jac), len(self.prismatic)
         preferred = self._preferred(preferred, n_samples)
+        if n_samples <= SMALL_BATCH:
+            return self._minimise_all_faces(jac, target, preferred)
         best = np.full((n_samples, n), np.nan)
         bounds = np.stack([self.lower, self.upper])
         todo = np.arange(n_samples)
@@ -143,4 +156,30 @@ class RedundancyResolver:
             best[todo[settled]] = x[settled]
             todo = todo[~settled]
         ok = np.all(np.isfinite(best), axis=1)
+        return np.clip(best, self.lower, self.upper), ok
+
+    def _minimise_all_faces(
+        self, jac: np.ndarray, target: np.ndarray, preferred: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`minimise` for a few poses: every face's optimum at once (faces as masks), then per pose the
+        first face in the same order that is settled; the same answer without a Python loop over faces."""
+        held, free = self._held[None], ~self._held[None]  # (1, F, n)
+        x = np.where(held, self._held_value[None], preferred[:, None])  # (N, F, n)
+        w_inv = np.where(free, 1.0 / self.weights, 0.0)
+        residual = target[:, None] - np.einsum("nij,nfj->nfi", jac, x)
+        gram = np.einsum("nik,fk,njk->nfij", jac, w_inv[0], jac)
+        regular = np.abs(np.linalg.det(gram)) > 1e-12
+        gram[~regular] = np.eye(3)
+        lam = np.linalg.solve(gram, residual[..., None])[..., 0]  # (N, F, 3)
+        pull = np.einsum("nik,nfi->nfk", jac, lam)  # M^T lam
+        x = x + w_inv * pull
+        settled = regular & np.all(
+            (x >= self.lower - FEASIBILITY_TOL) & (x <= self.upper + FEASIBILITY_TOL), axis=2
+        )
+        push = self.weights * (x - preferred[:, None]) - pull  # >= 0 at a lower bound, <= 0 at an upper one
+        sign = np.where(self._pushes_up[None], 1.0, -1.0)
+        settled &= np.all(~held | (push * sign >= -KKT_TOL), axis=2)
+        first = np.argmax(settled, axis=1)
+        ok = settled[np.arange(len(jac)), first]
+        best = np.where(ok[:, None], x[np.arange(len(jac)), first], np.nan)
         return np.clip(best, self.lower, self.upper), ok

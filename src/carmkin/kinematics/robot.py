@@ -215,6 +215,19 @@ class CarmTable:
         table = pin.updateFramePlacement(self.model, self.data, self.table_frame)
         return table.actInv(ee)
 
+    def relative_placement_and_jacobian(self, q: np.ndarray) -> tuple[pin.SE3, np.ndarray]:
+        """For one configuration (SI): the end-effector's placement T in the table-top frame and the (6, nq)
+        Jacobian of its body velocity ``T^-1 dT/dq`` (Pinocchio's LOCAL: linear, then angular velocity, in
+        the end-effector frame)."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        ee, table = data.oMf[self.ee_frame], data.oMf[self.table_frame]
+        relative = table.actInv(ee)
+        j_ee = pin.getFrameJacobian(model, data, self.ee_frame, pin.ReferenceFrame.LOCAL)
+        j_table = pin.getFrameJacobian(model, data, self.table_frame, pin.ReferenceFrame.LOCAL)
+        return relative, j_ee - relative.inverse().action @ j_table
+
     def fk(self, q: np.ndarray) -> Pose:
         """Forward kinematics for (N, nq) configurations (SI): the pose that is learned."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
