@@ -11,6 +11,7 @@ import pytest
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.cli.main import main
 from carmkin.kinematics.collision import CollisionChecker
+from carmkin.kinematics.robot import CarmTable
 from tests.conftest import ROOT
 
 
@@ -28,7 +29,8 @@ def test_fk_writes_poses_collision_and_clearance(tmp_path, cli_robots):
     out = tmp_path / "poses.csv"
     assert main(["fk", "--dof", "9", "--input", source, "--output", str(out), "--no-progress"]) == 0
     result = pd.read_csv(out)
-    assert list(result.columns) == [*robot.codes, *POSE_COMPONENTS, "collides", "clearance_mm"]
+    extras = ["pose_convention", "collides", "clearance_mm"]
+    assert list(result.columns) == [*robot.codes, *POSE_COMPONENTS, *extras]
     assert np.allclose(result[list(POSE_COMPONENTS)].to_numpy(), robot.fk(q).as_components(), atol=1e-9)
     assert result.loc[0, ["tx", "ty", "tz"]].tolist() == pytest.approx([0.31, -0.075, 0.35])
     report = CollisionChecker(robot).check(q)
@@ -290,3 +292,37 @@ def test_fk_and_ik_files_in_the_papers_xyz_convention(tmp_path, robots):
     solved = pd.read_csv(solved_file)
     assert (solved["status"] != "unreachable").all() and (solved["pos_err_mm"] < 1e-6).all()
     assert (solved["rot_err_deg"] < 1e-6).all()
+
+
+def test_the_convention_is_said_recorded_and_checked(tmp_path, capsys, cli_robots):
+    """fk records its convention in a pose_convention column and says on stderr which and why; ik reads
+    such a file in the same convention, and refuses it (exit 2, naming both) in another; --convention
+    overrides the params file."""
+    robot = cli_robots[9]
+    q = robot.sample_uniform(np.random.default_rng(6), 60)
+    q = q[~CollisionChecker(robot).check(q).collides][:10]
+    joints = tmp_path / "joints.csv"
+    pd.DataFrame(robot.from_si(q), columns=list(robot.codes)).to_csv(joints, index=False)
+    params = ["--params", str(ROOT / "params.yaml"), "--no-progress"]
+    other = {"zyx": "xyz", "xyz": "zyx"}[robot.pose_convention]
+    for convention in (robot.pose_convention, other):
+        fk_out = tmp_path / f"fk_{convention}.csv"
+        argv = ["fk", "--dof", "9", "--input", str(joints), "--output", str(fk_out), *params]
+        assert main([*argv, "--convention", convention]) == 0
+        assert f"rx ry rz in the {convention} convention" in capsys.readouterr().err
+        written = pd.read_csv(fk_out)
+        assert set(written["pose_convention"]) == {convention}
+        expected = CarmTable(9, pose_convention=convention).fk(q).as_components()
+        assert np.allclose(written[list(POSE_COMPONENTS)].to_numpy(), expected, atol=1e-9)
+        poses = tmp_path / f"poses_{convention}.csv"
+        written[[*POSE_COMPONENTS, "pose_convention"]].to_csv(poses, index=False)
+        ik = ["ik", "--dof", "9", "--input", str(poses), *params]
+        assert main([*ik, "--output", str(tmp_path / "ik.csv"), "--convention", convention]) == 0
+        solved = pd.read_csv(tmp_path / "ik.csv")
+        assert (solved["status"] != "unreachable").all() and (solved["pos_err_mm"] < 1e-6).all()
+        wrong = {"zyx": "xyz", "xyz": "zyx"}[convention]
+        with pytest.raises(SystemExit) as exit_info:
+            main([*ik, "--output", str(tmp_path / "refused.csv"), "--convention", wrong])
+        assert exit_info.value.code == 2 and not (tmp_path / "refused.csv").exists()
+        message = capsys.readouterr().err
+        assert f"recorded in the '{convention}' convention" in message and f"read in the '{wrong}'" in message

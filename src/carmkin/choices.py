@@ -46,6 +46,8 @@ REVOLUTE_ENCODINGS = ("sincos", "degrees")
 #: ``robot.pose_convention``, how rx ry rz (deg) give the rotation: ``zyx`` R = Rz(rz) Ry(ry) Rx(rx)
 #: (carmkin's), ``xyz`` R = Rx(rx) Ry(ry) Rz(rz) (MATLAB's "XYZ", the paper's). ry is in [-90, 90] deg.
 POSE_CONVENTIONS = ("zyx", "xyz")
+#: The column in which a pose file of ``carmkin fk`` records its convention (checked by ``carmkin ik``).
+CONVENTION_COLUMN = "pose_convention"
 ROTATION_ENCODINGS = ("matrix", "sincos", "euler")
 
 FAMILY_LABELS = {

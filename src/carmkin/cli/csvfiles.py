@@ -3,12 +3,17 @@ column."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from carmkin.errors import InputDataError
+from carmkin.choices import CONVENTION_COLUMN
+from carmkin.config import compose, load_params
+from carmkin.errors import ConfigError, InputDataError
+from carmkin.kinematics.robot import check_pose_convention
+from carmkin.settings import Params, pose_convention
 
 FK_CHUNK_ROWS = 50_000
 IK_CHUNK_ROWS = 10_000
@@ -35,8 +40,16 @@ def numeric_column(
     return values
 
 
-def read_checked(path: Path, expected: list[str], what: str, units: str, chunk_rows: int = FK_CHUNK_ROWS):
-    """Yield (first row number, chunk, (n, k) float values of ``expected``) of a CSV read in chunks.
+def read_checked(
+    path: Path,
+    expected: list[str],
+    what: str,
+    units: str,
+    chunk_rows: int = FK_CHUNK_ROWS,
+    optional: tuple[str, ...] = (),
+):
+    """Yield (first row number, chunk, (n, k) float values of ``expected``) of a CSV read in chunks; the
+    ``optional`` columns may be there too (in the chunk, as text).
 
     Raises InputDataError naming the file, row and column on the first bad header, cell or empty file.
     """
@@ -46,7 +59,8 @@ def read_checked(path: Path, expected: list[str], what: str, units: str, chunk_r
     rows = 0
     try:
         for chunk in pd.read_csv(path, dtype=str, keep_default_na=False, chunksize=chunk_rows):
-            check_columns(list(chunk.columns), expected, what, units, source)
+            columns = [c for c in chunk.columns if c not in optional]
+            check_columns(columns, expected, what, units, source)
             values = np.column_stack([numeric_column(chunk, c, rows + 1, source) for c in expected])
             yield rows + 1, chunk, values
             rows += len(chunk)
@@ -82,3 +96,44 @@ def check_limits(robot, values: np.ndarray, first_row: int, source: str, tol: fl
                 row=first_row + r,
                 column=joint.code,
             )
+
+
+def chosen_convention(flag: str | None, params_path: Path) -> tuple[str, str]:
+    """The pose convention of ``carmkin fk``/``ik``: ``--convention`` if given, else ``robot.pose_convention``
+    of ``params_path`` if it exists, else of conf/'s composition inside a project, else zyx; and why."""
+    if flag is not None:
+        convention, why = check_pose_convention(flag), "--convention"
+    elif params_path.is_file():
+        convention = pose_convention(Params(load_params(params_path)))
+        why = f"robot.pose_convention of {params_path}; --convention overrides"
+    else:
+        try:  # inside a project, what the other settings use too: conf/'s composition
+            convention = pose_convention(Params(compose([])))
+            why = f"robot.pose_convention of conf/ (no {params_path}); --convention overrides"
+        except ConfigError:
+            convention, why = "zyx", f"the default (no {params_path}, no conf/); --convention overrides"
+    return convention, why
+
+
+def say_convention(verb: str, convention: str, why: str) -> None:
+    """Say on stderr which convention the poses are in and why (once the input has been checked): a pose file
+    must not mean different angles in different folders without saying so."""
+    formula = {"zyx": "R = Rz(rz) Ry(ry) Rx(rx)", "xyz": "R = Rx(rx) Ry(ry) Rz(rz)"}[convention]
+    print(f"carmkin {verb}: rx ry rz in the {convention} convention, {formula} ({why})", file=sys.stderr)
+
+
+def check_recorded_convention(chunk: pd.DataFrame, first_row: int, source: str, convention: str, why: str):
+    """InputDataError where the file's ``pose_convention`` column records another convention than the one
+    it would be read in."""
+    if CONVENTION_COLUMN not in chunk.columns:
+        return
+    values = chunk[CONVENTION_COLUMN].to_numpy()
+    other = np.flatnonzero(values != convention)
+    if len(other):
+        row = first_row + int(other[0])
+        raise InputDataError(
+            source,
+            f"row {row}, column {CONVENTION_COLUMN!r}: the pose is recorded in the {values[other[0]]!r} "
+            f"convention, but would be read in the {convention!r} one ({why}); pass --convention "
+            f"{values[other[0]]} if the file is right",
+        )

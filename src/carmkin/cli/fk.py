@@ -6,13 +6,11 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
-from carmkin.cli.csvfiles import check_limits, read_checked
-from carmkin.config import compose, load_params
+from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
+from carmkin.cli.csvfiles import check_limits, chosen_convention, read_checked, say_convention
 from carmkin.files import atomic_path
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
-from carmkin.settings import Params, pose_convention
 
 
 def fk_command(
@@ -21,13 +19,15 @@ def fk_command(
     output_path: Path,
     progress: bool = True,
     params_path: Path = Path("params.yaml"),
+    convention: str | None = None,
 ) -> int:
-    """``carmkin fk``: poses (rx ry rz in ``robot.pose_convention`` of ``params_path``, zyx without one),
-    collision status and clearance for the joint rows of a CSV file."""
+    """``carmkin fk``: poses (rx ry rz in ``convention``, else ``robot.pose_convention`` of ``params_path``,
+    zyx without one; recorded in a ``pose_convention`` column), collision status and clearance for the joint
+    rows of a CSV file."""
     dof = check_dof(dof)
     source = str(input_path)
-    params = Params(load_params(params_path) if params_path.is_file() else compose([]))
-    robot = CarmTable(dof, pose_convention=pose_convention(params))
+    convention, why = chosen_convention(convention, params_path)
+    robot = CarmTable(dof, pose_convention=convention)
     checker = CollisionChecker(robot)
     expected = list(DOF_CONFIGURATIONS[dof])
     rows = 0
@@ -40,9 +40,12 @@ def fk_command(
             q = robot.to_si(values)
             out = chunk.copy()
             out[list(POSE_COMPONENTS)] = robot.fk(q).as_components()
+            out[CONVENTION_COLUMN] = convention
             report = checker.check(q)
             out["collides"] = report.collides
             out["clearance_mm"] = report.clearance_m * 1000.0
+            if rows == 0:
+                say_convention("fk", convention, why)
             out.to_csv(tmp, mode="a", header=rows == 0, index=False)
             rows += len(chunk)
             bar.update(len(chunk))

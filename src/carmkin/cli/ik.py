@@ -11,14 +11,20 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from carmkin.choices import POSE_COMPONENTS, check_dof
-from carmkin.cli.csvfiles import IK_CHUNK_ROWS, read_checked
+from carmkin.choices import CONVENTION_COLUMN, POSE_COMPONENTS, check_dof
+from carmkin.cli.csvfiles import (
+    IK_CHUNK_ROWS,
+    check_recorded_convention,
+    chosen_convention,
+    read_checked,
+    say_convention,
+)
 from carmkin.config import compose, load_params
 from carmkin.errors import CarmkinError
 from carmkin.files import atomic_path
 from carmkin.kinematics.ik import OUTPUT_EXTRAS, AnalyticSolver, NumericIk, check_method
 from carmkin.kinematics.robot import CarmTable
-from carmkin.settings import Params, SolverSettings, ik_rule, pose_convention, tracking
+from carmkin.settings import Params, SolverSettings, ik_rule, tracking
 from carmkin.settings import solver as solver_settings
 from carmkin.tracking.runs import tracking_uri
 
@@ -60,11 +66,14 @@ def ik_command(
     continuity: bool = False,
     tol_mm: float | None = None,
     tol_deg: float | None = None,
+    convention: str | None = None,
 ) -> int:
     """Solve every pose of ``input_path`` and write the joints and flags to ``output_path``; return the
     rows. ``continuity`` (analytic only): the rows are a path, each solution the one closest to the
     previous row's (see :meth:`AnalyticSolver.solve`); ``tol_mm``, ``tol_deg`` (analytic only): the
-    tolerance instead of ``ik_solver.tol_mm`` and ``tol_deg``."""
+    tolerance instead of ``ik_solver.tol_mm`` and ``tol_deg``; ``convention``: the poses' convention instead
+    of ``robot.pose_convention`` of ``params_path`` (zyx without one). A ``pose_convention`` column (as
+    ``carmkin fk`` writes) must name the same one."""
     dof, method = check_dof(dof), check_method(method)
     if continuity and method != "analytic":
         raise CarmkinError(f"--continuity needs --method analytic (got --method {method})")
@@ -73,18 +82,20 @@ def ik_command(
             raise CarmkinError(f"{flag} needs --method analytic (got --method {method})")
         if value is not None and not (np.isfinite(value) and value > 0):
             raise CarmkinError(f"{flag} must be a number > 0 (got {value})")
+    convention, why = chosen_convention(convention, params_path)
     expected, what, units = list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg"
-    n_rows = sum(
-        len(chunk) for _, chunk, _ in read_checked(input_path, expected, what, units)
-    )  # checked first
+    optional = (CONVENTION_COLUMN,)
+    n_rows = 0
+    for first_row, chunk, _ in read_checked(input_path, expected, what, units, optional=optional):
+        check_recorded_convention(chunk, first_row, str(input_path), convention, why)
+        n_rows += len(chunk)  # every row checked before any work
+    say_convention("ik", convention, why)
     model = load_ik_model(dof, model_uri, params_path) if method in ("ml", "hybrid") else None
     params = Params(load_params(params_path) if params_path.is_file() else compose([]))
-    convention = pose_convention(params)
     if model is not None and model.pose_convention != convention:
         raise CarmkinError(
-            f"the model learned poses in the {model.pose_convention!r} convention; {params_path} says "
-            f"robot.pose_convention {convention!r}: use params with {model.pose_convention!r} or another "
-            "model"
+            f"the model learned poses in the {model.pose_convention!r} convention; the poses are read in "
+            f"{convention!r} ({why}): pass --convention {model.pose_convention} or use another model"
         )
     settings = solver_settings(params) if params_path.is_file() else SolverSettings()
     settings = replace(
@@ -102,7 +113,9 @@ def ik_command(
         atomic_path(output_path) as tmp,
         tqdm(total=n_rows, desc=f"carmkin ik ({method})", unit="poses", disable=not progress) as bar,
     ):
-        for _, chunk, poses in read_checked(input_path, expected, what, units, chunk_rows=IK_CHUNK_ROWS):
+        for _, chunk, poses in read_checked(
+            input_path, expected, what, units, chunk_rows=IK_CHUNK_ROWS, optional=optional
+        ):
             seeds, seed_us = None, None
             if model is not None:
                 start = time.perf_counter()

@@ -45,6 +45,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=Path("params.yaml"),
         help="params file for robot.pose_convention (default params.yaml; zyx without one)",
     )
+    fk.add_argument(
+        "--convention",
+        default=None,
+        help="rx ry rz as zyx (R = Rz Ry Rx) or xyz (R = Rx Ry Rz, the paper's); default: "
+        "robot.pose_convention of --params, zyx without one. Recorded in the output's pose_convention column",
+    )
     ik = verbs.add_parser(
         "ik",
         help="joints for the poses of a CSV file: analytic, ml, numeric or hybrid inverse kinematics",
@@ -72,6 +78,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--continuity",
         action="store_true",
         help="analytic: treat the rows as a path (each solution closest to the previous one)",
+    )
+    ik.add_argument(
+        "--convention",
+        default=None,
+        help="rx ry rz as zyx or xyz (default: robot.pose_convention of --params, zyx without one); a "
+        "pose_convention column in the file must name the same",
     )
     ik.add_argument(
         "--tol-mm",
@@ -177,7 +189,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             from carmkin.cli.fk import fk_command
 
             rows = fk_command(
-                args.dof, args.input, args.output, progress=not args.no_progress, params_path=args.params
+                args.dof,
+                args.input,
+                args.output,
+                progress=not args.no_progress,
+                params_path=args.params,
+                convention=args.convention,
             )
             print(f"wrote {rows} rows to {args.output}")
         elif args.verb == "ik":
@@ -194,6 +211,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 continuity=args.continuity,
                 tol_mm=args.tol_mm,
                 tol_deg=args.tol_deg,
+                convention=args.convention,
             )
             print(f"wrote {rows} rows to {args.output}")
         elif args.verb == "show":
