@@ -26,6 +26,7 @@ import pandas as pd
 from scipy.spatial.transform import Rotation
 
 from carmkin.choices import POSE_COMPONENTS
+from carmkin.kinematics.analytic import rotation_angle
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.ik import AnalyticSolver
 from carmkin.kinematics.robot import CarmTable, euler_deg, rotation_matrices
@@ -104,8 +105,7 @@ def _errors(robot: CarmTable, q: np.ndarray, poses: np.ndarray) -> tuple[np.ndar
     """(N,) position (mm) and rotation (deg) errors of Pinocchio's FK of q against the pose rows."""
     reached = robot.fk(np.nan_to_num(q))
     wanted = rotation_matrices(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)), robot.pose_convention)
-    chord = np.linalg.norm(reached.rotation - wanted, axis=(1, 2)) / (2.0 * np.sqrt(2.0))
-    rot = np.rad2deg(2.0 * np.arcsin(np.clip(chord, 0.0, 1.0)))
+    rot = np.rad2deg(rotation_angle(reached.rotation, wanted))
     return np.linalg.norm(reached.translation - poses[:, :3], axis=1) * 1000.0, rot
 
 

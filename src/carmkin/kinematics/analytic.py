@@ -413,27 +413,9 @@ class AnalyticIk:
         nonlinear least squares over every joint (scipy's dogbox, the residual in units of the tolerance,
         started a little inside the limits), joints within :data:`LIMIT_SNAP` of a limit put on it, and the
         prismatic joints set by :meth:`with_prismatic` (the rule at 7-9 DoF)."""
-        from scipy.optimize import least_squares
-
-        lo, hi = self.robot.lower, self.robot.upper
-        inner_lo, inner_hi = lo + START_MARGIN * (hi - lo), hi - START_MARGIN * (hi - lo)
         best = (q0, np.inf, np.inf)
         for start in [q0, *self._gimbal_scan(q0, translation, rotation)]:
-            fitted = None
-            for q in (start, "snapped", "fitted"):
-                if isinstance(q, str):
-                    if fitted is None:
-                        fitted = least_squares(
-                            self._scaled_error,
-                            np.clip(start, inner_lo, inner_hi),
-                            self._scaled_jacobian,
-                            bounds=(lo, hi),
-                            method="dogbox",
-                            max_nfev=FALLBACK_STEPS,
-                            args=(translation, rotation),
-                        ).x
-                    q = fitted if q == "fitted" else self._snap(fitted)
-                    q = self.with_prismatic(q[None], translation[None])[0]
+            for q in self._from_start(start, translation, rotation):
                 errors = self.residual(q[None], translation[None], rotation[None])
                 pos_err, rot_err = float(errors[0][0]), float(errors[1][0])
                 if self._scaled(pos_err, rot_err) < self._scaled(best[1], best[2]):
@@ -441,6 +423,25 @@ class AnalyticIk:
                 if self.tolerance.within(pos_err, rot_err):
                     return best
         return best
+
+    def _from_start(self, start: np.ndarray, translation: np.ndarray, rotation: np.ndarray):
+        """Configurations to try from one start, lazily: the start itself, then the least squares' fit with
+        joints near a limit put on it, then the fit as it is (both with :meth:`with_prismatic`)."""
+        from scipy.optimize import least_squares
+
+        yield start
+        lo, hi = self.robot.lower, self.robot.upper
+        fitted = least_squares(
+            self._scaled_error,
+            np.clip(start, lo + START_MARGIN * (hi - lo), hi - START_MARGIN * (hi - lo)),
+            self._scaled_jacobian,
+            bounds=(lo, hi),
+            method="dogbox",
+            max_nfev=FALLBACK_STEPS,
+            args=(translation, rotation),
+        ).x
+        for q in (self._snap(fitted), fitted):
+            yield self.with_prismatic(q[None], translation[None])[0]
 
     def _snap(self, q: np.ndarray) -> np.ndarray:
         lo, hi = self.robot.lower, self.robot.upper

@@ -291,15 +291,17 @@ class AnalyticSolver:
             if continuity:
                 previous = solved.q[i].copy()
             time_us[i] += (time.perf_counter() - start) * 1e6
-        pos_err, rot_err = self.ik.residual(np.nan_to_num(solved.q), poses[:, :3], rotations)
-        moved_off = np.flatnonzero(found & ~self.tolerance.within(pos_err, rot_err))
-        if len(moved_off):  # a candidate that no longer reaches the pose (a safeguard; none seen)
-            solved.q[moved_off], collides[moved_off] = rule_q[moved_off], True
-            pos_err, rot_err = self.ik.residual(np.nan_to_num(solved.q), poses[:, :3], rotations)
+        pos_err, rot_err = solved.pos_err_m, solved.rot_err_rad  # of the closed form's joints
+        moved = np.flatnonzero(found & np.any(solved.q != rule_q, axis=1))  # continuity or search moved them
+        pos_err[moved], rot_err[moved] = self.ik.residual(solved.q[moved], poses[moved, :3], rotations[moved])
+        off = moved[~self.tolerance.within(pos_err[moved], rot_err[moved])]
+        if len(off):  # a candidate that no longer reaches the pose (a safeguard; none seen)
+            solved.q[off], collides[off] = rule_q[off], True
+            pos_err[off], rot_err[off] = self.ik.residual(solved.q[off], poses[off, :3], rotations[off])
         return IkSolutions(
             solved.q,
-            np.where(found, pos_err, solved.pos_err_m) * 1000.0,
-            np.rad2deg(np.where(found, rot_err, solved.rot_err_rad)),
+            pos_err * 1000.0,
+            np.rad2deg(rot_err),
             found,
             found,
             collides,
