@@ -330,6 +330,61 @@ stages:
       - reports/metrics/revalidate/dof${item}.json:
           cache: false
 
+  plan:
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/plan.py --dof ${item}
+      deps:
+      - pipelines/plan.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/analytic.py
+      - src/carmkin/kinematics/collision.py
+      - src/carmkin/kinematics/ik.py
+      - src/carmkin/kinematics/redundancy.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/kinematics/search.py
+      - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/motion.py
+      - src/carmkin/planning/planner.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
+      - src/carmkin/planning/trajectory.py
+      - src/carmkin/planning/views.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/reporting/__init__.py
+      - src/carmkin/reporting/plots.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/plan.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      params:
+      - planning
+      - robot.ik
+      - ik_solver
+      - profile.name
+      outs:
+      - reports/plan/dof${item}.csv:
+          cache: false
+      - reports/metrics/plan/dof${item}.json:
+          cache: false
+      - reports/figures/plan_dof${item}.png:
+          cache: false
+
   interpret:
     foreach: ${interpret.dofs}
     do:
@@ -613,6 +668,7 @@ stages:
     - reports/interpret
     - reports/baseline
     - reports/domain
+    - reports/metrics/plan
     params:
     - dofs
     - train.directions
@@ -634,6 +690,7 @@ metrics:
 - reports/metrics/evaluate
 - reports/metrics/revalidate
 - reports/metrics/baseline
+- reports/metrics/plan
 - reports/metrics/headline
 - reports/metrics/results.json
 

@@ -108,6 +108,80 @@ headline:
 baseline:
   max_poses: 2000
   fk_latency_samples: 1000
+planning:
+  velocity:
+    CL: 0.05
+    CV: 0.03
+    CW: 5.0
+    CH: 0.05
+    CT: 10.0
+    CO: 15.0
+    TV: 0.02
+    TL: 0.1
+    TT: 0.05
+  acceleration:
+    CL: 0.1
+    CV: 0.06
+    CW: 10.0
+    CH: 0.1
+    CT: 20.0
+    CO: 30.0
+    TV: 0.04
+    TL: 0.2
+    TT: 0.1
+  jerk:
+    CL: 0.4
+    CV: 0.24
+    CW: 40.0
+    CH: 0.4
+    CT: 80.0
+    CO: 120.0
+    TV: 0.16
+    TL: 0.8
+    TT: 0.4
+  profile: jerk_limited
+  near_margin_mm: 10.0
+  planner: rrt_connect
+  planning_time_s: 5.0
+  alternatives: 4
+  sample_period_s: 0.05
+  seed: 2026
+  view_position:
+    CL: -0.3
+    CV: 0.0
+  views:
+    AP:
+      CT: 0
+      CO: 0
+    LAO30:
+      CO: 30
+    LAO45:
+      CO: 45
+    RAO30:
+      CO: -30
+    RAO45:
+      CO: -45
+    lateral:
+      CO: -90
+    cranial20:
+      CT: 20
+    caudal20:
+      CT: -20
+  stage:
+    sequences: 40
+    length: 5
+    positions:
+    - CV: 0.0
+      CL: -0.3
+    - CV: 0.0
+      CL: -0.3
+      TV: 0.25
+      TL: 0.55
+    - CV: 0.03
+      CL: -0.2
+      TV: 0.1
+      TL: 0.15
+      TT: 0.05
 robot:
   name: carm_table
   pose_convention: xyz

@@ -96,3 +96,34 @@ headline:                      # stage headline: the headline cells beyond one r
 baseline:
   max_poses: 2000              # test poses per DoF solved by ml, numeric and hybrid
   fk_latency_samples: 1000     # single-configuration analytic FK calls timed
+
+planning:                      # carmkin plan and the plan stage (docs/planning.md)
+  # Joint motion limits in file units (m/s and deg/s, per s^2, per s^3). Assumed: neither the paper nor the
+  # robot description gives any; of the order of motorised C-arm and table axes (docs/planning.md).
+  velocity:     {CL: 0.05, CV: 0.03, CW: 5.0,  CH: 0.05, CT: 10.0, CO: 15.0,  TV: 0.02, TL: 0.10, TT: 0.05}
+  acceleration: {CL: 0.10, CV: 0.06, CW: 10.0, CH: 0.10, CT: 20.0, CO: 30.0,  TV: 0.04, TL: 0.20, TT: 0.10}
+  jerk:         {CL: 0.40, CV: 0.24, CW: 40.0, CH: 0.40, CT: 80.0, CO: 120.0, TV: 0.16, TL: 0.80, TT: 0.40}
+  profile: jerk_limited        # time_optimal (TOPP-RA) | jerk_limited (Ruckig) | trapezoidal | minimum_jerk
+  near_margin_mm: 10.0         # a motion nearer the table than this (or than its own ends) is planned around
+  planner: rrt_connect         # OMPL's RRT-Connect
+  planning_time_s: 5.0         # per planning attempt
+  alternatives: 4              # other solutions of a pose tried where the closest cannot be reached
+  sample_period_s: 0.05        # rows of the trajectory file (plus every rest)
+  seed: 2026                   # OMPL's generator, and the stage's sequences
+  view_position: {CL: -0.3, CV: 0.0}   # a view row's table position where it gives none (m; other joints: robot.ik)
+  views:                       # CW, CT, CO in deg (omitted: 0); docs/planning.md: the mapping
+    AP: {CT: 0, CO: 0}
+    LAO30: {CO: 30}
+    LAO45: {CO: 45}
+    RAO30: {CO: -30}
+    RAO45: {CO: -45}
+    lateral: {CO: -90}
+    cranial20: {CT: 20}
+    caudal20: {CT: -20}
+  stage:
+    sequences: 40              # seeded sequences of collision-free test configurations per DoF
+    length: 5                  # configurations per sequence (length - 1 segments)
+    positions:                 # table positions of the tour of the views (m; omitted: the IK rule's posture)
+      - {CV: 0.0, CL: -0.3}
+      - {CV: 0.0, CL: -0.3, TV: 0.25, TL: 0.55}
+      - {CV: 0.03, CL: -0.2, TV: 0.10, TL: 0.15, TT: 0.05}

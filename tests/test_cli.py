@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import subprocess
 
 import numpy as np
 import pandas as pd
@@ -12,7 +13,7 @@ from carmkin.choices import POSE_COMPONENTS
 from carmkin.cli.main import main
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
-from tests.conftest import ROOT
+from tests.conftest import ROOT, tool_env
 
 
 def write_joints(path, rows: dict[str, list]) -> str:
@@ -99,7 +100,7 @@ def test_help_documents_every_verb(capsys):
         main(["--help"])
     text = capsys.readouterr().out
     listed = re.findall(r"^    (\w+)\s{2,}\S", text, flags=re.MULTILINE)  # one help line per verb
-    assert listed == ["fk", "ik", "show", "tune", "params", "sandbox"]
+    assert listed == ["fk", "ik", "show", "plan", "tune", "params", "sandbox"]
     with pytest.raises(SystemExit):
         main(["fk", "--help"])
     assert "clearance_mm" in capsys.readouterr().out
@@ -326,3 +327,49 @@ def test_the_convention_is_said_recorded_and_checked(tmp_path, capsys, cli_robot
         assert exit_info.value.code == 2 and not (tmp_path / "refused.csv").exists()
         message = capsys.readouterr().err
         assert f"recorded in the '{convention}' convention" in message and f"read in the '{wrong}'" in message
+
+
+def test_the_same_pose_file_gives_the_same_joints_inside_and_outside_a_checkout(tmp_path, cli_robots):
+    """Outside a checkout (no params.yaml, no conf/ around) fk and ik read the settings of the checkout
+    carmkin is installed from, and say so: a pose file means the same angles in every folder."""
+    robot = cli_robots[9]
+    q = robot.sample_uniform(np.random.default_rng(8), 40)
+    q = q[~CollisionChecker(robot).check(q).collides][:8]
+    joints, outside = tmp_path / "joints.csv", tmp_path / "elsewhere"
+    outside.mkdir()
+    pd.DataFrame(robot.from_si(q), columns=list(robot.codes)).to_csv(joints, index=False)
+
+    def carmkin(verb, source, target, folder):
+        argv = [
+            "carmkin",
+            verb,
+            "--dof",
+            "9",
+            "--input",
+            str(source),
+            "--output",
+            str(target),
+            "--no-progress",
+        ]
+        run = subprocess.run(argv, cwd=folder, env=tool_env(), capture_output=True, text=True, timeout=300)
+        assert run.returncode == 0, run.stderr
+        assert f"in the {robot.pose_convention} convention" in run.stderr
+        return run.stderr
+
+    poses = {}
+    for where, folder in (("inside", ROOT), ("outside", outside)):
+        written = tmp_path / f"fk_{where}.csv"
+        said = carmkin("fk", joints, written, folder)
+        assert ("conf/ of the installed carmkin" in said) == (where == "outside")
+        poses[where] = pd.read_csv(written)[[*POSE_COMPONENTS, "pose_convention"]]
+    assert poses["inside"].equals(poses["outside"])
+    poses["inside"][list(POSE_COMPONENTS)].to_csv(
+        tmp_path / "poses.csv", index=False
+    )  # no recorded convention
+    solved = {}
+    for where, folder in (("inside", ROOT), ("outside", outside)):
+        carmkin("ik", tmp_path / "poses.csv", tmp_path / f"ik_{where}.csv", folder)
+        frame = pd.read_csv(tmp_path / f"ik_{where}.csv")
+        assert (frame["status"] == "ok").all()
+        solved[where] = frame[list(robot.codes)].to_numpy()
+    assert np.array_equal(solved["inside"], solved["outside"])

@@ -413,6 +413,33 @@ def test_ik_baseline_and_hybrid_cli_on_held_back_poses(smoke_project, tmp_path):
     assert joints["within_limits"].all() and not joints["collides"].any()
 
 
+def test_the_plan_stage_measures_every_segment_of_both_sets(smoke_project):
+    """Per DoF: every segment of the seeded test sequences and of the tour of the named views, the summary
+    recomputed from the table, and at 9 DoF the direct interpolation of some test pair touching the table
+    while the planner reaches it around the table."""
+    params = smoke_params()["planning"]
+    for dof in DOFS:
+        table = pd.read_csv(smoke_project / f"reports/plan/dof{dof}.csv")
+        stage = params["stage"]
+        tour = (len(params["views"]) * len(stage["positions"])) - 1
+        assert (table["set"] == "sequences").sum() == stage["sequences"] * (stage["length"] - 1)
+        assert (table["set"] == "tour").sum() == tour
+        assert set(table["status"]) <= {"direct", "planned", "failed"}
+        touching = table[table["direct_touches"] == True]  # noqa: E712 (NaN where a waypoint failed)
+        assert (touching["status"] != "direct").all()  # a direct segment is certified free
+        reached = table[table["status"] != "failed"]
+        assert (reached["min_clearance_mm"] > 0).all()
+        assert (reached["duration_s"] >= reached["time_optimal_s"]).all()
+        summary = json.loads((smoke_project / f"reports/metrics/plan/dof{dof}.json").read_text())
+        for kind, rows in table.groupby("set"):
+            assert summary[kind]["segments"] == len(rows)
+            assert summary[kind]["planned"] == pytest.approx((rows["status"] == "planned").mean())
+        if dof == 9:
+            sequences = table[table["set"] == "sequences"]
+            assert len(touching) > 0 and (touching["status"] == "planned").any()
+            assert (sequences["status"] != "failed").all()
+
+
 def test_study_report_links_every_figure(smoke_project):
     import re
 
@@ -425,11 +452,13 @@ def test_study_report_links_every_figure(smoke_project):
         "## Interpretability",
         "## Runtime",
         "## IK baseline",
+        "## Motion between configurations",
     ):
         assert heading in text
     links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
-    # five per DoF and direction, and the three interpretability figures of 9-DoF (tree_rf, two importances)
-    assert len(links) == len(DOFS) * 2 * 5 + 3
+    # five per DoF and direction, the three interpretability figures of 9-DoF (tree_rf, two importances), and
+    # the planning figure per DoF
+    assert len(links) == len(DOFS) * 2 * 5 + 3 + len(DOFS)
     for link in links:
         assert (smoke_project / "reports" / link).stat().st_size > 5_000, link
     assert len(list((smoke_project / "reports/figures/report").glob("heatmap_*.png"))) == len(DOFS) * 2 * 3
@@ -442,7 +471,7 @@ def test_every_review_stage_is_an_mlflow_run_with_artifacts(smoke_project):
     experiment = client.get_experiment_by_name("carmkin")
     runs = client.search_runs([experiment.experiment_id], "attributes.status = 'FINISHED'", max_results=50000)
     seen = {(r.data.tags["stage"], r.data.tags.get("dof")) for r in runs}
-    for stage in ("robustness", "domain", "revalidate", "baseline"):
+    for stage in ("robustness", "domain", "revalidate", "baseline", "plan"):
         assert {(stage, str(dof)) for dof in DOFS} <= seen
     assert ("interpret", "9") in seen and ("report", None) in seen
     report = next(r for r in runs if r.data.tags["stage"] == "report")

@@ -59,11 +59,10 @@ def test_show_writes_a_page_and_a_png_naming_the_contacts(tmp_path, joint_file, 
     assert share_near(image, CONTACT_RGBA) > 0.002 and share_near(image, CARM_RGBA) > 0.01
 
 
-def test_the_page_renders_offline_in_headless_chromium(tmp_path, joint_file):
+def screenshot(page, shot, budget_ms: int = 5000) -> np.ndarray:
+    """The page rendered by headless Chromium, offline, after ``budget_ms`` of virtual time."""
     chromium = shutil.which("chromium")
     assert chromium, "Debian's chromium is needed (make test installs it: `apt-get install chromium`)"
-    page, shot = tmp_path / "scene.html", tmp_path / "shot.png"
-    assert main(["show", "--dof", "9", "--input", str(joint_file), "--output", str(page), "--rows", "1"]) == 0
     subprocess.run(
         [
             chromium,
@@ -73,7 +72,7 @@ def test_the_page_renders_offline_in_headless_chromium(tmp_path, joint_file):
             "--use-angle=swiftshader",
             "--host-resolver-rules=MAP * ~NOTFOUND",  # offline: no host name resolves
             "--window-size=800,600",
-            "--virtual-time-budget=5000",
+            f"--virtual-time-budget={budget_ms}",
             f"--screenshot={shot}",
             page.as_uri(),
         ],
@@ -81,10 +80,38 @@ def test_the_page_renders_offline_in_headless_chromium(tmp_path, joint_file):
         capture_output=True,
         timeout=120,
     )
-    image = np.asarray(Image.open(shot).convert("RGB"))
+    return np.asarray(Image.open(shot).convert("RGB"))
+
+
+def test_the_page_renders_offline_in_headless_chromium(tmp_path, joint_file):
+    page = tmp_path / "scene.html"
+    assert main(["show", "--dof", "9", "--input", str(joint_file), "--output", str(page), "--rows", "1"]) == 0
+    image = screenshot(page, tmp_path / "shot.png")
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200  # not blank
     assert share_near(image, CONTACT_RGBA) > 0.002  # the colliding shapes, highlighted
     assert share_near(image, CARM_RGBA) > 0.01  # the C-arm
+
+
+def test_a_trajectory_plays_as_an_animation(tmp_path, capsys):
+    """`carmkin plan`'s output: the page animates it (two moments of virtual time show the C-arm in two
+    places), the PNG ghosts frames spread over it, and the summary line counts its rows."""
+    tour = tmp_path / "tour.csv"
+    tour.write_text("view,CL,CV\nAP,-0.3,0\nlateral,-0.3,0\n")
+    trajectory, page, png = tmp_path / "trajectory.csv", tmp_path / "play.html", tmp_path / "play.png"
+    assert (
+        main(["plan", "--dof", "9", "--input", str(tour), "--output", str(trajectory), "--no-progress"]) == 0
+    )
+    capsys.readouterr()
+    args = ["show", "--dof", "9", "--input", str(trajectory), "--output", str(page), "--png", str(png)]
+    assert main(args) == 0
+    rows = len(pd.read_csv(trajectory))
+    said = capsys.readouterr().out
+    assert said.startswith(f"trajectory: {rows} rows, ") and "no row in contact" in said
+    early, late = screenshot(page, tmp_path / "early.png", 300), screenshot(page, tmp_path / "late.png", 9000)
+    assert share_near(early, CARM_RGBA) > 0.01 and share_near(late, CARM_RGBA) > 0.01
+    moved = np.abs(early.astype(int) - late.astype(int)).max(axis=-1) > 40
+    assert moved.mean() > 0.005  # the C turned from AP to lateral between the two moments
+    assert share_near(np.asarray(Image.open(png).convert("RGB")), CARM_RGBA) > 0.01
 
 
 @pytest.mark.parametrize(

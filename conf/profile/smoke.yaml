@@ -34,3 +34,10 @@ interpret:
 baseline:
   max_poses: 100
   fk_latency_samples: 100
+planning:
+  planning_time_s: 1.0
+  stage:
+    sequences: 2
+    length: 3
+    positions:
+      - {CV: 0.0, CL: -0.3}

@@ -29,6 +29,34 @@ def project_root(start: Path | None = None) -> Path:
     raise ConfigError("conf", str(here), "run inside a carmkin project (a folder with conf/config.yaml)")
 
 
+def installed_conf() -> Path | None:
+    """``conf/`` of the checkout this package is installed from (``make setup`` installs it editable)."""
+    candidate = Path(__file__).resolve().parents[2] / CONF_DIR
+    return candidate if (candidate / "config.yaml").is_file() else None
+
+
+def user_params(params_path: Path) -> tuple[dict, str]:
+    """The params of a command run by a user, and where they come from: ``params_path`` if it exists, else
+    the composition of ``conf/`` of the project around the working directory, else of the checkout carmkin is
+    installed from (the same settings in every folder)."""
+    if params_path.is_file():
+        return load_params(params_path), str(params_path)
+    try:
+        return compose([]), f"conf/ of {project_root()} (no {params_path})"
+    except ConfigError:
+        installed = installed_conf()
+        if installed is None:
+            raise ConfigError(
+                str(params_path),
+                None,
+                "file not found, and no conf/ here or beside the installed carmkin: "
+                "pass --params or run inside a carmkin checkout",
+            ) from None
+        return compose(
+            [], installed
+        ), f"conf/ of the installed carmkin, {installed.parent} (no {params_path})"
+
+
 def compose(overrides: Sequence[str] = (), conf_dir: Path | None = None) -> dict:
     """Compose ``conf/config.yaml`` with Hydra's compose API and optional overrides; return a plain dict."""
     from hydra import compose as hydra_compose

@@ -10,8 +10,8 @@ import numpy as np
 import pandas as pd
 
 from carmkin.choices import CONVENTION_COLUMN
-from carmkin.config import compose, load_params
-from carmkin.errors import ConfigError, InputDataError
+from carmkin.config import user_params
+from carmkin.errors import InputDataError
 from carmkin.kinematics.robot import check_pose_convention
 from carmkin.settings import Params, pose_convention
 
@@ -38,6 +38,17 @@ def numeric_column(
         row = first_row + i if row_numbers is None else int(row_numbers[i])
         raise InputDataError(source, f"value {problem}", row=row, column=column)
     return values
+
+
+def read_text(path: Path) -> pd.DataFrame:
+    """A whole CSV file with a header, every cell as text; InputDataError if it is missing or unreadable."""
+    source = str(path)
+    if not path.is_file():
+        raise InputDataError(source, "file not found")
+    try:
+        return pd.read_csv(path, dtype=str, keep_default_na=False)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise InputDataError(source, f"not a readable CSV file with a header ({exc})") from None
 
 
 def read_checked(
@@ -99,20 +110,13 @@ def check_limits(robot, values: np.ndarray, first_row: int, source: str, tol: fl
 
 
 def chosen_convention(flag: str | None, params_path: Path) -> tuple[str, str]:
-    """The pose convention of ``carmkin fk``/``ik``: ``--convention`` if given, else ``robot.pose_convention``
-    of ``params_path`` if it exists, else of conf/'s composition inside a project, else zyx; and why."""
+    """The pose convention of ``carmkin fk``/``ik``/``plan``: ``--convention`` if given, else
+    ``robot.pose_convention`` of the params :func:`carmkin.config.user_params` finds (``params_path``, or
+    conf/ of the project here, or of the installed checkout: the same in every folder); and why."""
     if flag is not None:
-        convention, why = check_pose_convention(flag), "--convention"
-    elif params_path.is_file():
-        convention = pose_convention(Params(load_params(params_path)))
-        why = f"robot.pose_convention of {params_path}; --convention overrides"
-    else:
-        try:  # inside a project, what the other settings use too: conf/'s composition
-            convention = pose_convention(Params(compose([])))
-            why = f"robot.pose_convention of conf/ (no {params_path}); --convention overrides"
-        except ConfigError:
-            convention, why = "zyx", f"the default (no {params_path}, no conf/); --convention overrides"
-    return convention, why
+        return check_pose_convention(flag), "--convention"
+    params, where = user_params(params_path)
+    return pose_convention(Params(params)), f"robot.pose_convention of {where}; --convention overrides"
 
 
 def say_convention(verb: str, convention: str, why: str) -> None:

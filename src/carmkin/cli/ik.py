@@ -19,12 +19,12 @@ from carmkin.cli.csvfiles import (
     read_checked,
     say_convention,
 )
-from carmkin.config import compose, load_params
+from carmkin.config import load_params, user_params
 from carmkin.errors import CarmkinError
 from carmkin.files import atomic_path
 from carmkin.kinematics.ik import OUTPUT_EXTRAS, AnalyticSolver, NumericIk, check_method
 from carmkin.kinematics.robot import CarmTable
-from carmkin.settings import Params, SolverSettings, ik_rule, tracking
+from carmkin.settings import Params, ik_rule, tracking
 from carmkin.settings import solver as solver_settings
 from carmkin.tracking.runs import tracking_uri
 
@@ -91,13 +91,13 @@ def ik_command(
         n_rows += len(chunk)  # every row checked before any work
     say_convention("ik", convention, why)
     model = load_ik_model(dof, model_uri, params_path) if method in ("ml", "hybrid") else None
-    params = Params(load_params(params_path) if params_path.is_file() else compose([]))
+    params = Params(user_params(params_path)[0])
     if model is not None and model.pose_convention != convention:
         raise CarmkinError(
             f"the model learned poses in the {model.pose_convention!r} convention; the poses are read in "
             f"{convention!r} ({why}): pass --convention {model.pose_convention} or use another model"
         )
-    settings = solver_settings(params) if params_path.is_file() else SolverSettings()
+    settings = solver_settings(params)
     settings = replace(
         settings,
         tol_mm=settings.tol_mm if tol_mm is None else tol_mm,

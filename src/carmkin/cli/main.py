@@ -121,6 +121,41 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--output", required=True, type=Path, help="the page to write (.html)")
     show.add_argument("--png", type=Path, default=None, help="also write a static rendering (.png)")
     show.add_argument("--rows", default=None, help="data rows to show, 1-based, e.g. 1,5,9 (default: all)")
+    plan = verbs.add_parser(
+        "plan",
+        help="collision-free, time-parametrised motion through the waypoints of a CSV file",
+        description="Read waypoints: a 'view' column (named views of params.yaml planning.views, e.g. "
+        "AP, LAO30, lateral; optional prismatic joint columns give the table position in m), or the DoF's "
+        "joint columns (m, deg), or the pose columns tx ty tz (m) rx ry rz (deg). Each waypoint's "
+        "configuration is the exact IK's collision-free solution closest to the current one (other solutions "
+        "tried where it cannot be reached); each segment the direct joint motion where it is certified free "
+        "of the table along its whole length (planning.near_margin_mm), else an OMPL RRT-Connect path around "
+        "it, shortcut; then timed under the joint limits of planning (--profile). Writes one row per time "
+        "step (segment, t_s, joints, v_*, a_*, pose, pose_convention, clearance_mm) and a summary per "
+        "segment (status direct, planned or failed, with the reason). See docs/planning.md.",
+    )
+    _file_arguments(plan, "CSV of waypoints: a view column, the DoF's joint columns, or tx..rz")
+    plan.add_argument(
+        "--summary", type=Path, default=None, help="CSV of the segments (default: OUTPUT with .segments.csv)"
+    )
+    plan.add_argument(
+        "--start",
+        default=None,
+        help="start configuration, the DoF's joints in column order (m, deg), e.g. 0.1,0,0.05,0,0 "
+        "(default: the first waypoint's)",
+    )
+    plan.add_argument(
+        "--profile",
+        default=None,
+        help="time_optimal (TOPP-RA), jerk_limited (Ruckig), trapezoidal or minimum_jerk "
+        "(default: planning.profile)",
+    )
+    plan.add_argument(
+        "--convention", default=None, help="rx ry rz of pose waypoints as zyx or xyz (as carmkin ik)"
+    )
+    plan.add_argument(
+        "--params", type=Path, default=Path("params.yaml"), help="params file (default params.yaml)"
+    )
     tune = verbs.add_parser(
         "tune",
         help="an Optuna worker: run trials of one study in a shared storage",
@@ -220,6 +255,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             for line in show_command(args.dof, args.input, args.output, args.png, args.rows):
                 print(line)
             print(f"wrote {args.output}" + (f" and {args.png}" if args.png else ""))
+        elif args.verb == "plan":
+            from carmkin.cli.plan import plan_command
+
+            for line in plan_command(
+                args.dof,
+                args.input,
+                args.output,
+                args.summary,
+                args.start,
+                args.profile,
+                args.params,
+                args.convention,
+                progress=not args.no_progress,
+            ):
+                print(line)
         elif args.verb == "tune":
             from carmkin.cli.tune import tune_main
 

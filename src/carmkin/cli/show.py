@@ -9,14 +9,17 @@ import numpy as np
 import pandas as pd
 
 from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof
-from carmkin.cli.csvfiles import check_columns, check_limits, numeric_column
+from carmkin.cli.csvfiles import check_columns, check_limits, numeric_column, read_text
 from carmkin.errors import CarmkinError, InputDataError
 from carmkin.files import atomic_path
 from carmkin.kinematics.robot import CarmTable
-from carmkin.reporting.scene import describe, scene_html, scene_png
+from carmkin.reporting.scene import contact_shapes, describe, scene_html, scene_png, trajectory_html
 
 #: Configurations one scene shows at most (choose rows with --rows beyond that).
 MAX_ROWS = 50
+#: A trajectory's time column (``carmkin plan``): such a file is animated, and its PNG shows this many frames.
+TIME_COLUMN = "t_s"
+PNG_FRAMES = 8
 
 
 def _check_suffix(path: Path, suffix: str, option: str) -> None:
@@ -39,16 +42,12 @@ def parse_rows(text: str | None) -> list[int] | None:
     return rows
 
 
-def read_configurations(robot: CarmTable, path: Path, rows: list[int] | None) -> tuple[list[int], np.ndarray]:
+def read_configurations(
+    robot: CarmTable, path: Path, rows: list[int] | None, max_rows: int | None = MAX_ROWS
+) -> tuple[list[int], np.ndarray]:
     """(data row numbers, (N, nq) SI configurations) of a joint file (extra columns, e.g. those of
     ``carmkin ik``, are ignored; rows whose joints are all empty, e.g. unreachable poses, are skipped)."""
-    source = str(path)
-    if not path.is_file():
-        raise InputDataError(source, "file not found")
-    try:
-        frame = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise InputDataError(source, f"not a readable CSV file with a header ({exc})") from None
+    source, frame = str(path), read_text(path)
     codes = list(DOF_CONFIGURATIONS[robot.dof])
     check_columns(
         list(frame.columns), codes, f"a {robot.dof}-DoF joint file", "m and deg", source, extra=True
@@ -68,7 +67,7 @@ def read_configurations(robot: CarmTable, path: Path, rows: list[int] | None) ->
     frame, numbers = frame[~blank], numbers[~blank]
     if not len(frame):
         raise InputDataError(source, "no configuration to show (every selected row has empty joints)")
-    if len(frame) > MAX_ROWS:
+    if max_rows is not None and len(frame) > max_rows:
         raise CarmkinError(
             f"{source} has {len(frame)} configurations; a scene shows at most {MAX_ROWS}: choose rows with "
             "--rows, e.g. --rows 1,10,20"
@@ -77,6 +76,42 @@ def read_configurations(robot: CarmTable, path: Path, rows: list[int] | None) ->
     for i in range(len(values)):  # name the file's own row on a value outside the limits
         check_limits(robot, values[i : i + 1], int(numbers[i]), source)
     return [int(n) for n in numbers], robot.to_si(values)
+
+
+def read_times(path: Path, numbers: list[int]) -> np.ndarray:
+    """The ``t_s`` column of a trajectory file at the given data rows, checked to increase."""
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False, usecols=[TIME_COLUMN])
+    t = numeric_column(frame.iloc[[n - 1 for n in numbers]], TIME_COLUMN, 1, str(path), np.array(numbers))
+    if np.any(np.diff(t) < 0):
+        row = numbers[int(np.flatnonzero(np.diff(t) < 0)[0]) + 1]
+        raise InputDataError(str(path), "times must not decrease", row=row, column=TIME_COLUMN)
+    return t
+
+
+def show_trajectory(
+    robot: CarmTable, input_path: Path, output_path: Path, png_path: Path | None
+) -> list[str]:
+    """Animate a trajectory file (``carmkin plan``'s output: a ``t_s`` column); the PNG: frames spread evenly
+    in time, ghosted into one picture (the swept path)."""
+    numbers, q = read_configurations(robot, input_path, None, max_rows=None)
+    t = read_times(input_path, numbers)
+    html = trajectory_html(robot, t, q)
+    with atomic_path(output_path) as tmp:
+        tmp.write_text(html)
+    picked = np.unique(np.searchsorted(t, np.linspace(t[0], t[-1], PNG_FRAMES)).clip(0, len(t) - 1))
+    if png_path is not None:
+        with atomic_path(png_path) as tmp:
+            title = f"{robot.dof}-DoF, {input_path.name}: {len(picked)} frames over {t[-1] - t[0]:.1f} s"
+            scene_png(robot, q[picked], tmp, title=title)
+    touching = [n for n, shapes in zip(numbers, contact_shapes(robot, q)) if shapes]
+    return [
+        f"trajectory: {len(q)} rows, {t[-1] - t[0]:.2f} s; "
+        + (
+            f"contact in {len(touching)} rows, the first row {touching[0]}"
+            if touching
+            else "no row in contact"
+        )
+    ]
 
 
 def show_command(
@@ -88,6 +123,12 @@ def show_command(
     if png_path is not None:
         _check_suffix(png_path, ".png", "--png")
     robot = CarmTable(dof)
+    if input_path.is_file() and TIME_COLUMN in pd.read_csv(input_path, nrows=0).columns:
+        if rows is not None:
+            raise CarmkinError(
+                f"--rows: {input_path} is a trajectory (a {TIME_COLUMN} column); it is played whole"
+            )
+        return show_trajectory(robot, input_path, output_path, png_path)
     numbers, q = read_configurations(robot, input_path, parse_rows(rows))
     html = scene_html(robot, q)
     with atomic_path(output_path) as tmp:

@@ -271,3 +271,39 @@ def tree_curve(curve: pd.DataFrame, path: str | Path) -> Path:
         ax.legend(fontsize=7)
     fig.suptitle(f"gradient boosting, {int(curve['dof'].iloc[0])}-DoF: error against trees")
     return _save(fig, path)
+
+
+def plan_figure(table: pd.DataFrame, dof: int, path: str | Path) -> Path:
+    """Stage plan: per set of waypoints, the share of segments whose direct interpolation touches the table,
+    and how the segments were reached (direct, planned, failed); planning time per segment by status."""
+    fig, (shares, times) = plt.subplots(1, 2, figsize=(10, 3.8))
+    kinds = list(dict.fromkeys(table["set"]))
+    labels = ["direct interpolation\ntouches the table", "direct", "planned", "failed"]
+    width = 0.8 / max(len(kinds), 1)
+    for k, kind in enumerate(kinds):
+        rows = table[table["set"] == kind]
+        touches = (
+            rows["direct_touches"].dropna().astype(bool).mean() if rows["direct_touches"].notna().any() else 0
+        )
+        values = [touches, *((rows["status"] == s).mean() for s in ("direct", "planned", "failed"))]
+        shares.bar(np.arange(4) + k * width, values, width, label=f"{kind} ({len(rows)} segments)")
+    shares.set_xticks(np.arange(4) + width * (len(kinds) - 1) / 2, labels, fontsize=8)
+    shares.set_ylabel("share of segments")
+    shares.set_ylim(0, 1)
+    shares.legend(fontsize=8)
+    for status, colour in (("direct", "tab:blue"), ("planned", "tab:orange"), ("failed", "tab:red")):
+        values = table.loc[table["status"] == status, "planning_ms"]
+        if len(values):
+            times.hist(
+                values,
+                bins=np.geomspace(0.5, max(values.max(), 1.0) * 1.5, 30),
+                alpha=0.6,
+                color=colour,
+                label=f"{status} ({len(values)})",
+            )
+    times.set_xscale("log")
+    times.set_xlabel("planning time per segment (ms, IK included)")
+    times.set_ylabel("segments")
+    times.legend(fontsize=8)
+    fig.suptitle(f"{dof}-DoF: motion between collision-free configurations")
+    return _save(fig, path)

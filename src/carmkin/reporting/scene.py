@@ -47,7 +47,6 @@ def _colour(robot: CarmTable, index: int, touching: set[int], alpha: float) -> n
 def scene_html(robot: CarmTable, q: np.ndarray) -> str:
     """The interactive page of (N, nq) configurations (SI), as one self-contained HTML string."""
     import meshcat
-    import meshcat.transformations as tf
     from pinocchio.visualize import MeshcatVisualizer
 
     q = np.atleast_2d(q)
@@ -63,15 +62,80 @@ def scene_html(robot: CarmTable, q: np.ndarray) -> str:
             visualizer.initViewer(viewer=viewer)
             visualizer.loadViewerModel(rootNodeName=f"carmkin/row_{row}")
             visualizer.display(qi)
-        # the camera orbits /Cameras/default; its offset is given in meshcat's Y-up frame: (x, z, -y)
-        viewer["/Cameras/default"].set_transform(tf.translation_matrix(CAMERA_TARGET))
-        offset = CAMERA_POSITION - CAMERA_TARGET
-        viewer["/Cameras/default/rotated/<object>"].set_property(
-            "position", [offset[0], offset[2], -offset[1]]
-        )
+        _camera(viewer)
         return viewer.static_html()
     finally:
         _stop(viewer)
+
+
+#: Frames an animated page holds at most (the trajectory is resampled evenly in time to fit).
+MAX_FRAMES = 600
+MARKER_RGBA = (0.95, 0.55, 0.1, 1.0)
+
+
+def trajectory_html(robot: CarmTable, t: np.ndarray, q: np.ndarray) -> str:
+    """A self-contained page that plays a trajectory ((R,) times in s, (R, nq) SI configurations) in real
+    time:
+    meshcat's animation of every collision shape (Pinocchio's visualiser records its placements into each
+    frame), two orange markers on the closest C-arm and table points of each frame, and a red one where they
+    are in contact (play it from the control panel: Animations)."""
+    import meshcat
+    import meshcat.geometry as mg
+    import meshcat.transformations as tf
+    from meshcat.animation import Animation
+    from pinocchio.visualize import MeshcatVisualizer
+
+    step = max(float(np.min(np.diff(t))) if len(t) > 1 else 1.0, (t[-1] - t[0]) / MAX_FRAMES, 1e-3)
+    times = np.arange(t[0], t[-1] + step / 2, step)
+    index = np.minimum(np.searchsorted(t, times), len(t) - 1)
+    frames = q[index]
+    checker = CollisionChecker(robot)
+    with contextlib.redirect_stdout(io.StringIO()):
+        viewer = meshcat.Visualizer()
+    try:
+        geometry = robot.collision_model.copy()
+        for index_, obj in enumerate(geometry.geometryObjects):
+            obj.meshColor = _colour(robot, index_, set(), 1.0)
+        visualizer = MeshcatVisualizer(robot.model, geometry, geometry)
+        visualizer.initViewer(viewer=viewer)
+        visualizer.loadViewerModel(rootNodeName="carmkin/trajectory")
+        visualizer.display(frames[0])
+        marker = mg.MeshLambertMaterial(color=_hex(MARKER_RGBA))
+        contact = mg.MeshLambertMaterial(color=_hex(CONTACT_RGBA))
+        for side in ("carm", "table"):
+            viewer[f"carmkin/closest/{side}"].set_object(mg.Sphere(0.02), marker)
+        viewer["carmkin/contact"].set_object(mg.Sphere(0.05), contact)
+        animation = Animation(default_framerate=max(1, int(round(1.0 / step))))
+        for k, qk in enumerate(frames):
+            with animation.at_frame(viewer, k) as frame:
+                visualizer.viewer = frame  # display() now records the placements into this frame
+                visualizer.display(qk)
+                pair, distance = checker.closest_pair(qk)
+                result = checker.geometry_data.distanceResults[pair]
+                points = (np.asarray(result.getNearestPoint1()), np.asarray(result.getNearestPoint2()))
+                for side, point in zip(("carm", "table"), points):
+                    frame[f"carmkin/closest/{side}"].set_transform(tf.translation_matrix(point))
+                frame["carmkin/contact"].set_property("visible", "boolean", bool(distance <= 0))
+                frame["carmkin/contact"].set_transform(tf.translation_matrix(points[0]))
+        visualizer.viewer = viewer
+        viewer.set_animation(animation, play=True, repetitions=1)
+        _camera(viewer)
+        return viewer.static_html()
+    finally:
+        _stop(viewer)
+
+
+def _hex(rgba) -> int:
+    return int(rgba[0] * 255) << 16 | int(rgba[1] * 255) << 8 | int(rgba[2] * 255)
+
+
+def _camera(viewer) -> None:
+    """The initial view: from the front right, above (meshcat's camera offset is in its Y-up frame)."""
+    import meshcat.transformations as tf
+
+    viewer["/Cameras/default"].set_transform(tf.translation_matrix(CAMERA_TARGET))
+    offset = CAMERA_POSITION - CAMERA_TARGET
+    viewer["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
 
 
 def _stop(viewer) -> None:

@@ -161,6 +161,37 @@ def _baseline_lines(dofs: list[int]) -> list[str]:
     return lines + ["", *seeds, "", *joints, "", *fk]
 
 
+def _plan_lines(dofs: list[int]) -> list[str]:
+    lines = [
+        "| DoF | waypoints | segments | direct interpolation touches the table | direct | planned | failed | "
+        "planner success | planning p50 / p99 direct (ms) | planning p50 / p99 planned (ms) | "
+        "duration / time-optimal (median) | min clearance (mm) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    figures = []
+    for dof in dofs:
+        summary = json.loads(PATHS.metrics("plan", dof).read_text())
+        for kind in ("sequences", "tour"):
+            row = summary[kind]
+
+            def times(status: str, row=row) -> str:
+                key = f"planning_ms_{status}"
+                return f"{row[key + '_p50']:.0f} / {row[key + '_p99']:.0f}" if key + "_p50" in row else "-"
+
+            def shown(key: str, form: str = "{:.1%}", row=row) -> str:
+                return "-" if row[key] != row[key] else form.format(row[key])  # NaN: nothing to measure
+
+            lines.append(
+                f"| {dof} | {'test configurations' if kind == 'sequences' else 'named views'} | "
+                f"{row['segments']} | {shown('direct_interpolation_touches')} | {shown('direct')} | "
+                f"{shown('planned')} | {shown('failed')} | {shown('planner_success')} | {times('direct')} | "
+                f"{times('planned')} | {shown('duration_over_time_optimal_median', '{:.3f}')} | "
+                f"{shown('min_clearance_mm', '{:.1f}')} |"
+            )
+        figures.append(f"![{dof}-DoF planning](figures/plan_dof{dof}.png)")
+    return lines + ["", *figures]
+
+
 @dataclass(frozen=True)
 class StudyScope:
     """What the report covers: the profile, DoFs and directions, and the review stages' settings it quotes."""
@@ -283,6 +314,19 @@ def study_markdown(
         "poses plus its own collision checks and search (figures: baseline_dof<N>.png).",
         "",
         *_baseline_lines(dofs),
+        "",
+        "## Motion between configurations: direct interpolation against planning (stage plan)",
+        "",
+        "Waypoints: seeded sequences of collision-free test configurations, and a tour of the named views "
+        "(planning.views) at the table positions of planning.stage. The direct joint interpolation between "
+        "two collision-free configurations (the authors' approach) is checked along its whole length "
+        "(certified, conservative advancement); where it touches the table or comes nearer than "
+        "planning.near_margin_mm, OMPL's RRT-Connect plans around it. Planner success: planned among the "
+        "segments that needed a detour; failed also counts waypoints with no collision-free solution. "
+        "Durations in planning.profile against the time-optimal rest-to-rest bound of the same path; "
+        "clearance over the trajectory's rows (docs/planning.md).",
+        "",
+        *_plan_lines(dofs),
         "",
     ]
     return "\n".join(lines)

@@ -1,0 +1,250 @@
+"""``carmkin plan``: collision-free motion through the waypoints of a CSV file (named views, poses or joint
+configurations), time-parametrised; writes the trajectory's rows and a summary per segment."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
+from carmkin.cli.csvfiles import (
+    check_limits,
+    check_recorded_convention,
+    chosen_convention,
+    numeric_column,
+    read_text,
+    say_convention,
+)
+from carmkin.config import user_params
+from carmkin.errors import CarmkinError, InputDataError
+from carmkin.files import atomic_path
+from carmkin.kinematics.ik import AnalyticSolver
+from carmkin.kinematics.robot import CarmTable
+from carmkin.planning.planner import Segment, TourPlanner, Waypoint, joint_limits
+from carmkin.planning.settings import PlanningSettings, planning
+from carmkin.planning.timing import check_profile
+from carmkin.planning.trajectory import Trajectory, sample, timed
+from carmkin.planning.views import view_configuration
+from carmkin.settings import Params, ik_rule, solver
+
+VIEW_COLUMN = "view"
+#: Waypoints one command plans at most.
+MAX_WAYPOINTS = 1000
+
+
+def _frame(path: Path) -> pd.DataFrame:
+    source, frame = str(path), read_text(path)
+    if not len(frame):
+        raise InputDataError(source, "no data rows; expected one waypoint per row")
+    if len(frame) > MAX_WAYPOINTS:
+        raise InputDataError(source, f"{len(frame)} waypoints; carmkin plan takes at most {MAX_WAYPOINTS}")
+    return frame
+
+
+def read_waypoints(
+    robot: CarmTable, path: Path, settings: PlanningSettings, preferred: dict, convention: str, why: str
+) -> list[Waypoint]:
+    """The waypoints of a file whose columns are ``view`` (a name of ``planning.views``) with optional
+    prismatic joint columns (the table position, m; empty: ``planning.view_position``, else the IK rule's
+    posture), or the DoF's joint columns (m, deg; other columns ignored), or the pose columns tx..rz (m, deg;
+    optionally ``pose_convention``). Every row is checked before any work; InputDataError names the row and
+    column."""
+    frame, source = _frame(path), str(path)
+    rows = np.arange(1, len(frame) + 1)
+    codes = list(DOF_CONFIGURATIONS[robot.dof])
+    prismatic = [j.code for j in robot.joints if not j.is_revolute]
+    columns = list(frame.columns)
+    if VIEW_COLUMN in columns:
+        unknown = [c for c in columns if c not in [VIEW_COLUMN, *prismatic]]
+        if unknown:
+            raise InputDataError(
+                source,
+                f"unknown columns {unknown}; a view file has the column 'view' and optionally the "
+                f"{robot.dof}-DoF prismatic joints {prismatic} (m) for the table position",
+            )
+        waypoints = []
+        for k, row in enumerate(frame.itertuples(index=False)):
+            values = dict(zip(columns, row))
+            name = values[VIEW_COLUMN].strip()
+            if name not in settings.views:
+                raise InputDataError(
+                    source,
+                    f"unknown view {name!r}; planning.views has {list(settings.views)}",
+                    row=int(rows[k]),
+                    column=VIEW_COLUMN,
+                )
+            position = dict(settings.view_position)
+            for code in prismatic:
+                if code in values and values[code].strip():
+                    position[code] = float(numeric_column(frame.iloc[[k]], code, int(rows[k]), source)[0])
+            try:
+                q = view_configuration(robot, settings.views, name, position, preferred)
+            except CarmkinError as exc:
+                raise InputDataError(source, str(exc), row=int(rows[k])) from None
+            pose = robot.fk(q[None]).as_components()[0]
+            waypoints.append(Waypoint(f"row {rows[k]} ({name})", pose=pose))
+        return waypoints
+    if all(c in columns for c in codes):
+        values = np.column_stack([numeric_column(frame, c, 1, source) for c in codes])
+        check_limits(robot, values, 1, source)
+        return [Waypoint(f"row {r}", q=q) for r, q in zip(rows, robot.to_si(values))]
+    pose_columns = list(POSE_COMPONENTS)
+    if all(c in columns for c in pose_columns):
+        unknown = [c for c in columns if c not in [*pose_columns, CONVENTION_COLUMN]]
+        if unknown:
+            raise InputDataError(source, f"unknown columns {unknown}; a pose file has {pose_columns}")
+        check_recorded_convention(frame, 1, source, convention, why)
+        poses = np.column_stack([numeric_column(frame, c, 1, source) for c in pose_columns])
+        return [Waypoint(f"row {r}", pose=p) for r, p in zip(rows, poses)]
+    raise InputDataError(
+        source,
+        f"columns {columns}: a waypoint file has a 'view' column (a name of planning.views: "
+        f"{list(settings.views)}), or the {robot.dof}-DoF joint columns {codes} (m, deg), or the pose "
+        "columns "
+        f"{pose_columns} (m, deg)",
+    )
+
+
+def parse_start(robot: CarmTable, text: str | None, checker) -> np.ndarray | None:
+    """``--start`` 'v1,v2,...' (the DoF's joints in column order, m and deg) as (nq,) SI, refused where it is
+    malformed, outside the limits or touching the table."""
+    if text is None:
+        return None
+    codes = list(robot.codes)
+    try:
+        values = np.array([float(part) for part in text.split(",")])
+    except ValueError:
+        values = np.array([])
+    if len(values) != len(codes) or not np.all(np.isfinite(values)):
+        raise CarmkinError(
+            f"--start {text!r}: expected {len(codes)} numbers for {codes} (m, deg), separated by commas"
+        )
+    for i, joint in enumerate(robot.joints):
+        lo, hi = joint.limits_in_file_units
+        if not lo - 1e-9 <= values[i] <= hi + 1e-9:
+            raise CarmkinError(f"--start: {joint.code} = {values[i]:g} is outside {joint.describe_range()}")
+    q = robot.to_si(values[None])[0]
+    if checker.collides(q):
+        raise CarmkinError(
+            f"--start {text!r}: the configuration touches the table ({checker.check(q[None]).pair[0]})"
+        )
+    return q
+
+
+def trajectory_frame(robot: CarmTable, trajectory: Trajectory, clearance_m: np.ndarray) -> pd.DataFrame:
+    """The trajectory's rows: segment, t_s, joints (m, deg), v_<joint> (per s), a_<joint> (per s^2), the pose
+    (tx..rz, in the robot's convention, recorded in ``pose_convention``) and clearance_mm."""
+    codes = list(robot.codes)
+    frame = pd.DataFrame({"segment": trajectory.segment, "t_s": trajectory.t})
+    for prefix, values in (("", trajectory.q), ("v_", trajectory.qd), ("a_", trajectory.qdd)):
+        frame[[prefix + c for c in codes]] = robot.from_si(values)
+    frame[list(POSE_COMPONENTS)] = robot.fk(trajectory.q).as_components()
+    frame[CONVENTION_COLUMN] = robot.pose_convention
+    frame["clearance_mm"] = clearance_m * 1000.0
+    return frame
+
+
+def summary_frame(
+    segments: list[Segment], trajectory: Trajectory, clearance_m: np.ndarray, robot: CarmTable
+) -> pd.DataFrame:
+    """One row per segment: status and reason, duration against the time-optimal bound, joint path length
+    (prismatic m, revolute deg), clearances (mm), planning time (ms), waypoint solutions tried."""
+    revolute = np.array([j.is_revolute for j in robot.joints])
+    rows = []
+    for k, segment in enumerate(segments):
+        steps = (
+            np.abs(np.diff(segment.vertices, axis=0)) if len(segment.vertices) else np.zeros((0, robot.nq))
+        )
+        mine = trajectory.segment == segment.index
+        rows.append(
+            {
+                "segment": segment.index,
+                "from": segment.source,
+                "to": segment.target,
+                "status": segment.status,
+                "reason": segment.reason,
+                "duration_s": trajectory.durations[k],
+                "time_optimal_s": trajectory.bounds[k],
+                "vertices": len(segment.vertices),
+                "path_m": float(steps[:, ~revolute].sum()),
+                "path_deg": float(np.rad2deg(steps[:, revolute].sum())),
+                "min_clearance_mm": float(clearance_m[mine].min() * 1000.0) if mine.any() else np.nan,
+                "floor_mm": segment.floor_m * 1000.0,
+                "planning_ms": segment.planning_s * 1000.0,
+                "solutions_tried": segment.tried,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _segment_line(row: pd.Series) -> str:
+    head = f"segment {row.segment} ({row['from']} -> {row.to}): {row.status}"
+    if row.status == "failed":
+        return f"{head}: {row.reason}"
+    if not row.duration_s > 0:
+        return f"{head}, no motion (already there), {row.planning_ms:.0f} ms"
+    return (
+        f"{head}, {row.duration_s:.2f} s (time-optimal {row.time_optimal_s:.2f} s), "
+        f"min clearance {row.min_clearance_mm:.1f} mm, {row.planning_ms:.0f} ms"
+    )
+
+
+def plan_command(
+    dof: int | str,
+    input_path: Path,
+    output_path: Path,
+    summary_path: Path | None = None,
+    start: str | None = None,
+    profile: str | None = None,
+    params_path: Path = Path("params.yaml"),
+    convention: str | None = None,
+    progress: bool = True,
+) -> list[str]:
+    """Plan the waypoints of ``input_path``, write the trajectory and the summary; a line per segment."""
+    dof = check_dof(dof)
+    summary_path = summary_path or output_path.with_suffix(".segments.csv")
+    for path, option in ((output_path, "--output"), (summary_path, "--summary")):
+        if path.suffix.lower() != ".csv":
+            raise CarmkinError(f"{option} {path}: expected a .csv file name")
+    if output_path.resolve() == summary_path.resolve():
+        raise CarmkinError(f"--summary {summary_path} is the --output file; name another")
+    params = Params(user_params(params_path)[0])
+    settings = planning(params)
+    if profile is not None:
+        settings = replace(settings, profile=check_profile(profile))
+    convention, why = chosen_convention(convention, params_path)
+    robot = CarmTable(dof, pose_convention=convention)
+    rule = ik_rule(params)
+    solver_ = AnalyticSolver(robot, rule, settings=solver(params))
+    waypoints = read_waypoints(robot, input_path, settings, rule.preferred, convention, why)
+    initial = parse_start(robot, start, solver_.checker)
+    if initial is None and len(waypoints) < 2:
+        raise InputDataError(
+            str(input_path), "one waypoint and no --start: nothing to plan (give two waypoints, or --start)"
+        )
+    if any(w.pose is not None for w in waypoints):
+        say_convention("plan", convention, why)
+    planner = TourPlanner(solver_, settings)
+    origin, segments = planner.plan(waypoints, initial, progress=progress)
+    limits = joint_limits(robot, settings)
+    trajectory = sample(
+        segments, timed(segments, limits, settings.profile), limits, settings.sample_period_s, origin
+    )
+    clearance = np.array([planner.motion.clearance(q) for q in trajectory.q])
+    summary = summary_frame(segments, trajectory, clearance, robot)
+    with atomic_path(output_path) as tmp, atomic_path(summary_path) as tmp_summary:
+        trajectory_frame(robot, trajectory, clearance).to_csv(
+            tmp, index=False
+        )  # full precision: rows differentiate
+        summary.to_csv(tmp_summary, index=False, float_format="%.10g")
+    lines = [_segment_line(row) for _, row in summary.iterrows()]
+    failed = int((summary["status"] == "failed").sum())
+    lines.append(
+        f"{len(summary) - failed} of {len(summary)} segments reached ({settings.profile}), "
+        f"{trajectory.t[-1]:.2f} s in all; wrote {len(trajectory.t)} rows to {output_path} and the summary "
+        f"to {summary_path}"
+    )
+    return lines
