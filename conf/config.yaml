@@ -1,5 +1,5 @@
 # carmkin configuration, composed by Hydra. `params.yaml` is this file composed with the
-# default choices below; DVC regenerates it on `dvc exp run` (see README). Do not edit
+# default choices below; DVC regenerates it on `dvc exp run` (see docs/pipeline.md, "Configuration"). Do not edit
 # params.yaml by hand: edit conf/ and run `carmkin params`.
 defaults:
   - _self_

@@ -1,8 +1,8 @@
 # The Hydra app of `python pipelines/sweep.py`: the pipeline's configuration (config.yaml) plus the
 # DoF and direction of one job. Every job generates, splits, trains and evaluates that DoF in its
 # own folder (build/sweeps/<time>/<job>) with the same code as `dvc repro`, logging to the
-# project's MLflow store and Optuna storage. Example (README, "Sweeps"):
-#   python pipelines/sweep.py -m dof=5,9 model=ridge,knn direction=fk,ik profile=smoke
+# project's MLflow store and Optuna storage. Example (docs/scaleout.md):
+#   python pipelines/sweep.py -m dof=5,9 model=ridge direction=fk,ik profile=smoke
 defaults:
   - config
   - _self_

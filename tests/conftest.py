@@ -136,6 +136,9 @@ def wait_for(condition, timeout: float, what: str, process=None) -> None:
 
 #: What the second from-scratch run reproduces (tests/test_pipeline.py compares it with smoke_project).
 SECOND_RUN_TARGETS = ["evaluate@5", "split@9"]
+#: The families the second run trains (each family's studies and refits do not depend on the others): the
+#: paper's headline families and the two simplest, about half the training of the full list.
+SECOND_RUN_FAMILIES = ["ridge", "knn", "gbm", "mlp_pca"]  # under the paper protocol: conf/model/paper_*.yaml
 
 
 @pytest.fixture(scope="session")
@@ -144,7 +147,9 @@ def second_run(tmp_path_factory) -> dict:
     so that it runs beside the smoke pipeline (on the CPU the other test worker leaves idle)."""
     from carmkin.cli.sandbox import make_sandbox
 
-    project = make_sandbox(tmp_path_factory.mktemp("second") / "project", ["profile=smoke"], root=ROOT)
+    families = "model=[" + ",".join(f"paper_{family}" for family in SECOND_RUN_FAMILIES) + "]"
+    folder = tmp_path_factory.mktemp("second") / "project"
+    project = make_sandbox(folder, ["profile=smoke", families], root=ROOT)
     log = project.parent / "dvc-repro.log"
     with open(log, "w") as sink:
         process = subprocess.Popen(

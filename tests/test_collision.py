@@ -79,7 +79,7 @@ def test_carm_self_contact_is_not_counted(robots, checker5):
 
 
 def test_uniform_sampling_collision_rate_is_in_the_expected_band(robots):
-    """robot.md: uniform sampling collides 37-48% of the time depending on the configuration."""
+    """docs/robot.md: uniform sampling collides 37-48% of the time depending on the configuration."""
     for dof in (5, 9):
         robot = robots[dof]
         checker = CollisionChecker(robot)

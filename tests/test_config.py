@@ -194,3 +194,23 @@ def test_an_epoch_cap_missing_for_a_trained_dof_is_refused_before_training(compo
     broken = _broken(composed, "tuning.mlp_max_epochs.refit", {"dof5": 300})
     with pytest.raises(ConfigError, match="tuning.mlp_max_epochs.refit.dof9"):
         configure(Params(broken), 9)
+
+
+def test_the_slurm_launcher_composes_into_a_submitit_slurm_launcher():
+    """conf/hydra/launcher/carmkin_slurm.yaml composed with the sweep app and built (nothing submitted)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+
+    overrides = ["hydra/launcher=carmkin_slurm", "hydra.launcher.partition=cpu", "dof=5"]
+    with initialize_config_dir(version_base="1.3", config_dir=str(ROOT / "conf")):
+        cfg = hydra_compose("sweep", overrides=overrides, return_hydra_config=True)
+    launcher = cfg.hydra.launcher
+    assert launcher._target_ == "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher"
+    assert (launcher.partition, launcher.cpus_per_task, launcher.mem_gb) == ("cpu", 2, 8)
+    assert (launcher.timeout_min, launcher.array_parallelism) == (240, 16)
+    folder = OmegaConf.select(cfg, "hydra.launcher.submitit_folder", throw_on_missing=True)
+    assert folder.startswith("build/sweeps/") and folder.endswith("/.submitit/%j")
+    built = instantiate(launcher)
+    assert type(built).__name__ == "SlurmLauncher" and built.params["partition"] == "cpu"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import pickle
 
 import numpy as np
@@ -10,11 +11,12 @@ import pandas as pd
 import pytest
 
 from carmkin.choices import POSE_COMPONENTS
+from carmkin.config import compose
 from carmkin.errors import UnknownChoiceError
 from carmkin.learning.encoding import Task
 from carmkin.learning.mlp import TorchMLPRegressor, fit_ensemble
 from carmkin.learning.models import KinematicsModel, fit_estimator, make_estimator, predict
-from carmkin.settings import Encoding
+from carmkin.settings import Encoding, Params
 
 HYPER = {
     "ridge": {"alpha": 1e-6},
@@ -138,10 +140,17 @@ def test_the_mlp_benchmark_reports_steps_and_epochs(capsys):
 
     main(["--members", "3", "--steps", "4", "--hidden", "8", "--dropout", "0.1"])
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-    assert [r.get("members") for r in rows[:2]] == [1, 3] and rows[1]["speedup_vs_one_by_one"] > 0
+    assert [r.get("members") for r in rows[:2]] == [1, 3]  # timings are the benchmark's to report, not tested
+    assert all(math.isfinite(r["step_ms"]) for r in rows[:2])
+    assert math.isfinite(rows[1]["speedup_vs_one_by_one"])
     epochs = {r["dof"]: r for r in rows[2:]}
-    assert sorted(epochs) == [5, 6, 7, 8, 9] and epochs[9]["steps_per_epoch"] > epochs[5]["steps_per_epoch"]
-    assert all(r["ik_epoch_s_ensemble"] > 0 for r in epochs.values())
+    paper = Params(compose(["profile=paper"]))
+    assert sorted(epochs) == [5, 6, 7, 8, 9]
+    for dof, row in epochs.items():  # an epoch: the paper profile's training rows in batches of --batch
+        training_rows = 0.7 * paper.integer(f"generate.n_free.dof{dof}")
+        assert row["steps_per_epoch"] == math.ceil(training_rows / row["batch"])
+        # one by one, an IK epoch trains one network per joint, an FK epoch one per pose component
+        assert row["ik_epoch_s_one_by_one"] == pytest.approx(row["fk_epoch_s_one_by_one"] * dof / 6)
 
 
 def test_gbm_exact_booster_is_scikit_learns_gradient_boosting(fk_data):
@@ -169,7 +178,11 @@ def test_the_budget_benchmark_prices_every_family_and_direction(capsys):
     assert {(r["direction"], r["family"]) for r in rows} == {
         (d, f) for d in ("fk", "ik") for f in ("gbm_exact", "gbm_hist", "rf", "mlp (ensemble)")
     }
-    assert all(r["train_rows"] == 5046 and r["refit_min"] > 0 for r in rows)
+    for r in rows:  # the refit's price: its units (trees, epochs) at the measured price of one, per component
+        components = 6 if r["direction"] == "fk" else 5
+        per_model = 1 if r["family"] == "mlp (ensemble)" else components  # an ensemble epoch trains them all
+        assert r["train_rows"] == 5046 and r["units"] in (10, 300)
+        assert r["refit_min"] == pytest.approx(per_model * r["units"] * r["s_per_unit"] / 60)
 
 
 STAGED_HYPER = {

@@ -14,10 +14,11 @@ from carmkin.choices import DOF_CONFIGURATIONS
 from carmkin.config import compose
 from carmkin.data.samples import sample_columns
 from carmkin.files import sha256_file
-from tests.conftest import ROOT, run_tool
+from carmkin.kinematics.robot import CarmTable
+from tests.conftest import ROOT, SECOND_RUN_FAMILIES, run_tool
 
 # every test here shares the one smoke sandbox; `make test` (--dist loadfile) runs a module on one worker
-pytestmark = pytest.mark.e2e
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(3600)]  # the first test builds the smoke pipeline
 
 
 def smoke_params() -> dict:
@@ -84,7 +85,11 @@ def test_mlflow_holds_every_stage_run(smoke_project):
                 run.data.metrics["counts.free"]
                 == smoke_params()["generate"]["n_free"][f"dof{run.data.tags['dof']}"]
             )
-            assert run.data.metrics["samples_per_s"] > 0 and run.data.params["generate.seed"] == "2026"
+            metrics = smoke_project / f"reports/metrics/generate/dof{run.data.tags['dof']}.json"
+            written = json.loads(metrics.read_text())
+            assert run.data.metrics["samples_per_s"] == pytest.approx(written["samples_per_s"])  # as written
+            assert written["samples_per_s"] == pytest.approx(written["n_drawn"] / written["duration_s"])
+            assert run.data.params["generate.seed"] == "2026"
 
 
 def test_metrics_are_visible_to_dvc_and_a_second_repro_does_nothing(smoke_project):
@@ -238,7 +243,16 @@ def test_tuning_records_every_models_optimum_and_training(smoke_project):
             assert row.cv_mse == pytest.approx(chosen["cv_mse"], rel=1e-9)  # the CSV keeps 10 digits
     mlps = training[training["family"].str.startswith("mlp")]
     assert (mlps["epochs"] >= mlps["best_epoch"]).all() and (mlps["ensemble"] >= 1).all()
-    assert (mlps["final_lr"] > 0).all() and training["fit_s"].gt(0).all()
+    chosen = optima.set_index(["dof", "direction", "family", "component"])["hyperparameters"].map(json.loads)
+    for row in mlps.itertuples():  # the learning rate only ever shrinks, by lr_factor per reduction
+        hp = chosen[row.dof, row.direction, row.family, row.component]
+        reductions = np.log(row.final_lr / hp["lr"]) / np.log(hp["lr_factor"])
+        assert reductions > -1e-6 and abs(reductions - round(reductions)) < 1e-6, (row, hp)
+    results = pd.read_csv(smoke_project / "reports/results.csv")
+    runtime = results[(results["component"] == "runtime") & (results["metric"] == "fit_s")]
+    summed = training.groupby(["dof", "direction", "family"])["fit_s"].sum()  # the report's fit time: the sum
+    reported = runtime.set_index(["dof", "direction", "family"])["value"]
+    assert np.allclose(summed.loc[reported.index], reported, rtol=1e-6)
 
 
 def test_headline_cells_cover_the_seeds_the_own_encodings_and_the_epoch_cap(smoke_project):
@@ -357,9 +371,17 @@ def test_interpretability_tables_and_trees(smoke_project):
 def test_domain_validation_for_every_family(smoke_project):
     results = pd.read_csv(smoke_project / "reports/results.csv")
     domain = results[results["split"].isin(["domain_val", "domain_test"])]
-    assert set(domain["family"]) == set(smoke_params()["model"]) and set(domain["dof"]) == set(DOFS)
-    index = pd.read_parquet(smoke_project / "data/splits/dof9/index.parquet")
-    assert (index["domain_split"] == "test").mean() >= 0.15
+    params = smoke_params()
+    for dof in DOFS:  # every family, both subsets, both directions, at every DoF
+        cells = domain[domain["dof"] == dof].groupby(["family", "split", "direction"]).size()
+        assert len(cells) == len(params["model"]) * 2 * len(params["train"]["directions"])
+        index = pd.read_parquet(smoke_project / f"data/splits/dof{dof}/index.parquet")
+        free = index[index["domain_split"].notna()]
+        # whole workspace clusters are withheld: no cluster has samples both withheld and trained on
+        withheld = free.groupby("domain_cluster")["domain_split"].agg(lambda s: set(s) == {"test"})
+        split = free["domain_cluster"].map(withheld)
+        assert ((free["domain_split"] == "test") == split).all()
+        assert (free["domain_split"] == "test").mean() >= params["split"]["domain"]["test_fraction"]
 
 
 def test_ik_baseline_and_hybrid_cli_on_held_back_poses(smoke_project, tmp_path):
@@ -373,17 +395,23 @@ def test_ik_baseline_and_hybrid_cli_on_held_back_poses(smoke_project, tmp_path):
             analytic["success"] + analytic["collides"] == pytest.approx(1.0)
             and analytic["iterations_mean"] == 0
         )
-        assert summary["fk"]["analytic"]["latency_p50_us"] > 0 and "learned.ridge" in summary["fk"]
+        fk = summary["fk"]  # every learned FK family timed beside the analytic FK
+        assert set(fk) == {"analytic", *(f"learned.{f}" for f in smoke_params()["model"])}
         near = summary["near"]["analytic"]  # poses next to the table: exact, free solutions exist (sampled)
         assert near["n"] > 0 and near["success"] >= 0.99 and near["position_median_mm"] < 1e-6
         seeds = summary["hybrid_seeds"]
         assert set(seeds) == set(smoke_params()["model"]) and summary["hybrid_seed"] in seeds
         assert summary["ik"]["hybrid"]["model_family"] == summary["hybrid_seed"]
         passing = {f: r["time_us_p50"] for f, r in seeds.items() if r["success"] >= 0.999}
-        if passing:  # the rule: the fastest seed among those solving 99.9% of the test poses
+        if passing:  # the rule: the fastest seed among those solving 99.9% of the test poses ...
             assert summary["hybrid_seed"] == min(passing, key=passing.get)
+        else:  # ... else the most successful
+            assert seeds[summary["hybrid_seed"]]["success"] == max(r["success"] for r in seeds.values())
         joints = pd.read_csv(smoke_project / f"reports/baseline/joints_dof{dof}.csv")
-        assert set(joints["joint"]) == set(DOF_CONFIGURATIONS[dof]) and (joints["mae"] >= 0).all()
+        assert set(joints["joint"]) == set(DOF_CONFIGURATIONS[dof])
+        ranges = CarmTable(dof).joints  # clipped to the limits, no joint can be off by more than its range
+        span = {j.code: j.limits_in_file_units[1] - j.limits_in_file_units[0] for j in ranges}
+        assert all(0 <= r.mae <= span[r.joint] for r in joints.itertuples())
         assert (smoke_project / f"reports/figures/baseline_dof{dof}.png").stat().st_size > 10_000
     samples = pd.read_parquet(smoke_project / "data/raw/dof9/samples.parquet")
     index = pd.read_parquet(smoke_project / "data/splits/dof9/index.parquet")
@@ -622,14 +650,15 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
                 assert np.allclose(scaler.mean_, seen.mean(axis=0), rtol=0, atol=1e-12), (direction, family)
                 if family != "ridge_kin":
                     assert not np.allclose(scaler.mean_, every.mean(axis=0), rtol=0, atol=1e-9)
-                if getattr(estimator, "pca_", None) is not None:
+                assert (getattr(estimator, "pca_", None) is not None) == (family == "mlp_pca"), family
+                if family == "mlp_pca":
                     assert np.allclose(estimator.pca_.mean_, scaler.transform(train).mean(axis=0), atol=1e-9)
 
 
 def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, second_run):
-    """A second fresh sandbox with the same smoke params (its `dvc repro evaluate@5 split@9` ran beside
-    ``smoke_project``'s, itself from scratch): the same bytes for data and splits (5- and 9-DoF), and the
-    same 5-DoF metrics."""
+    """A second fresh sandbox with the same smoke params but fewer families (its `dvc repro evaluate@5
+    split@9` ran beside ``smoke_project``'s, itself from scratch): the same bytes for data and splits (5- and
+    9-DoF), and the same 5-DoF metrics for every family it trained."""
     second, process = second_run["project"], second_run["process"]
     try:
         process.wait(timeout=1800)
@@ -650,7 +679,7 @@ def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project
     results = [pd.read_csv(p / "reports/results/dof5.csv") for p in (smoke_project, second)]
     keys = ["direction", "family", "component", "split", "metric"]
     merged = results[0].merge(results[1], on=keys, suffixes=("_first", "_second"))
-    assert len(merged) == len(results[0]) == len(results[1]) > 0
+    assert len(merged) == len(results[1]) > 0 and set(merged["family"]) == set(SECOND_RUN_FAMILIES)
     accuracy = merged[merged["component"] != "runtime"]  # runtimes are measured, not computed
     # stated tolerance: 1e-9 relative (same seeds, same single-threaded fits; torch on CPU is
     # deterministic here)
@@ -663,9 +692,13 @@ def test_the_booster_comparison_runs_on_the_projects_data(smoke_project):
         cwd=smoke_project,
     ).stdout
     rows = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
-    verdicts = [r for r in rows if "within_spread" in r]
-    assert {r["component"] for r in verdicts} == {"tx", "ty", "tz", "rx", "ry", "rz"}
-    scored = [r for r in rows if "booster" in r]
-    assert {r["booster"] for r in scored} == {"exact", "lightgbm"} and all(
-        r["test_mae_mean"] > 0 for r in scored
-    )
+    verdicts = {r["component"]: r for r in rows if "within_spread" in r}
+    assert set(verdicts) == {"tx", "ty", "tz", "rx", "ry", "rz"}
+    scored = {(r["component"], r["booster"]): r for r in rows if "booster" in r}
+    assert {booster for _, booster in scored} == {"exact", "lightgbm"}
+    for component, verdict in verdicts.items():  # the verdict follows from the scores it prints ...
+        exact, fine = scored[component, "exact"], scored[component, "lightgbm"]
+        difference = abs(exact["test_mae_mean"] - fine["test_mae_mean"])
+        assert verdict["mean_difference"] == pytest.approx(difference)
+        assert verdict["seed_std"] == pytest.approx(max(exact["test_mae_std"], fine["test_mae_std"]))
+        assert verdict["within_spread"]  # ... and LightGBM on fine bins matches the exact one within seeds

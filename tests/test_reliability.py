@@ -95,7 +95,7 @@ def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_proj
     assert statuses == ["FINISHED", "KILLED"]
     storage = f"sqlite:///{small_project / 'optuna.db'}"
     stage = configure(Params(yaml.safe_load((small_project / "params.yaml").read_text())), 5)
-    failed = 0
+    failed = total = expected = 0
     for summary in optuna.get_all_study_summaries(storage):
         trials = optuna.load_study(study_name=summary.study_name, storage=storage).trials
         states = [t.state for t in trials]
@@ -109,7 +109,10 @@ def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_proj
             == budget.n_trials
         )
         failed += states.count(optuna.trial.TrialState.FAIL)
-    assert failed <= 1 and finished_trials(small_project) >= before
+        total, expected = total + len(trials), expected + budget.n_trials
+    # resumed, not restarted: the trials finished before the signal count towards the budgets (a restart
+    # would run whole budgets beside them), and only the one trial the signal ended is extra
+    assert before >= 6 and failed <= 1 and total == expected + failed
 
 
 def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_rerun(tmp_path):
@@ -120,7 +123,8 @@ def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_reru
         lambda: running_stage_runs(project, "generate") == 1, 300, "the generate run to be RUNNING", process
     )
     wait_for(lambda: "generate 5-DoF:" in output(process), 300, "generation to report progress", process)
-    assert process.poll() is None, "generation ended before it could be killed"
+    process.send_signal(signal.SIGSTOP)  # frozen at the point observed: generating, nothing written yet
+    assert process.poll() is None and not samples.exists(), "generation ended before it was stopped"
     process.kill()
     process.wait(timeout=60)
     assert not samples.exists() and not list(project.glob("data/raw/dof5/*.tmp"))

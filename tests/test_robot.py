@@ -196,3 +196,18 @@ def test_the_papers_xyz_convention_gives_the_joint_angles(robots):
     assert np.allclose(xyz.fk(q).translation, robot.fk(q).translation)
     with pytest.raises(UnknownChoiceError, match="zyx, xyz"):
         CarmTable(5, pose_convention="zxz")
+
+
+@pytest.mark.parametrize("dof", [5, 6, 7, 8, 9])
+def test_chain_fk_in_numpy_is_pinocchios_fk(robots, dof):
+    """``ChainFk`` (the analytic IK's vectorised FK, which computes the error of every IK answer) against
+    Pinocchio's FK of the same reduced model, on random configurations within and beyond the limits."""
+    from carmkin.kinematics.analytic import ChainFk
+
+    robot = robots[dof]
+    rng = np.random.default_rng(dof)
+    q = np.vstack([robot.sample_uniform(rng, 300), rng.uniform(-4, 4, (100, robot.nq))])
+    translation, rotation = ChainFk(robot).placements_in_table(q)
+    reference = robot.fk(q)
+    assert np.abs(translation - reference.translation).max() < 1e-12
+    assert np.abs(rotation - reference.rotation).max() < 1e-12

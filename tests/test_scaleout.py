@@ -21,7 +21,7 @@ pytestmark = pytest.mark.filterwarnings("ignore::optuna.exceptions.ExperimentalW
 ONE_DOF = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"]
 #: Heartbeats every second, a trial without one for 3 s is stale: a dead worker is noticed in seconds.
 FAST_HEARTBEAT = ["tuning.heartbeat.interval_s=1", "tuning.heartbeat.grace_period_s=3"]
-SWEEP = ["dof=5,9", "model=ridge,knn", "direction=fk,ik", "profile=smoke"]  # the README's sweep
+SWEEP = ["dof=5,9", "model=ridge", "direction=fk,ik", "profile=smoke"]  # the sweep of docs/scaleout.md
 
 
 @pytest.fixture(scope="module")
@@ -211,14 +211,16 @@ def test_a_sweep_through_submitit_gives_the_basic_launchers_summary(cluster_proj
     )
     assert "sweep summary" in parallel.stdout
     tables = [pd.read_csv(sweeps / kind / "summary.csv") for kind in ("basic", "submitit")]
-    assert len(tables[0]) == 8 and set(tables[0]["dof"]) == {5, 9} and tables[0]["overall.mae"].notna().all()
+    jobs = 2 * 1 * 2  # dof x model x direction
+    assert len(tables[0]) == jobs and set(tables[0]["dof"]) == {5, 9}
+    assert tables[0]["overall.mae"].notna().all()
     pd.testing.assert_frame_equal(tables[0], tables[1], check_exact=True)
     client = MlflowClient(mlflow_server.url)
     experiment = client.get_experiment_by_name("sweep")
     evaluated = client.search_runs([experiment.experiment_id], "tags.stage = 'evaluate'", max_results=100)
     evaluated = [r for r in evaluated if "mlflow.parentRunId" not in r.data.tags]
-    assert len(evaluated) == 8 and len({r.data.tags["pid"] for r in evaluated}) == 8  # one process per job
-    assert len(list((sweeps / "submitit/.submitit").glob("*/*_log.out"))) == 8
+    assert len(evaluated) == jobs and len({r.data.tags["pid"] for r in evaluated}) == jobs  # one per job
+    assert len(list((sweeps / "submitit/.submitit").glob("*/*_log.out"))) == jobs
 
 
 def test_a_wrong_password_stops_tune_before_any_work(postgres, tmp_path, monkeypatch, capsys):

@@ -90,15 +90,24 @@ def test_add_trials_runs_exactly_that_many_more(tmp_path):
 
 
 DEAD_WORKER = """
-import os, sys, time, optuna
+import os, sqlite3, sys, time, optuna
 from carmkin.learning.tuning import optuna_storage
 from carmkin.settings import Heartbeat
 study = optuna.load_study(study_name=sys.argv[1], storage=optuna_storage(sys.argv[2], Heartbeat(1, 2, 1)))
 
+def beating(trial_id):
+    with sqlite3.connect(sys.argv[2].removeprefix("sqlite:///"), timeout=5) as db:
+        query = "SELECT COUNT(*) FROM trial_heartbeats WHERE trial_id = ?"
+        return db.execute(query, (trial_id,)).fetchone()[0] > 0
+
 def die(trial):
     trial.suggest_float("alpha", 1e-6, 1.0, log=True)
     trial.set_user_attr("worker", "dead")
-    time.sleep(1.5)  # a heartbeat or two recorded
+    deadline = time.monotonic() + 60
+    while not beating(trial._trial_id):  # wait for the heartbeat record, not for a guessed time
+        if time.monotonic() > deadline:
+            sys.exit("no heartbeat of the running trial recorded within 60 s")
+        time.sleep(0.05)
     os._exit(9)  # as if SIGKILLed mid-trial
 
 study.optimize(die, n_trials=1)
@@ -119,7 +128,9 @@ def test_a_trial_whose_worker_died_is_failed_run_again_and_the_study_reaches_its
     spec = StudySpec("t-dead", "ridge", RIDGE, 3, None, 3, 0)
     name = spec.study_name(x, y)
     optuna.create_study(study_name=name, storage=storage)
-    dead = subprocess.run([sys.executable, "-c", DEAD_WORKER, name, url], capture_output=True, text=True)
+    dead = subprocess.run(
+        [sys.executable, "-c", DEAD_WORKER, name, url], capture_output=True, text=True, timeout=120
+    )
     assert dead.returncode == 9, dead.stderr
     assert [t.state for t in optuna.load_study(study_name=name, storage=storage).trials] == [
         optuna.trial.TrialState.RUNNING

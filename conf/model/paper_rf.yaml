@@ -3,7 +3,7 @@
 # ranges the paper reports (with where), the search the grid over what it leaves open.
 sampler: grid
 # scikit-learn's defaults otherwise (max_features 1.0, min_samples_leaf 1), with trees capped at
-# 1024 leaves on half-sample bootstraps: full trees on 92,000 rows are about 8 MB each (README).
+# 1024 leaves on half-sample bootstraps: full trees on 92,000 rows are about 8 MB each (docs/pipeline.md).
 fixed: {n_jobs: 2, max_leaf_nodes: 1024, max_samples: 0.5, max_features: 1.0, min_samples_leaf: 1}
 search: {}   # the paper's ranges below
 paper:   # in order: a later entry wins

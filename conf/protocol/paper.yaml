@@ -15,6 +15,6 @@ train:
 
 tuning:
   # The recipe's 300 epochs at 5 DoF (early stopping ends them); capped at the larger DoFs to fit the
-  # 150-minute budget (README: measured 9-DoF training, and the `headline` stage's capped-against-uncapped
+  # 150-minute budget (docs/pipeline.md: measured 9-DoF training, and the `headline` stage's capped-against-uncapped
   # comparison at 5 DoF).
   mlp_max_epochs: {cv: 10, refit: {dof5: 300, dof6: 40, dof7: 20, dof8: 10, dof9: 8}}

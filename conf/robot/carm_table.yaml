@@ -5,7 +5,7 @@ name: carm_table
 pose_convention: zyx
 near_margin_mm: 20.0     # a collision-free sample closer than this to the table is labelled `near`
 ik:
-  # Redundancy resolution (README, "IK labels"): q_ik minimises sum w_i (q_i - preferred_i)^2
+  # Redundancy resolution (docs/pipeline.md, "IK labels"): q_ik minimises sum w_i (q_i - preferred_i)^2
   # over the prismatic joints, in metres, subject to reaching the pose within the limits.
   preferred: {CL: 0.0, CV: 0.23, CH: 0.075, TV: 0.18, TL: 0.35, TT: 0.0}
   weights: {CL: 1.0, CV: 1.0, CH: 1.0, TV: 10.0, TL: 10.0, TT: 10.0}

@@ -3,7 +3,7 @@
 # hydra-submitit-launcher). Override what your cluster needs on the command line, e.g.
 #   python pipelines/sweep.py -m hydra/launcher=carmkin_slurm hydra.launcher.partition=cpu \
 #     hydra.launcher.timeout_min=600 hydra.launcher.array_parallelism=16 dof=5,6,7,8,9 ...
-# Jobs share the Optuna storage and MLflow server given on the command line (README, "Scaling out").
+# Jobs share the Optuna storage and MLflow server given on the command line (docs/scaleout.md).
 defaults:
   - submitit_slurm
 partition: null         # the cluster's default partition

@@ -7,7 +7,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
-from carmkin.cli.csvfiles import check_limits, chosen_convention, read_checked, say_convention
+from carmkin.cli.csvfiles import FK_EXTRAS, check_limits, chosen_convention, read_checked, say_convention
 from carmkin.files import atomic_path
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
@@ -42,8 +42,8 @@ def fk_command(
             out[list(POSE_COMPONENTS)] = robot.fk(q).as_components()
             out[CONVENTION_COLUMN] = convention
             report = checker.check(q)
-            out["collides"] = report.collides
-            out["clearance_mm"] = report.clearance_m * 1000.0
+            collides, clearance = FK_EXTRAS
+            out[collides], out[clearance] = report.collides, report.clearance_m * 1000.0
             if rows == 0:
                 say_convention("fk", convention, why)
             out.to_csv(tmp, mode="a", header=rows == 0, index=False)

@@ -11,8 +11,9 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from carmkin.choices import CONVENTION_COLUMN, POSE_COMPONENTS, check_dof
+from carmkin.choices import CONVENTION_COLUMN, JOINT_CODES, POSE_COMPONENTS, check_dof
 from carmkin.cli.csvfiles import (
+    FK_EXTRAS,
     IK_CHUNK_ROWS,
     check_recorded_convention,
     chosen_convention,
@@ -84,7 +85,7 @@ def ik_command(
             raise CarmkinError(f"{flag} must be a number > 0 (got {value})")
     convention, why = chosen_convention(convention, params_path)
     expected, what, units = list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg"
-    optional = (CONVENTION_COLUMN,)
+    optional = (CONVENTION_COLUMN, *JOINT_CODES, *FK_EXTRAS)  # a carmkin fk file is read as it is
     n_rows = 0
     for first_row, chunk, _ in read_checked(input_path, expected, what, units, optional=optional):
         check_recorded_convention(chunk, first_row, str(input_path), convention, why)

@@ -70,7 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--continuity (analytic): the rows are a path, each row's solution the collision-free one "
         "closest to the previous row's (weighted as the rule), the first row the rule's.",
     )
-    _file_arguments(ik, "CSV with exactly the columns tx ty tz rx ry rz")
+    _file_arguments(ik, "CSV with the columns tx ty tz rx ry rz (and those carmkin fk writes beside them)")
     ik.add_argument(
         "--method", default="analytic", help="analytic (closed form; the default), ml, numeric or hybrid"
     )

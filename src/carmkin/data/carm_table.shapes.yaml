@@ -4,4 +4,4 @@
 # The URDF keeps, at the same origin, the cylinder that bounds the ellipsoid (radius = the x and y
 # semi-axes, length = twice the z semi-axis) for tools that read URDF only.
 Table_Vertical/column:
-  ellipsoid: [0.26, 0.26, 0.30]   # semi-axes along x, y, z in m (spec: robot.md, collision primitives)
+  ellipsoid: [0.26, 0.26, 0.30]   # semi-axes along x, y, z in m (docs/robot.md)

@@ -132,7 +132,8 @@ def comparison_markdown(
         "",
         "Ranges are over the components of the cell. IK is not compared like for like: the paper's joint",
         "labels came from its own redundancy resolution (closest to the preceding state), carmkin's from",
-        "the minimal weighted displacement rule (README), so joint-space errors measure different targets.",
+        "the minimal weighted displacement rule (docs/pipeline.md), so joint-space errors measure different "
+        "targets.",
         "",
         "## Inverse kinematics in task space (not reported by the paper)",
         "",

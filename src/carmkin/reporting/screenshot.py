@@ -4,7 +4,7 @@
 
 Starts `mlflow server` on a free localhost port, picks the `evaluate` runs of one DoF and
 direction (every family), opens `#/compare-runs` for them in Chromium (`/usr/bin/chromium`,
-Debian's package) and saves the page. Used for the README's screenshot (`make screenshot`).
+Debian's package) and saves the page. Used for the docs' screenshot (`make screenshot`).
 The MLflow Assistant's panel, which opens by itself on a first visit, is kept closed: a page served
 first on the same address stores the UI's own settings for it in the browser profile.
 """
