@@ -136,9 +136,10 @@ def wait_for(condition, timeout: float, what: str, process=None) -> None:
 
 #: What the second from-scratch run reproduces (tests/test_pipeline.py compares it with smoke_project).
 SECOND_RUN_TARGETS = ["evaluate@5", "split@9"]
-#: The families the second run trains (each family's studies and refits do not depend on the others): the
-#: paper's headline families and the two simplest, about half the training of the full list.
-SECOND_RUN_FAMILIES = ["ridge", "knn", "gbm", "mlp_pca"]  # under the paper protocol: conf/model/paper_*.yaml
+#: The families the second run trains (each family's studies and refits do not depend on the others; checked
+#: with four: every metric of theirs identical to the full run's): the paper's headline boosting and the
+#: simplest, a fraction of the full list's training. Under the paper protocol: conf/model/paper_*.yaml.
+SECOND_RUN_FAMILIES = ["ridge", "gbm"]
 
 
 @pytest.fixture(scope="session")

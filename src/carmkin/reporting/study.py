@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -210,10 +210,23 @@ class StudyScope:
 PredictedFigure = Callable[[int, str, str, Path], Path]
 
 
+def _stage_time_lines(times: Sequence[tuple[str, str, float]]) -> list[str]:
+    lines = ["| stage | DoF | wall time (s) |", "|---|---|---|"]
+    lines += [f"| {stage} | {dof or '-'} | {seconds:.1f} |" for stage, dof, seconds in times]
+    total = sum(seconds for _, _, seconds in times)
+    return [*lines, f"| all of the above | | {total:.1f} ({total / 60:.1f} min) |"]
+
+
 def study_markdown(
-    scope: StudyScope, results: pd.DataFrame, registered: dict, commit: str, predicted_figure: PredictedFigure
+    scope: StudyScope,
+    results: pd.DataFrame,
+    registered: dict,
+    commit: str,
+    predicted_figure: PredictedFigure,
+    times: Sequence[tuple[str, str, float]] = (),
 ) -> str:
-    """``reports/report.md``: every table and figure of the study (writes the report figures)."""
+    """``reports/report.md``: every table and figure of the study (writes the report figures); ``times``: the
+    pipeline run's stage wall times, from its MLflow records."""
     dofs = list(scope.dofs)
     folder = REPORT_FIGURES
     lines = [
@@ -327,6 +340,14 @@ def study_markdown(
         "clearance over the trajectory's rows (docs/planning.md).",
         "",
         *_plan_lines(dofs),
+        "",
+        "## Stage times (this pipeline run's MLflow records)",
+        "",
+        "Wall time of each stage run of this pipeline execution (the runs sharing its `pipeline_id` tag; the "
+        "latest run per stage and DoF, in the order they ran), as MLflow recorded them; a stage's process "
+        "start-up (imports, opening the store) is outside its run. This report's own run is not included.",
+        "",
+        *_stage_time_lines(times),
         "",
     ]
     return "\n".join(lines)

@@ -19,7 +19,7 @@ from carmkin.paths import PATHS
 from carmkin.provenance import git_commit
 from carmkin.reporting import plots
 from carmkin.reporting.study import REPORT_FIGURES, StudyScope, study_markdown
-from carmkin.tracking.runs import stage_run
+from carmkin.tracking.runs import stage_run, stage_times
 
 PREDICTED_ROWS = 100  # test samples in each predicted-against-true figure
 
@@ -68,8 +68,10 @@ def run(stage: ReportStage) -> str:
     results = pd.read_csv(PATHS.results)
     registered = json.loads(PATHS.registry_summary.read_text())["registered"]
     shutil.rmtree(REPORT_FIGURES, ignore_errors=True)
-    with stage_run(stage.tracking, "report"):
-        text = study_markdown(stage.scope, results, registered, git_commit(), predicted_figure(stage.seed))
+    with stage_run(stage.tracking, "report") as run:
+        text = study_markdown(
+            stage.scope, results, registered, git_commit(), predicted_figure(stage.seed), stage_times(run)
+        )
         write_atomic(PATHS.report_markdown, lambda tmp: tmp.write_text(text))
         mlflow.log_artifact(str(PATHS.report_markdown))
         for folder in ("report", "robustness", "interpret"):

@@ -155,6 +155,25 @@ def stage_run(settings: TrackingSettings, stage: str, dof: int | None = None) ->
             signal.signal(signal.SIGTERM, previous)
 
 
+def stage_times(run) -> list[tuple[str, str, float]]:
+    """(stage, DoF or "", wall seconds) of the FINISHED top-level stage runs of the pipeline execution ``run``
+    belongs to (its ``pipeline_id`` tag) but of its own stage, the latest per stage and DoF, in the order they
+    started: read from the store, not typed."""
+    client = mlflow.MlflowClient()
+    query = f"tags.pipeline_id = '{run.data.tags['pipeline_id']}' and attributes.status = 'FINISHED'"
+    latest: dict[tuple[str, str], tuple[int, float]] = {}
+    for found in client.search_runs([run.info.experiment_id], query, max_results=50000):
+        tags = found.data.tags
+        if "mlflow.parentRunId" in tags or tags.get("stage") in (None, run.data.tags["stage"]):
+            continue  # nested runs, and the asking stage's own runs
+        key = (tags["stage"], tags.get("dof", ""))
+        seconds = (found.info.end_time - found.info.start_time) / 1000.0
+        if key not in latest or found.info.start_time > latest[key][0]:
+            latest[key] = (found.info.start_time, seconds)
+    ordered = sorted(latest.items(), key=lambda item: item[1][0])  # in the order they started
+    return [(stage, dof, seconds) for (stage, dof), (_, seconds) in ordered]
+
+
 def _end_all_runs(status: str) -> None:
     """End the active run and any nested runs still open above it."""
     while mlflow.active_run() is not None:
