@@ -8,11 +8,10 @@ export MPLBACKEND := Agg
 
 .PHONY: setup browser repro lint test test-fast smoke bench ui screenshot clean-smoke
 
-# Re-installs only when the lock file or the project metadata changed. --no-compile: Python compiles (and caches)
-# only the modules a process imports, on first import, instead of every file of every package at install.
+# Re-installs only when the lock file or the project metadata changed.
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile -r requirements.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 

@@ -28,8 +28,10 @@ SMALL = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"]
 
 @pytest.fixture(scope="module")
 def small_project(tmp_path_factory):
-    """A 5-DoF smoke sandbox with data and splits."""
-    project = make_sandbox(tmp_path_factory.mktemp("small") / "project", SMALL, root=ROOT)
+    """A 5-DoF smoke sandbox with data and splits, training three of the paper's families (the SIGTERM test
+    trains twice; the workers' test tunes knn)."""
+    families = ["model=[paper_ridge,paper_knn,paper_gbm]"]
+    project = make_sandbox(tmp_path_factory.mktemp("small") / "project", [*SMALL, *families], root=ROOT)
     run_tool(["dvc", "repro", "split@5"], cwd=project)
     return project
 
