@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export PATH := $(BIN):$(PATH)
 export MPLBACKEND := Agg
 
-.PHONY: setup browser repro lint test test-fast smoke bench ui screenshot clean-smoke
+.PHONY: setup browser repro dvc.yaml lint test test-fast smoke bench ui screenshot clean-smoke
 
 # Re-installs only when the lock file or the project metadata changed.
 $(STAMP): requirements.lock pyproject.toml
@@ -26,7 +26,11 @@ browser:
 
 repro: setup  ## the main job: every stage on the paper profile (params.yaml)
 	carmkin params --check
+	python pipelines/dvc_yaml.py --check
 	dvc repro
+
+dvc.yaml: setup pipelines/stages.yaml  ## dvc.yaml from pipelines/stages.yaml, with every stage's code deps
+	python pipelines/dvc_yaml.py
 
 lint: setup  ## ruff (line length 110, import order, unused names) and the import contracts of pyproject.toml
 	ruff check src tests pipelines

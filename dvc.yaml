@@ -1,5 +1,5 @@
-# carmkin pipeline. Every stage reads the composed params.yaml (see conf/ and README).
-# Run with the project's virtual environment first on PATH (make repro does this).
+# GENERATED from pipelines/stages.yaml by `python pipelines/dvc_yaml.py` (make dvc.yaml): edit that file.
+# Each stage's deps are its data, then every project file its command runs (tests/test_architecture.py).
 stages:
   generate:
     foreach: ${dofs}
@@ -23,7 +23,12 @@ stages:
       - src/carmkin/kinematics/redundancy.py
       - src/carmkin/kinematics/robot.py
       - src/carmkin/kinematics/search.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/reporting/__init__.py
@@ -53,12 +58,12 @@ stages:
           cache: false
       - reports/figures/workspace_dof${item}.png:
           cache: false
-
   split:
     foreach: ${dofs}
     do:
       cmd: python pipelines/split.py --dof ${item}
       deps:
+      - data/raw/dof${item}
       - pipelines/split.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -68,7 +73,12 @@ stages:
       - src/carmkin/data/splits.py
       - src/carmkin/errors.py
       - src/carmkin/files.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/reporting/__init__.py
@@ -79,7 +89,6 @@ stages:
       - src/carmkin/stages/split.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
       params:
       - split
       - profile.name
@@ -89,12 +98,13 @@ stages:
           cache: false
       - reports/figures/split_dof${item}.png:
           cache: false
-
   train:
     foreach: ${dofs}
     do:
       cmd: python pipelines/train.py --dof ${item}
       deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
       - pipelines/train.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -109,10 +119,16 @@ stages:
       - src/carmkin/kinematics/robot.py
       - src/carmkin/learning/__init__.py
       - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/families.py
       - src/carmkin/learning/mlp.py
       - src/carmkin/learning/models.py
+      - src/carmkin/learning/refit.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/learning/tuning.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/settings.py
@@ -121,12 +137,10 @@ stages:
       - src/carmkin/stages/train.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
-      - data/splits/dof${item}
       params:
       - model
       - train
-      - tuning.n_trials
+      - tuning.max_trials
       - tuning.mlp_max_epochs
       - tuning.timeout_s
       - robot.pose_convention
@@ -137,12 +151,14 @@ stages:
           cache: false
       - reports/train/training_dof${item}.csv:
           cache: false
-
   evaluate:
     foreach: ${dofs}
     do:
       cmd: python pipelines/evaluate.py --dof ${item}
       deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       - pipelines/evaluate.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -159,9 +175,12 @@ stages:
       - src/carmkin/learning/__init__.py
       - src/carmkin/learning/encoding.py
       - src/carmkin/learning/metrics.py
-      - src/carmkin/learning/mlp.py
       - src/carmkin/learning/models.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/settings.py
@@ -171,9 +190,6 @@ stages:
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/pyfunc.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
-      - data/splits/dof${item}
-      - models/dof${item}
       params:
       - evaluate
       - model
@@ -185,12 +201,14 @@ stages:
           cache: false
       - reports/metrics/evaluate/dof${item}.json:
           cache: false
-
   robustness:
     foreach: ${dofs}
     do:
       cmd: python pipelines/robustness.py --dof ${item}
       deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       - pipelines/robustness.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -206,9 +224,12 @@ stages:
       - src/carmkin/learning/__init__.py
       - src/carmkin/learning/encoding.py
       - src/carmkin/learning/metrics.py
-      - src/carmkin/learning/mlp.py
       - src/carmkin/learning/models.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/reporting/__init__.py
@@ -219,9 +240,6 @@ stages:
       - src/carmkin/stages/runner.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
-      - data/splits/dof${item}
-      - models/dof${item}
       params:
       - robustness
       - model
@@ -234,12 +252,14 @@ stages:
           cache: false
       - reports/figures/robustness/dof${item}:
           cache: false
-
   domain:
     foreach: ${dofs}
     do:
       cmd: python pipelines/domain.py --dof ${item}
       deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       - pipelines/domain.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -254,23 +274,24 @@ stages:
       - src/carmkin/kinematics/robot.py
       - src/carmkin/learning/__init__.py
       - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/families.py
       - src/carmkin/learning/metrics.py
       - src/carmkin/learning/mlp.py
       - src/carmkin/learning/models.py
-      - src/carmkin/learning/tuning.py
+      - src/carmkin/learning/refit.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/settings.py
       - src/carmkin/stages/__init__.py
       - src/carmkin/stages/domain.py
       - src/carmkin/stages/runner.py
-      - src/carmkin/stages/train.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
-      - data/splits/dof${item}
-      - models/dof${item}
       params:
       - domain
       - model
@@ -280,12 +301,14 @@ stages:
       outs:
       - reports/domain/dof${item}.csv:
           cache: false
-
   revalidate:
     foreach: ${dofs}
     do:
       cmd: python pipelines/revalidate.py --dof ${item}
       deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       - pipelines/revalidate.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -304,9 +327,12 @@ stages:
       - src/carmkin/learning/__init__.py
       - src/carmkin/learning/encoding.py
       - src/carmkin/learning/metrics.py
-      - src/carmkin/learning/mlp.py
       - src/carmkin/learning/models.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/settings.py
@@ -315,9 +341,6 @@ stages:
       - src/carmkin/stages/runner.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
-      - data/splits/dof${item}
-      - models/dof${item}
       params:
       - revalidate
       - model
@@ -329,12 +352,13 @@ stages:
           cache: false
       - reports/metrics/revalidate/dof${item}.json:
           cache: false
-
   plan:
     foreach: ${dofs}
     do:
       cmd: python pipelines/plan.py --dof ${item}
       deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
       - pipelines/plan.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -352,6 +376,8 @@ stages:
       - src/carmkin/kinematics/redundancy.py
       - src/carmkin/kinematics/robot.py
       - src/carmkin/kinematics/search.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
       - src/carmkin/planning/__init__.py
       - src/carmkin/planning/motion.py
@@ -370,8 +396,6 @@ stages:
       - src/carmkin/stages/runner.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
-      - data/splits/dof${item}
       params:
       - planning
       - robot.ik
@@ -384,12 +408,14 @@ stages:
           cache: false
       - reports/figures/plan_dof${item}.png:
           cache: false
-
   interpret:
     foreach: ${interpret.dofs}
     do:
       cmd: python pipelines/interpret.py --dof ${item}
       deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
       - pipelines/interpret.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -406,9 +432,12 @@ stages:
       - src/carmkin/learning/encoding.py
       - src/carmkin/learning/importance.py
       - src/carmkin/learning/metrics.py
-      - src/carmkin/learning/mlp.py
       - src/carmkin/learning/models.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/reporting/__init__.py
@@ -419,10 +448,8 @@ stages:
       - src/carmkin/stages/runner.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
-      - data/splits/dof${item}
-      - models/dof${item}
       params:
+      - dofs
       - interpret
       - model
       - train.seed
@@ -432,17 +459,27 @@ stages:
           cache: false
       - reports/figures/interpret/dof${item}:
           cache: false
-
   results:
     cmd: python pipelines/results.py
     deps:
+    - reports/results
+    - reports/metrics/evaluate
+    - reports/robustness
+    - reports/domain
+    - reports/revalidate
+    - reports/train
     - pipelines/results.py
     - src/carmkin/__init__.py
     - src/carmkin/choices.py
     - src/carmkin/config.py
     - src/carmkin/errors.py
     - src/carmkin/files.py
+    - src/carmkin/learning/__init__.py
+    - src/carmkin/learning/settings.py
     - src/carmkin/paths.py
+    - src/carmkin/planning/__init__.py
+    - src/carmkin/planning/settings.py
+    - src/carmkin/planning/timing.py
     - src/carmkin/process.py
     - src/carmkin/provenance.py
     - src/carmkin/settings.py
@@ -451,11 +488,6 @@ stages:
     - src/carmkin/stages/runner.py
     - src/carmkin/tracking/__init__.py
     - src/carmkin/tracking/runs.py
-    - reports/results
-    - reports/robustness
-    - reports/domain
-    - reports/revalidate
-    - reports/train
     params:
     - dofs
     - profile.name
@@ -468,10 +500,15 @@ stages:
         cache: false
     - reports/tuning/training.csv:
         cache: false
-
   headline:
     cmd: python pipelines/headline.py
     deps:
+    - data/raw/dof${headline.dof}
+    - data/splits/dof${headline.dof}
+    - models/dof${headline.dof}
+    - data/raw/dof${headline.epoch_cap_dof}
+    - data/splits/dof${headline.epoch_cap_dof}
+    - models/dof${headline.epoch_cap_dof}
     - pipelines/headline.py
     - src/carmkin/__init__.py
     - src/carmkin/choices.py
@@ -487,11 +524,16 @@ stages:
     - src/carmkin/kinematics/robot.py
     - src/carmkin/learning/__init__.py
     - src/carmkin/learning/encoding.py
+    - src/carmkin/learning/families.py
     - src/carmkin/learning/metrics.py
     - src/carmkin/learning/mlp.py
     - src/carmkin/learning/models.py
-    - src/carmkin/learning/tuning.py
+    - src/carmkin/learning/refit.py
+    - src/carmkin/learning/settings.py
     - src/carmkin/paths.py
+    - src/carmkin/planning/__init__.py
+    - src/carmkin/planning/settings.py
+    - src/carmkin/planning/timing.py
     - src/carmkin/process.py
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
@@ -500,15 +542,8 @@ stages:
     - src/carmkin/stages/__init__.py
     - src/carmkin/stages/headline.py
     - src/carmkin/stages/runner.py
-    - src/carmkin/stages/train.py
     - src/carmkin/tracking/__init__.py
     - src/carmkin/tracking/runs.py
-    - data/raw/dof${headline.dof}
-    - data/splits/dof${headline.dof}
-    - models/dof${headline.dof}
-    - data/raw/dof${headline.epoch_cap_dof}
-    - data/splits/dof${headline.epoch_cap_dof}
-    - models/dof${headline.epoch_cap_dof}
     params:
     - headline
     - dofs
@@ -520,7 +555,7 @@ stages:
     - split.n_strata
     - split.domain
     - tuning.timeout_s
-    - tuning.n_trials
+    - tuning.max_trials
     - tuning.mlp_max_epochs
     - evaluate.max_rows
     - profile.name
@@ -532,17 +567,26 @@ stages:
     metrics:
     - reports/metrics/headline/dof${headline.dof}.json:
         cache: false
-
   compare:
     cmd: python pipelines/compare.py
     deps:
+    - reports/results.csv
+    - reports/metrics/results.json
+    - reports/headline
+    - reports/tuning/optima.csv
+    - reports/metrics/split/dof${headline.dof}.json
     - pipelines/compare.py
     - src/carmkin/__init__.py
     - src/carmkin/choices.py
     - src/carmkin/config.py
     - src/carmkin/errors.py
     - src/carmkin/files.py
+    - src/carmkin/learning/__init__.py
+    - src/carmkin/learning/settings.py
     - src/carmkin/paths.py
+    - src/carmkin/planning/__init__.py
+    - src/carmkin/planning/settings.py
+    - src/carmkin/planning/timing.py
     - src/carmkin/process.py
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
@@ -554,22 +598,22 @@ stages:
     - src/carmkin/stages/__init__.py
     - src/carmkin/stages/compare.py
     - src/carmkin/stages/runner.py
-    - reports/results.csv
-    - reports/metrics/results.json
-    - reports/headline
-    - reports/tuning/optima.csv
-    - reports/metrics/split/dof${headline.dof}.json
     params:
     - headline.dof
+    - model
     outs:
     - reports/results.md:
         cache: false
-
   baseline:
     foreach: ${dofs}
     do:
       cmd: python pipelines/baseline.py --dof ${item}
       deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
+      - reports/results/dof${item}.csv
+      - reports/metrics/results.json
       - pipelines/baseline.py
       - src/carmkin/__init__.py
       - src/carmkin/choices.py
@@ -589,9 +633,12 @@ stages:
       - src/carmkin/kinematics/search.py
       - src/carmkin/learning/__init__.py
       - src/carmkin/learning/encoding.py
-      - src/carmkin/learning/mlp.py
       - src/carmkin/learning/models.py
+      - src/carmkin/learning/settings.py
       - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
       - src/carmkin/process.py
       - src/carmkin/provenance.py
       - src/carmkin/reporting/__init__.py
@@ -602,16 +649,12 @@ stages:
       - src/carmkin/stages/runner.py
       - src/carmkin/tracking/__init__.py
       - src/carmkin/tracking/runs.py
-      - data/raw/dof${item}
-      - data/splits/dof${item}
-      - models/dof${item}
-      - reports/results/dof${item}.csv
-      - reports/metrics/results.json
       params:
       - baseline
       - ik_solver
       - robot.ik
       - train.seed
+      - model
       - profile.name
       outs:
       - reports/baseline/dof${item}.csv:
@@ -622,10 +665,20 @@ stages:
           cache: false
       - reports/metrics/baseline/dof${item}.json:
           cache: false
-
   report:
     cmd: python pipelines/report.py
     deps:
+    - data/raw
+    - data/splits
+    - models
+    - reports/results.csv
+    - reports/metrics/results.json
+    - reports/robustness
+    - reports/revalidate
+    - reports/interpret
+    - reports/baseline
+    - reports/domain
+    - reports/metrics/plan
     - pipelines/report.py
     - src/carmkin/__init__.py
     - src/carmkin/choices.py
@@ -640,9 +693,12 @@ stages:
     - src/carmkin/kinematics/robot.py
     - src/carmkin/learning/__init__.py
     - src/carmkin/learning/encoding.py
-    - src/carmkin/learning/mlp.py
     - src/carmkin/learning/models.py
+    - src/carmkin/learning/settings.py
     - src/carmkin/paths.py
+    - src/carmkin/planning/__init__.py
+    - src/carmkin/planning/settings.py
+    - src/carmkin/planning/timing.py
     - src/carmkin/process.py
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
@@ -658,17 +714,6 @@ stages:
     - src/carmkin/stages/runner.py
     - src/carmkin/tracking/__init__.py
     - src/carmkin/tracking/runs.py
-    - data/raw
-    - data/splits
-    - models
-    - reports/results.csv
-    - reports/metrics/results.json
-    - reports/robustness
-    - reports/revalidate
-    - reports/interpret
-    - reports/baseline
-    - reports/domain
-    - reports/metrics/plan
     params:
     - dofs
     - train.directions
@@ -683,7 +728,6 @@ stages:
         cache: false
     - reports/figures/report:
         cache: false
-
 metrics:
 - reports/metrics/generate
 - reports/metrics/split
@@ -693,10 +737,9 @@ metrics:
 - reports/metrics/plan
 - reports/metrics/headline
 - reports/metrics/results.json
-
 plots:
-- reports/figures  # every PNG the stages write (rendered by `dvc plots show`)
-- robustness_fk_dof9:  # test overall MAE against feature noise, one line per family
+- reports/figures
+- robustness_fk_dof9:
     template: linear
     x: sigma
     y:

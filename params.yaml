@@ -37,15 +37,7 @@ tuning:
     grace_period_s: 120
     retries: 3
   timeout_s: 300
-  n_trials:
-    ridge: 6
-    ridge_kin: 3
-    knn: 5
-    rf: 3
-    gbm: 4
-    mlp_small: 2
-    mlp: 2
-    mlp_pca: 2
+  max_trials: null
   mlp_max_epochs:
     cv: 10
     refit:
@@ -183,7 +175,6 @@ planning:
       TL: 0.15
       TT: 0.05
 robot:
-  name: carm_table
   pose_convention: xyz
   near_margin_mm: 20.0
   ik:
@@ -203,7 +194,11 @@ robot:
       TT: 10.0
 model:
   ridge:
+    network: false
+    staged: null
+    n_trials: 10
     sampler: grid
+    fixed: {}
     search:
       alpha:
         type: categorical
@@ -215,29 +210,38 @@ model:
         - 1.0
         - 10.0
     paper:
-    - directions:
-      - fk
-      components:
-      - tx
-      - ty
-      - tz
-      values:
-        alpha: 0.01
-      source: 'section 3.6: 0.01 for translations'
-    - directions:
-      - fk
-      dofs:
-      - 8
-      - 9
-      components:
-      - rx
-      - ry
-      - rz
-      values:
-        alpha: 1.0
-      source: 'section 3.6: 1.0 for rotations at 8-9 DoF'
+      translations:
+        directions:
+        - fk
+        components:
+        - tx
+        - ty
+        - tz
+        values:
+          alpha: 0.01
+        source: 'section 3.6: 0.01 for translations'
+      rotations_8_9:
+        directions:
+        - fk
+        dofs:
+        - 8
+        - 9
+        components:
+        - rx
+        - ry
+        - rz
+        values:
+          alpha: 1.0
+        source: 'section 3.6: 1.0 for rotations at 8-9 DoF'
+    label: Ridge
+    estimator:
+      _target_: carmkin.learning.families.ridge
   knn:
+    network: false
+    staged: null
+    n_trials: 10
     sampler: grid
+    fixed: {}
     search:
       n_neighbors:
         type: int
@@ -250,28 +254,36 @@ model:
         - 1
         - 2
     paper:
-    - directions:
-      - fk
-      components:
-      - tx
-      - ty
-      - tz
-      values:
-        n_neighbors: 9
-      source: 'section 3.6: k = 9 for translations'
-    - directions:
-      - fk
-      components:
-      - rx
-      - ry
-      - rz
-      search:
-        n_neighbors:
-          type: int
-          low: 3
-          high: 5
-      source: 'section 3.6: k = 3-5 for rotations'
+      translations:
+        directions:
+        - fk
+        components:
+        - tx
+        - ty
+        - tz
+        values:
+          n_neighbors: 9
+        source: 'section 3.6: k = 9 for translations'
+      rotations:
+        directions:
+        - fk
+        components:
+        - rx
+        - ry
+        - rz
+        search:
+          n_neighbors:
+            type: int
+            low: 3
+            high: 5
+        source: 'section 3.6: k = 3-5 for rotations'
+    label: k-nearest neighbours (distance-weighted)
+    estimator:
+      _target_: carmkin.learning.families.knn
   rf:
+    network: false
+    staged: n_estimators
+    n_trials: 10
     sampler: grid
     fixed:
       n_jobs: 2
@@ -281,27 +293,35 @@ model:
       min_samples_leaf: 1
     search: {}
     paper:
-    - search:
-        n_estimators:
-          type: categorical
-          choices:
-          - 100
-          - 150
-          - 200
-      source: 'section 3.6: 100-200 trees otherwise'
-    - directions:
-      - fk
-      dofs:
-      - 8
-      - 9
-      components:
-      - tx
-      - ty
-      - tz
-      values:
-        n_estimators: 300
-      source: 'section 3.6: 300 trees for translations at 8-9 DoF'
+      trees:
+        search:
+          n_estimators:
+            type: categorical
+            choices:
+            - 100
+            - 150
+            - 200
+        source: 'section 3.6: 100-200 trees otherwise'
+      translations_8_9:
+        directions:
+        - fk
+        dofs:
+        - 8
+        - 9
+        components:
+        - tx
+        - ty
+        - tz
+        values:
+          n_estimators: 300
+        source: 'section 3.6: 300 trees for translations at 8-9 DoF'
+    label: Random Forest
+    estimator:
+      _target_: carmkin.learning.families.rf
   gbm:
+    network: false
+    staged: n_estimators
+    n_trials: 10
     sampler: grid
     fixed:
       booster: lightgbm
@@ -325,100 +345,134 @@ model:
         - 3
         - 5
     paper:
-    - directions:
-      - fk
-      dofs:
-      - 5
-      - 6
-      - 7
-      - 8
-      values:
-        learning_rate: 0.2
-      source: 'section 3.6: learning rate 0.2'
-    - directions:
-      - fk
-      dofs:
-      - 9
-      components:
-      - tx
-      - ty
-      - tz
-      values:
-        learning_rate: 0.2
-      source: 'section 3.6: learning rate 0.2'
-    - directions:
-      - fk
-      dofs:
-      - 9
-      components:
-      - rx
-      - ry
-      - rz
-      values:
-        learning_rate: 0.1
-      source: 'section 3.6: 0.1 for rotations at 9 DoF'
+      fk_5_8:
+        directions:
+        - fk
+        dofs:
+        - 5
+        - 6
+        - 7
+        - 8
+        values:
+          learning_rate: 0.2
+        source: 'section 3.6: learning rate 0.2'
+      fk_9_translations:
+        directions:
+        - fk
+        dofs:
+        - 9
+        components:
+        - tx
+        - ty
+        - tz
+        values:
+          learning_rate: 0.2
+        source: 'section 3.6: learning rate 0.2'
+      fk_9_rotations:
+        directions:
+        - fk
+        dofs:
+        - 9
+        components:
+        - rx
+        - ry
+        - rz
+        values:
+          learning_rate: 0.1
+        source: 'section 3.6: 0.1 for rotations at 9 DoF'
+    label: Gradient boosting (HistGradientBoostingRegressor, GradientBoostingRegressor,
+      or LightGBM)
+    estimator:
+      _target_: carmkin.learning.families.gbm
   mlp_small:
+    network: true
+    staged: null
+    n_trials: 10
+    sampler: tpe
     fixed: {}
     search: {}
     paper:
-    - values:
-        hidden:
-        - 128
-        - 64
-        - 32
-        dropout: []
-      source: 'section 3.5.5: the 128/64/32 variant'
-    - values:
-        patience: 30
-        lr_patience: 20
-        lr_factor: 0.9
-        lr: 0.001
-        batch_size: 32
-      source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
-        patience 30, lr x0.9 after 20'
+      recipe:
+        values:
+          patience: 30
+          lr_patience: 20
+          lr_factor: 0.9
+          lr: 0.001
+          batch_size: 32
+        source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+          patience 30, lr x0.9 after 20'
+      architecture:
+        values:
+          hidden:
+          - 128
+          - 64
+          - 32
+          dropout: []
+        source: 'section 3.5.5: the 128/64/32 variant'
+    estimator:
+      _target_: carmkin.learning.families.mlp
+    label: MLP 128/64/32 (torch)
   mlp:
+    network: true
+    staged: null
+    n_trials: 10
+    sampler: tpe
     fixed: {}
     search: {}
     paper:
-    - values:
-        hidden:
-        - 256
-        - 128
-        - 64
-        dropout:
-        - 0.3
-        - 0.2
-      source: 'section 3.6: 256/128/64, dropout 0.3/0.2'
-    - values:
-        patience: 30
-        lr_patience: 20
-        lr_factor: 0.9
-        lr: 0.001
-        batch_size: 32
-      source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
-        patience 30, lr x0.9 after 20'
+      recipe:
+        values:
+          patience: 30
+          lr_patience: 20
+          lr_factor: 0.9
+          lr: 0.001
+          batch_size: 32
+        source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+          patience 30, lr x0.9 after 20'
+      architecture:
+        values:
+          hidden:
+          - 256
+          - 128
+          - 64
+          dropout:
+          - 0.3
+          - 0.2
+        source: 'section 3.6: 256/128/64, dropout 0.3/0.2'
+    estimator:
+      _target_: carmkin.learning.families.mlp
+    label: MLP 256/128/64 with dropout (torch)
   mlp_pca:
+    network: true
+    staged: null
+    n_trials: 10
+    sampler: tpe
     fixed:
       pca_variance: 0.99
     search: {}
     paper:
-    - values:
-        hidden:
-        - 256
-        - 128
-        - 64
-        dropout:
-        - 0.3
-        - 0.2
-      source: 'section 3.6: 256/128/64, dropout 0.3/0.2, with PCA'
-    - values:
-        patience: 30
-        lr_patience: 20
-        lr_factor: 0.9
-        lr: 0.001
-        batch_size: 32
-      source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
-        patience 30, lr x0.9 after 20'
+      recipe:
+        values:
+          patience: 30
+          lr_patience: 20
+          lr_factor: 0.9
+          lr: 0.001
+          batch_size: 32
+        source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+          patience 30, lr x0.9 after 20'
+      architecture:
+        values:
+          hidden:
+          - 256
+          - 128
+          - 64
+          dropout:
+          - 0.3
+          - 0.2
+        source: 'section 3.6: 256/128/64, dropout 0.3/0.2, with PCA'
+    estimator:
+      _target_: carmkin.learning.families.mlp
+    label: MLP with PCA on the inputs (torch)
 profile:
   name: paper
 dofs:

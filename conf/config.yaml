@@ -39,8 +39,9 @@ tuning:
   # times at most, so a study still reaches its budget. Changes how workers run, never what they find.
   heartbeat: {interval_s: 30, grace_period_s: 120, retries: 3}
   timeout_s: 300                 # per study
-  # Budgets sized so that the paper profile's whole study fits about an hour on 2 CPU cores.
-  n_trials: {ridge: 6, ridge_kin: 3, knn: 5, rf: 3, gbm: 4, mlp_small: 2, mlp: 2, mlp_pca: 2}   # TPE; a grid is its own budget
+  # Each family's trial budget is in its conf/model file (n_trials), sized so that the carmkin protocol's whole
+  # study fits about an hour on 2 CPU cores; a profile may cap them all (null: no cap).
+  max_trials: null
   mlp_max_epochs: {cv: 15, refit: 40}
 
 evaluate:

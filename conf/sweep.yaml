@@ -20,6 +20,6 @@ hydra:
     subdir: ${hydra.job.num}
   callbacks:
     shared_stores:
-      _target_: carmkin.stages.sweep.SharedStoresCallback
+      _target_: carmkin.cli.sweep.SharedStoresCallback
     summary:
-      _target_: carmkin.stages.sweep.SummaryCallback
+      _target_: carmkin.cli.sweep.SummaryCallback

@@ -20,7 +20,7 @@ CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")
 def main(cfg: DictConfig) -> None:
     from hydra.utils import get_original_cwd
 
-    from carmkin.stages.sweep import run_job
+    from carmkin.cli.sweep import run_job
 
     run_guarded(lambda: run_job(cfg, Path(get_original_cwd())))
 

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
@@ -11,7 +12,10 @@ from pathlib import Path
 
 import pytest
 
+from carmkin.config import compose
 from carmkin.kinematics.robot import CarmTable
+from carmkin.learning.settings import FamilySettings, families
+from carmkin.settings import Params, SolverSettings, solver
 
 ROOT = Path(__file__).resolve().parents[1]
 IK_PREFERRED = {"CL": 0.0, "CV": 0.23, "CH": 0.075, "TV": 0.18, "TL": 0.35, "TT": 0.0}
@@ -31,6 +35,29 @@ def rule_from_configurations(robot: CarmTable, resolver, q):
     q_ik = q.copy()
     q_ik[:, resolver.prismatic] = np.where(ok[:, None], x, np.nan)
     return q_ik, ok
+
+
+def configured(*overrides: str) -> Params:
+    """The params of conf/ composed with ``overrides``, as a stage reads them."""
+    return Params(compose(list(overrides), conf_dir=ROOT / "conf"))
+
+
+#: Every family conf/model/ declares, per protocol (the paper's files carry the prefix ``paper_``).
+FAMILY_FILES = {
+    "carmkin": "ridge,knn,rf,gbm,mlp_small,mlp,mlp_pca,ridge_kin",
+    "paper": "paper_ridge,paper_knn,paper_rf,paper_gbm,paper_mlp_small,paper_mlp,paper_mlp_pca",
+}
+
+
+@functools.cache
+def declared_families(protocol: str = "carmkin") -> dict[str, FamilySettings]:
+    """The families as ``conf/model/`` declares them under ``protocol`` (carmkin's, or the paper's)."""
+    return families(configured(f"protocol={protocol}", f"model=[{FAMILY_FILES[protocol]}]"))
+
+
+def solver_settings() -> SolverSettings:
+    """``ik_solver`` as conf/ sets it."""
+    return solver(configured())
 
 
 def pytest_collection_modifyitems(items):
@@ -140,6 +167,22 @@ SECOND_RUN_TARGETS = ["evaluate@5", "split@9"]
 #: with four: every metric of theirs identical to the full run's): the paper's headline boosting and the
 #: simplest, a fraction of the full list's training. Under the paper protocol: conf/model/paper_*.yaml.
 SECOND_RUN_FAMILIES = ["ridge", "gbm"]
+#: A family added by one conf file and no code (the second run trains it beside SECOND_RUN_FAMILIES): a
+#: scikit-learn decision tree, tuned on a grid.
+ADDED_FAMILY = "tree"
+ADDED_FAMILY_CONF = """# @package model.tree
+defaults: [/family/base@_here_, _self_]
+label: Decision tree (scikit-learn)
+estimator:
+  _target_: carmkin.learning.families.standardized
+  regressor: sklearn.tree.DecisionTreeRegressor
+  seed_argument: random_state
+  per_output: false
+sampler: grid
+search:
+  max_depth: {type: categorical, choices: [4, 8]}
+  min_samples_leaf: {type: categorical, choices: [1, 4]}
+"""
 
 
 @pytest.fixture(scope="session")
@@ -148,9 +191,12 @@ def second_run(tmp_path_factory) -> dict:
     so that it runs beside the smoke pipeline (on the CPU the other test worker leaves idle)."""
     from carmkin.cli.sandbox import make_sandbox
 
-    families = "model=[" + ",".join(f"paper_{family}" for family in SECOND_RUN_FAMILIES) + "]"
+    families = (
+        "model=[" + ",".join([*(f"paper_{family}" for family in SECOND_RUN_FAMILIES), ADDED_FAMILY]) + "]"
+    )
     folder = tmp_path_factory.mktemp("second") / "project"
-    project = make_sandbox(folder, ["profile=smoke", families], root=ROOT)
+    added = {f"conf/model/{ADDED_FAMILY}.yaml": ADDED_FAMILY_CONF}
+    project = make_sandbox(folder, ["profile=smoke", families], root=ROOT, files=added)
     log = project.parent / "dvc-repro.log"
     with open(log, "w") as sink:
         process = subprocess.Popen(

@@ -5,62 +5,18 @@ from __future__ import annotations
 
 import ast
 import importlib
-from pathlib import Path
 
 import pytest
 import yaml
+from pipelines.dvc_yaml import closure, entry_script, generated
 
 from carmkin.config import compose
 from carmkin.settings import OUTPUT_NEUTRAL_KEYS, Params
 from tests.conftest import ROOT
 
 SRC = ROOT / "src"
-#: The robot description: the URDF and its sidecar of shapes URDF cannot describe.
-ROBOT_FILES = {"src/carmkin/data/carm_table.urdf", "src/carmkin/data/carm_table.shapes.yaml"}
-#: Modules that load the robot description: a stage importing one depends on its files.
-URDF_READERS = {"src/carmkin/kinematics/robot.py", "src/carmkin/crosscheck/fcl_engine.py"}
 #: Layers below the stages: none of them may take the raw params dict.
 LOWER_PACKAGES = ("kinematics", "crosscheck", "data", "learning", "tracking", "reporting")
-
-
-def module_file(module: str) -> Path | None:
-    """The source file of a carmkin module (``pkg/__init__.py`` for a package), None if it is not one."""
-    base = SRC.joinpath(*module.split("."))
-    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
-        if candidate.is_file():
-            return candidate
-    return None
-
-
-def imported_modules(path: Path) -> set[str]:
-    """carmkin modules a file imports anywhere (module level and inside functions), with their packages."""
-    found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        names: list[str] = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-        for name in names:
-            if name.split(".")[0] != "carmkin":
-                continue
-            parts = name.split(".")
-            found |= {
-                ".".join(parts[:k]) for k in range(1, len(parts) + 1) if module_file(".".join(parts[:k]))
-            }
-    return found
-
-
-def closure(entry: Path) -> set[str]:
-    """Every project file that running ``entry`` can execute, relative to the project root."""
-    files, pending = {entry}, [entry]
-    while pending:
-        for module in imported_modules(pending.pop()):
-            path = module_file(module)
-            if path not in files:
-                files.add(path)
-                pending.append(path)
-    return {p.relative_to(ROOT).as_posix() for p in files}
 
 
 def dvc_stages() -> dict[str, dict]:
@@ -68,25 +24,17 @@ def dvc_stages() -> dict[str, dict]:
     return {name: stage.get("do", stage) for name, stage in stages.items()}
 
 
-def entry_script(stage: dict) -> Path:
-    cmd = stage["cmd"].split()
-    assert cmd[:2] == ["python", cmd[1]] and cmd[1].startswith("pipelines/"), stage["cmd"]
-    return ROOT / cmd[1]
-
-
 @pytest.mark.parametrize("name", list(dvc_stages()))
 def test_stage_deps_are_exactly_the_code_it_runs(name):
     stage = dvc_stages()[name]
-    code = closure(entry_script(stage))
-    if code & URDF_READERS:
-        code |= ROBOT_FILES
+    code = closure(entry_script(stage["cmd"]))
     listed = {d for d in stage["deps"] if d.startswith(("src/", "pipelines/"))}
     assert sorted(code - listed) == [], f"{name}: deps miss code the stage runs"
     assert sorted(listed - code) == [], f"{name}: deps list code the stage never runs"
 
 
 def test_a_report_formatter_or_ik_change_reruns_only_its_stages():
-    users = {name: closure(entry_script(stage)) for name, stage in dvc_stages().items()}
+    users = {name: closure(entry_script(stage["cmd"])) for name, stage in dvc_stages().items()}
     assert {n for n, code in users.items() if "src/carmkin/reporting/comparison.py" in code} == {
         "compare",
         "report",
@@ -122,6 +70,19 @@ def test_stage_params_are_exactly_the_keys_its_settings_read(name, profile):
         assert sorted(listed - read) == [], f"{name}: dvc.yaml lists keys its settings never read"
 
 
+def test_dvc_yaml_is_generated_from_the_pipeline_spec():
+    """dvc.yaml is pipelines/stages.yaml with every stage's code deps and the plots' family columns added
+    (`make dvc.yaml`): the data flow is read and edited in one short file."""
+    assert (ROOT / "dvc.yaml").read_text() == generated()
+    spec = yaml.safe_load((ROOT / "pipelines/stages.yaml").read_text())["stages"]
+    assert not [
+        (name, dep)
+        for name, stage in spec.items()
+        for dep in stage.get("do", stage)["deps"]
+        if dep.startswith(("src/", "pipelines/"))
+    ]  # code deps are the generator's, never hand-listed
+
+
 def test_dvc_foreach_matches_the_per_dof_stages():
     raw = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
     for name, stage in raw.items():
@@ -129,9 +90,13 @@ def test_dvc_foreach_matches_the_per_dof_stages():
 
 
 def test_no_module_below_the_stages_takes_the_raw_params():
+    """Only a layer's ``settings`` module (its sections' schema) reads the raw params; the rest of the layer
+    takes the typed settings it builds."""
     offenders = []
     for package in LOWER_PACKAGES:
         for path in (SRC / "carmkin" / package).rglob("*.py"):
+            if path.name == "settings.py":
+                continue
             for node in ast.walk(ast.parse(path.read_text())):
                 mlflow_api = (
                     path.name == "pyfunc.py" and getattr(node, "name", "") == "predict"
@@ -156,10 +121,3 @@ def test_no_import_cycle_between_any_two_modules():
         if graph.chain_exists(importer=imported, imported=module)
     ]
     assert cycles == []
-
-
-if __name__ == "__main__":  # `python -m tests.test_architecture`: the code deps each stage must list
-    for stage_name, body in dvc_stages().items():
-        needed = closure(entry_script(body))
-        needed |= ROBOT_FILES if needed & URDF_READERS else set()
-        print(f"{stage_name}:", *sorted(needed), sep="\n  - ")

@@ -8,9 +8,9 @@ import pytest
 import yaml
 
 from carmkin.cli.params import check_params
-from carmkin.config import compose, load_params
+from carmkin.config import check_sections, compose, load_params, validate
 from carmkin.errors import ConfigError, UnknownChoiceError
-from carmkin.settings import Params, validate
+from carmkin.settings import Params
 from tests.conftest import ROOT
 
 
@@ -73,7 +73,12 @@ def _broken(composed, key, value):
         ("robot.ik.preferred.TL", 2.0, r"within \[0, 0.7\] m"),
         ("tracking.uri", "", "non-empty string"),
         ("model.gbm.search.max_iter", {"type": "int", "low": 500, "high": 100}, "low <= high"),
-        ("tuning.n_trials.rf", 0, "integer >= 1"),
+        ("model.rf.n_trials", 0, "integer >= 1"),
+        ("tuning.max_trials", 0, "integer >= 1"),
+        ("model.knn.fixed.colour", 3, "hyperparameters that carmkin.learning.families.knn takes"),
+        ("model.rf.fixed.n_jobs", "two", "values that carmkin.learning.families.rf accepts"),
+        ("model.ridge.estimator._target_", "carmkin.learning.nowhere.ridge", "an importable callable"),
+        ("model.ridge.network", "no", "true or false"),
         ("tuning.heartbeat.interval_s", 0, "integer >= 1"),
         ("tuning.heartbeat.grace_period_s", 30, r"integer > tuning.heartbeat.interval_s \(30\)"),
         ("tuning.heartbeat.retries", -1, "integer >= 0"),
@@ -86,7 +91,7 @@ def _broken(composed, key, value):
         ("revalidate.crosscheck_samples", 0, "integer >= 1"),
         ("ik_solver.tolerance_mm", 0, "> 0"),
         ("ik_solver", {"max_iterations": 40}, "exactly the keys"),
-        ("model.gbm.fixed.booster", "xgb", r"one of \['hist', 'exact', 'lightgbm'\]"),
+        ("model.gbm.fixed.booster", "xgb", "valid choices: hist, exact, lightgbm"),
         ("model.knn.sampler", "random", r"one of \['tpe', 'grid'\]"),
         (
             "model.ridge.search.alpha",
@@ -102,11 +107,10 @@ def test_bad_values_are_refused_naming_the_key(composed, key, value, message):
     assert key.split(".")[0] in str(info.value)
 
 
-def test_unknown_family_lists_the_choices(composed):
-    with pytest.raises(
-        UnknownChoiceError, match="valid choices: ridge, knn, rf, gbm, mlp_small, mlp, mlp_pca, ridge_kin"
-    ):
+def test_a_family_without_its_declaration_names_what_is_missing(composed):
+    with pytest.raises(ConfigError, match=r"missing \['estimator', 'label', 'n_trials', 'network'") as info:
         check_params(_broken(composed, "model.svm", {"fixed": {}, "search": {}}))
+    assert "model.svm" in str(info.value) and "/family/base@_here_" in str(info.value)
 
 
 def test_unknown_joint_in_ik_settings_lists_the_choices(composed):
@@ -119,12 +123,51 @@ def test_load_params_reports_a_missing_file(tmp_path):
         load_params(tmp_path / "params.yaml")
 
 
-def test_ik_solver_defaults_are_the_configured_ones(composed):
-    from dataclasses import asdict
+SETTINGS_MODULES = ("carmkin.settings", "carmkin.learning.settings", "carmkin.planning.settings")
 
-    from carmkin.settings import SolverSettings
 
-    assert asdict(SolverSettings()) == composed["ik_solver"]  # carmkin ik without params.yaml agrees
+@pytest.mark.parametrize("module", SETTINGS_MODULES)
+def test_no_setting_has_a_default_that_conf_does_not_own(module):
+    """Every settings dataclass takes each value from conf/: a field with a default would be a second source
+    of truth beside conf/config.yaml (where the two could differ), so none has one."""
+    import dataclasses
+    import importlib
+    import inspect
+
+    classes = [c for _, c in inspect.getmembers(importlib.import_module(module), dataclasses.is_dataclass)]
+    assert classes
+    with_defaults = [
+        f"{c.__name__}.{f.name}"
+        for c in classes
+        for f in dataclasses.fields(c)
+        if f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+    ]
+    assert with_defaults == []
+
+
+@pytest.mark.parametrize("profile", ["paper", "smoke"])
+@pytest.mark.parametrize("protocol", ["paper", "carmkin"])
+def test_every_settings_section_reads_every_key_conf_gives_it(profile, protocol):
+    """What conf/ composes is what the settings read: no key of params.yaml is left unread by
+    :func:`carmkin.config.validate` and the stages' own sections (a key nobody reads is a default nobody
+    owns)."""
+    from carmkin.stages.headline import configure as headline
+    from carmkin.stages.report import configure as report
+
+    raw = compose([f"profile={profile}", f"protocol={protocol}"], conf_dir=ROOT / "conf")
+    params = Params(raw)
+    check_sections(params)
+    headline(params)
+    report(params)
+    unread = sorted(k for k in leaves(raw) if not any(k == r or k.startswith(r + ".") for r in params.read))
+    assert unread == []
+
+
+def leaves(node: object, prefix: str = "") -> list[str]:
+    """The dotted keys of every leaf of a nested mapping (a list is a leaf)."""
+    if not isinstance(node, dict) or not node:
+        return [prefix]
+    return [leaf for k, v in node.items() for leaf in leaves(v, f"{prefix}.{k}" if prefix else str(k))]
 
 
 def test_train_stage_and_workers_share_one_study_definition(composed):
@@ -147,7 +190,7 @@ def test_a_sweep_job_is_one_dof_one_direction_and_generates_in_process(tmp_path)
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
 
-    from carmkin.stages.sweep import job_params
+    from carmkin.cli.sweep import job_params
 
     with initialize_config_dir(version_base="1.3", config_dir=str(ROOT / "conf")):
         cfg = hydra_compose("sweep", overrides=["dof=9", "direction=ik", "model=knn", "profile=smoke"])
@@ -159,17 +202,18 @@ def test_a_sweep_job_is_one_dof_one_direction_and_generates_in_process(tmp_path)
 
 
 def test_paper_entries_fix_their_values_and_narrow_the_search_in_order(composed):
-    from carmkin.settings import families
+    from carmkin.learning.settings import families
+    from carmkin.learning.tuning import study_space
 
     chosen = families(Params(composed))
-    fixed, search, given = chosen["rf"].study_space(9, "fk", "tx")
+    fixed, search, given = study_space(chosen["rf"], 9, "fk", "tx")
     assert fixed["n_estimators"] == 300 and "n_estimators" not in search  # the later entry wins
     assert given["n_estimators"]["source"].startswith("section 3.6")
-    fixed, search, given = chosen["rf"].study_space(9, "ik", "TL")
+    fixed, search, given = study_space(chosen["rf"], 9, "ik", "TL")
     assert "n_estimators" not in fixed and search["n_estimators"]["choices"] == [100, 150, 200]
-    fixed, search, _ = chosen["gbm"].study_space(9, "fk", "rx")
+    fixed, search, _ = study_space(chosen["gbm"], 9, "fk", "rx")
     assert fixed["learning_rate"] == 0.1 and set(search) == {"n_estimators", "max_depth"}
-    _, search, given = chosen["gbm"].study_space(9, "ik", "TL")
+    _, search, given = study_space(chosen["gbm"], 9, "ik", "TL")
     assert given == {} and set(search) == {"learning_rate", "n_estimators", "max_depth"}
 
 
@@ -184,8 +228,8 @@ def test_paper_entries_fix_their_values_and_narrow_the_search_in_order(composed)
 )
 def test_a_bad_paper_entry_is_refused_naming_it(composed, entry, message):
     with pytest.raises(ConfigError, match=message) as info:
-        check_params(_broken(composed, "model.ridge.paper", [entry]))
-    assert "model.ridge.paper[0]" in str(info.value)
+        check_params(_broken(composed, "model.ridge.paper", {"bad": entry}))
+    assert "model.ridge.paper.bad" in str(info.value)
 
 
 def test_an_epoch_cap_missing_for_a_trained_dof_is_refused_before_training(composed):

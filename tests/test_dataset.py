@@ -15,10 +15,11 @@ from carmkin.files import sha256_file, write_parquet
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.settings import GenerationSettings
-from tests.conftest import IK_PREFERRED, IK_WEIGHTS, rule_from_configurations
+from tests.conftest import IK_PREFERRED, IK_WEIGHTS, rule_from_configurations, solver_settings
 
 
 def settings(dof=9, n_free=250, seed=1, workers=1, batch_size=128):
+    conf = solver_settings()  # the IK labels' analytic IK as conf/ sets it
     return GenerationSettings(
         dof=dof,
         n_free=n_free,
@@ -27,6 +28,12 @@ def settings(dof=9, n_free=250, seed=1, workers=1, batch_size=128):
         near_margin_mm=20.0,
         ik_preferred=IK_PREFERRED,
         ik_weights=IK_WEIGHTS,
+        search_candidates=conf.search_candidates,
+        search_seed=conf.seed,
+        search_evaluations=conf.search_evaluations,
+        tol_mm=conf.tol_mm,
+        tol_deg=conf.tol_deg,
+        pose_convention="zyx",
         workers=workers,
     )
 

@@ -10,7 +10,7 @@ from carmkin.choices import POSE_COMPONENTS
 from carmkin.errors import UnknownChoiceError
 from carmkin.kinematics.robot import CarmTable, wrap_degrees
 from carmkin.learning.encoding import Task
-from carmkin.settings import Encoding
+from carmkin.learning.settings import Encoding
 
 
 def poses(robot, n=500, seed=0) -> tuple[pd.DataFrame, pd.DataFrame]:

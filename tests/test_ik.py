@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -10,8 +12,7 @@ from carmkin.choices import POSE_COMPONENTS
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.ik import SUCCESS_DEG, SUCCESS_MM, NumericIk
 from carmkin.kinematics.robot import CarmTable, rotation_matrices
-from carmkin.settings import SolverSettings
-from tests.conftest import ROOT, rule_from_configurations
+from tests.conftest import ROOT, rule_from_configurations, solver_settings
 
 
 def free_configurations(robot, n, seed):
@@ -25,7 +26,7 @@ def test_cold_start_reaches_free_poses(robots, dof):
     robot = robots[dof]
     q = free_configurations(robot, 80, dof)
     poses = robot.fk(q).as_components()
-    solved = NumericIk(robot).solve(poses)
+    solved = NumericIk(robot, solver_settings()).solve(poses)
     assert solved.success.mean() >= 0.97
     ok = solved.success
     assert np.all(solved.pos_err_mm[ok] < SUCCESS_MM) and np.all(solved.rot_err_deg[ok] < SUCCESS_DEG)
@@ -39,7 +40,7 @@ def test_a_close_seed_needs_fewer_iterations_and_results_repeat(robots):
     robot = robots[9]
     q = free_configurations(robot, 40, 1)
     poses = robot.fk(q).as_components()
-    solver = NumericIk(robot)
+    solver = NumericIk(robot, solver_settings())
     cold = solver.solve(poses)
     seeded = solver.solve(poses, q + np.random.default_rng(2).normal(0, 0.005, q.shape))
     assert seeded.success.all()
@@ -52,7 +53,7 @@ def test_assess_reports_exact_labels_as_success_and_clips_raw_predictions(robots
     robot = robots[6]
     q = free_configurations(robot, 20, 4)
     poses = robot.fk(q).as_components()
-    solver = NumericIk(robot)
+    solver = NumericIk(robot, solver_settings())
     exact = solver.assess(poses, q, np.zeros(len(q)))
     assert exact.success.all() and np.all(exact.iterations == 0)
     outside = q.copy()
@@ -68,8 +69,8 @@ def test_retries_solve_the_poses_a_colliding_first_seed_leaves_unsolved(robots):
     poses = robot.fk(q).as_components()
     colliding = robot.sample_uniform(np.random.default_rng(8), 200)
     colliding = colliding[checker.check(colliding).collides][:30]
-    one_seed = NumericIk(robot, SolverSettings(max_seeds=1)).solve(poses, colliding)
-    retried = NumericIk(robot).solve(poses, colliding)
+    one_seed = NumericIk(robot, replace(solver_settings(), max_seeds=1)).solve(poses, colliding)
+    retried = NumericIk(robot, solver_settings()).solve(poses, colliding)
     failed = ~one_seed.success
     assert failed.sum() >= 3  # seeds in contact do leave poses unsolved: the retry has work to do here
     assert retried.success[failed].all()  # ... and the further seeds solve every one of them
@@ -89,7 +90,7 @@ def rule_for(robot):
 def analytic_for(robot):
     from carmkin.kinematics.ik import AnalyticSolver
 
-    return AnalyticSolver(robot, rule_for(robot))
+    return AnalyticSolver(robot, rule_for(robot), None, solver_settings())
 
 
 @pytest.mark.parametrize("dof", [5, 6, 7, 8, 9])
@@ -247,7 +248,7 @@ def test_ik_reads_poses_in_the_papers_xyz_convention(method):
     if method == "analytic":
         solved = analytic_for(robot).solve(poses)
     else:
-        solved = NumericIk(robot).solve(poses)
+        solved = NumericIk(robot, solver_settings()).solve(poses)
     assert solved.reached.mean() >= 0.95 and np.all(solved.pos_err_mm[solved.reached] < SUCCESS_MM)
     assert np.allclose(
         robot.fk(solved.q[solved.reached]).as_components()[:, :3], poses[solved.reached, :3], atol=1e-6
@@ -322,7 +323,7 @@ def test_the_clearance_ascent_frees_poses_the_candidates_leave(robots):
     robot = robots[9]
     exact = analytic_for(robot).ik
     settings = replace(analytic_for(robot).settings, search_candidates=1)
-    solver = AnalyticSolver(robot, rule_for(robot), settings=settings)
+    solver = AnalyticSolver(robot, rule_for(robot), None, settings)
     checker = CollisionChecker(robot)
     source = near_table(robot, 300, seed=1)[0]
     poses = perturbed_poses(robot, source, 1e-8, seed=1)
@@ -377,7 +378,7 @@ def test_a_pose_out_of_reach_reports_how_far_and_the_tolerance_decides(robots):
     assert np.all((tight.pos_err_mm > 1e-3) | (tight.rot_err_deg > 1e-3))  # beyond the tolerance ...
     assert np.all(scaled <= 10.0 + 1e-6), scaled  # ... and no farther than CW on its limit (0.01 deg)
     loosened = replace(solver.settings, tol_deg=0.02)
-    loose = AnalyticSolver(robot, rule_for(robot), settings=loosened).solve(pose)
+    loose = AnalyticSolver(robot, rule_for(robot), None, loosened).solve(pose)
     assert (loose.status != "unreachable").all()
     assert np.all(loose.rot_err_deg <= 0.02) and np.all(loose.pos_err_mm <= 1e-3)
     assert np.all(loose.q[:, cw] == robot.upper[cw]) and robot.within_limits(loose.q, tol=0.0).all()

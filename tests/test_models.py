@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import pickle
@@ -12,18 +13,36 @@ import pytest
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.config import compose
-from carmkin.errors import UnknownChoiceError
+from carmkin.errors import ConfigError
 from carmkin.learning.encoding import Task
+from carmkin.learning.families import check_family, make_estimator
 from carmkin.learning.mlp import TorchMLPRegressor, fit_ensemble
-from carmkin.learning.models import KinematicsModel, fit_estimator, make_estimator, predict
-from carmkin.settings import Encoding, Params
+from carmkin.learning.models import KinematicsModel, fit_estimator, predict
+from carmkin.learning.settings import Encoding
+from carmkin.settings import Params
+from tests.conftest import declared_families
+
+ENCODING = Encoding("sincos", "matrix")
 
 HYPER = {
     "ridge": {"alpha": 1e-6},
     "ridge_kin": {"alpha": 1e-12, "degree": 3},
     "knn": {"n_neighbors": 5, "p": 2},
-    "rf": {"n_estimators": 20, "max_features": 1.0, "min_samples_leaf": 1, "n_jobs": 1},
-    "gbm": {"learning_rate": 0.1, "max_iter": 100, "max_leaf_nodes": 31, "l2_regularization": 0.0},
+    "rf": {
+        "n_estimators": 20,
+        "max_features": 1.0,
+        "min_samples_leaf": 1,
+        "n_jobs": 1,
+        "max_leaf_nodes": None,
+        "max_samples": None,
+    },
+    "gbm": {
+        "booster": "hist",
+        "learning_rate": 0.1,
+        "max_iter": 100,
+        "max_leaf_nodes": 31,
+        "l2_regularization": 0.0,
+    },
     "mlp": {
         "hidden": [64, 64],
         "dropout": [0.0],
@@ -44,7 +63,7 @@ def fk_data(robots):
     q = robot.sample_uniform(np.random.default_rng(0), 3000)
     joints = pd.DataFrame(robot.from_si(q), columns=list(robot.codes))
     pose = pd.DataFrame(robot.fk(q).as_components(), columns=list(POSE_COMPONENTS))
-    return Task(robot, "fk", Encoding()), joints, pose
+    return Task(robot, "fk", ENCODING), joints, pose
 
 
 @pytest.mark.parametrize("family", sorted(HYPER))
@@ -52,7 +71,7 @@ def test_every_family_learns_fk_translation_better_than_the_mean(fk_data, family
     task, joints, pose = fk_data
     x = task.features(joints)
     y = task.targets(task.components[0], pose)
-    estimator = make_estimator(family, HYPER[family], y.shape[1], seed=0)
+    estimator = make_estimator(declared_families()[family], HYPER[family], y.shape[1], seed=0)
     fit_estimator(estimator, x[:2500], y[:2500])
     error = predict(estimator, x[2500:]) - y[2500:]
     assert np.mean(error**2) < 0.2 * np.var(y[2500:]), family
@@ -64,7 +83,7 @@ def test_informed_ridge_is_exact_for_fk(fk_data):
     x = task.features(joints)
     for component in task.components:
         y = task.targets(component, pose)
-        estimator = make_estimator("ridge_kin", HYPER["ridge_kin"], y.shape[1], seed=0)
+        estimator = make_estimator(declared_families()["ridge_kin"], HYPER["ridge_kin"], y.shape[1], seed=0)
         fit_estimator(estimator, x[:2500], y[:2500])
         decoded = task.decode(component, predict(estimator, x[2500:]))
         error = np.abs(task.error(component, decoded, pose[component.name].to_numpy()[2500:]))
@@ -89,18 +108,15 @@ def test_kinematics_model_predicts_named_columns_and_pickles(fk_data):
     estimators = {}
     for component in task.components:
         y = task.targets(component, pose)
-        estimators[component.name] = make_estimator("ridge_kin", HYPER["ridge_kin"], y.shape[1], 0)
+        estimators[component.name] = make_estimator(
+            declared_families()["ridge_kin"], HYPER["ridge_kin"], y.shape[1], 0
+        )
         fit_estimator(estimators[component.name], x, y)
-    model = KinematicsModel(9, "fk", Encoding(), "ridge_kin", estimators, {})
+    model = KinematicsModel(9, "fk", ENCODING, "ridge_kin", estimators, {})
     restored = pickle.loads(pickle.dumps(model))
     out = restored.predict(joints.head(7))
     assert list(out.columns) == list(POSE_COMPONENTS) and len(out) == 7
     assert np.allclose(out[["tx", "ty", "tz"]], pose.head(7)[["tx", "ty", "tz"]], atol=1e-5)
-
-
-def test_unknown_family_lists_the_choices():
-    with pytest.raises(UnknownChoiceError, match="ridge, knn, rf, gbm, mlp_small, mlp, mlp_pca, ridge_kin"):
-        make_estimator("svm", {}, 1, 0)
 
 
 def test_an_ensemble_member_trains_as_the_same_network_alone(fk_data):
@@ -161,13 +177,14 @@ def test_gbm_exact_booster_is_scikit_learns_gradient_boosting(fk_data):
     task, joints, pose = fk_data
     x, y = task.features(joints), task.targets(task.components[2], pose)
     hp = {"booster": "exact", "learning_rate": 0.2, "n_estimators": 30, "max_depth": 4}
-    estimator = make_estimator("gbm", hp, 1, seed=0)
+    estimator = make_estimator(declared_families()["gbm"], hp, 1, seed=0)
     fit_estimator(estimator, x[:2000], y[:2000])
     reference = GradientBoostingRegressor(learning_rate=0.2, n_estimators=30, max_depth=4, random_state=0)
     reference.fit(x[:2000], y[:2000, 0])
     assert np.allclose(predict(estimator, x[2000:])[:, 0], reference.predict(x[2000:]), atol=1e-9)
-    with pytest.raises(UnknownChoiceError, match="hist, exact"):
-        make_estimator("gbm", {**hp, "booster": "xgb"}, 1, seed=0)
+    broken = dataclasses.replace(declared_families()["gbm"], fixed={"booster": "xgb"})
+    with pytest.raises(ConfigError, match="hist, exact"):
+        check_family(broken)
 
 
 def test_the_budget_benchmark_prices_every_family_and_direction(capsys):
@@ -201,10 +218,10 @@ def test_the_first_k_trees_predict_as_a_model_fitted_with_k(fk_data, case):
     x = task.features(joints)
     y = task.targets(task.components[2], pose)
     family = case.split()[0]
-    big = make_estimator(family, {**STAGED_HYPER[case], "n_estimators": 30}, 1, seed=3)
+    big = make_estimator(declared_families()[family], {**STAGED_HYPER[case], "n_estimators": 30}, 1, seed=3)
     fit_estimator(big, x[:2000], y[:2000])
     staged = staged_predictions(big, x[2000:], [10, 30])
-    small = make_estimator(family, {**STAGED_HYPER[case], "n_estimators": 10}, 1, seed=3)
+    small = make_estimator(declared_families()[family], {**STAGED_HYPER[case], "n_estimators": 10}, 1, seed=3)
     fit_estimator(small, x[:2000], y[:2000])
     assert np.allclose(staged[10], predict(small, x[2000:]), rtol=0, atol=1e-12)
     assert np.allclose(staged[30], predict(big, x[2000:]), rtol=0, atol=1e-12)
@@ -218,9 +235,10 @@ def test_a_staged_study_scores_every_tree_count_as_separate_cross_validations(fk
     x = task.features(joints)[:1500]
     y = task.targets(task.components[0], pose)[:1500]
     hp = STAGED_HYPER["gbm lightgbm"]
-    staged = staged_cv_mse("gbm", hp, "n_estimators", [5, 20], x, y, folds=3, seed=1)
+    gbm = declared_families()["gbm"]
+    staged = staged_cv_mse(gbm, hp, "n_estimators", [5, 20], x, y, folds=3, seed=1)
     for k in (5, 20):
-        assert staged[k] == pytest.approx(cv_mse("gbm", {**hp, "n_estimators": k}, x, y, 3, 1), rel=1e-12)
+        assert staged[k] == pytest.approx(cv_mse(gbm, {**hp, "n_estimators": k}, x, y, 3, 1), rel=1e-12)
     assert staged[20] < staged[5]
 
 
@@ -230,7 +248,9 @@ def test_lightgbm_impurity_importance_is_its_normalised_gain(fk_data):
     task, joints, pose = fk_data
     x = task.features(joints)
     y = task.targets(task.components[0], pose)
-    estimator = make_estimator("gbm", {**STAGED_HYPER["gbm lightgbm"], "n_estimators": 20}, 1, seed=0)
+    estimator = make_estimator(
+        declared_families()["gbm"], {**STAGED_HYPER["gbm lightgbm"], "n_estimators": 20}, 1, seed=0
+    )
     fit_estimator(estimator, x, y)
     importance = impurity_importance(estimator)
     gain = estimator[-1].booster_.feature_importance(importance_type="gain")

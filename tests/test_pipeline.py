@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -15,7 +16,7 @@ from carmkin.config import compose
 from carmkin.data.samples import sample_columns
 from carmkin.files import sha256_file
 from carmkin.kinematics.robot import CarmTable
-from tests.conftest import ROOT, SECOND_RUN_FAMILIES, run_tool
+from tests.conftest import ADDED_FAMILY, ROOT, SECOND_RUN_FAMILIES, run_tool
 
 # every test here shares the one smoke sandbox; `make test` (--dist loadfile) runs a module on one worker
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(3600)]  # the first test builds the smoke pipeline
@@ -100,6 +101,17 @@ def test_metrics_are_visible_to_dvc_and_a_second_repro_does_nothing(smoke_projec
     again = run_tool(["dvc", "repro"], cwd=smoke_project)
     assert "Running stage" not in again.stdout
     assert sha256_file(smoke_project / "dvc.lock") == before
+
+
+def test_rerunning_results_without_a_changed_metric_reruns_nothing_downstream(smoke_project):
+    """results.json names the best family and its score, not the registry version that each run of the
+    stage increments: a forced rerun of `results` registers new versions and leaves every stage after it
+    (headline, compare, baseline, report) up to date."""
+    before = json.loads((smoke_project / "reports/metrics/results.json").read_text())
+    run_tool(["dvc", "repro", "--force", "--single-item", "results"], cwd=smoke_project)
+    assert json.loads((smoke_project / "reports/metrics/results.json").read_text()) == before
+    status = run_tool(["dvc", "status", "--json"], cwd=smoke_project).stdout
+    assert json.loads(status) == {}
 
 
 def expected_cells(direction: str, codes: list[str]) -> set[tuple[str, str, str]]:
@@ -289,7 +301,7 @@ def test_comparison_report_lists_every_paper_cell(smoke_project):
         row = next(line for line in text.splitlines() if line.startswith(f"| {cell.dof}-DoF {cell.what} |"))
         assert "n/a" not in row and row.count("|") == 6
     for dof in DOFS:
-        assert f"| carmkin-ik-{dof}dof |" in text and f"| {dof} | mlp_small |" in text
+        assert f"| carmkin-ik-{dof}dof@best |" in text and f"| {dof} | mlp_small |" in text
     assert "## The headline cells three ways" in text and "**Leakage check**" in text
     assert "**The MLP epoch cap**" in text and "| gbm | fk | rotations | 9 |" in text
 
@@ -660,16 +672,22 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
                     assert np.allclose(estimator.pca_.mean_, scaler.transform(train).mean(axis=0), atol=1e-9)
 
 
-def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, second_run):
-    """A second fresh sandbox with the same smoke params but fewer families (its `dvc repro evaluate@5
-    split@9` ran beside ``smoke_project``'s, itself from scratch): the same bytes for data and splits (5- and
-    9-DoF), and the same 5-DoF metrics for every family it trained."""
-    second, process = second_run["project"], second_run["process"]
+def finished(second_run: dict) -> Path:
+    """The second run's project, once its `dvc repro` has ended well."""
+    process = second_run["process"]
     try:
         process.wait(timeout=1800)
     except subprocess.TimeoutExpired:
         pytest.fail(f"the second run did not finish in 30 min:\n{second_run['log'].read_text()[-4000:]}")
     assert process.returncode == 0, second_run["log"].read_text()[-4000:]
+    return second_run["project"]
+
+
+def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, second_run):
+    """A second fresh sandbox with the same smoke params but fewer families (its `dvc repro evaluate@5
+    split@9` ran beside ``smoke_project``'s, itself from scratch): the same bytes for data and splits (5- and
+    9-DoF), and the same 5-DoF metrics for every family both trained."""
+    second = finished(second_run)
     for dof in (5, 9):
         for stage, name in (
             ("generate", "data/raw/dof{}/samples.parquet"),
@@ -683,12 +701,43 @@ def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project
             assert hashes[0] == hashes[1] and recorded == hashes
     results = [pd.read_csv(p / "reports/results/dof5.csv") for p in (smoke_project, second)]
     keys = ["direction", "family", "component", "split", "metric"]
-    merged = results[0].merge(results[1], on=keys, suffixes=("_first", "_second"))
-    assert len(merged) == len(results[1]) > 0 and set(merged["family"]) == set(SECOND_RUN_FAMILIES)
+    shared = results[1][results[1]["family"] != ADDED_FAMILY]
+    merged = results[0].merge(shared, on=keys, suffixes=("_first", "_second"))
+    assert len(merged) == len(shared) > 0 and set(merged["family"]) == set(SECOND_RUN_FAMILIES)
     accuracy = merged[merged["component"] != "runtime"]  # runtimes are measured, not computed
     # stated tolerance: 1e-9 relative (same seeds, same single-threaded fits; torch on CPU is
     # deterministic here)
     assert np.allclose(accuracy["value_first"], accuracy["value_second"], rtol=1e-9, atol=1e-12)
+
+
+def test_a_family_added_by_one_conf_file_is_tuned_refit_and_evaluated(second_run):
+    """``conf/model/tree.yaml`` and no code (tests.conftest.ADDED_FAMILY_CONF: a scikit-learn decision tree
+    named in the conf): the second run tuned its grid for every component, refit it and scored it with every
+    metric the paper's families get; on FK translations it beats predicting the mean."""
+    from carmkin.learning.models import load_model
+
+    project = finished(second_run)
+    optima = pd.read_csv(project / "reports/train/optima_dof5.csv")
+    added = optima[optima["family"] == ADDED_FAMILY]
+    assert set(added["direction"]) == {"fk", "ik"} and len(added) == 6 + 5
+    assert (added["source"] == "tuned").all() and (added["trials_complete"] == 4).all()  # the 2 x 2 grid
+    for chosen in added["hyperparameters"].map(json.loads):
+        assert chosen["max_depth"] in (4, 8) and chosen["min_samples_leaf"] in (1, 4)
+    model = load_model(project / f"models/dof5/fk-{ADDED_FAMILY}.joblib")
+    assert model.family == ADDED_FAMILY
+    assert type(model.estimators["tx"][-1]).__name__ == "DecisionTreeRegressor"
+    results = pd.read_csv(project / "reports/results/dof5.csv")
+    scored = results[results["family"] == ADDED_FAMILY]
+    reference = results[results["family"] == SECOND_RUN_FAMILIES[0]]
+    for direction in ("fk", "ik"):
+        cells = lambda table: set(  # noqa: E731
+            map(tuple, table[table["direction"] == direction][["component", "split", "metric"]].to_numpy())
+        )
+        assert cells(scored) == cells(reference)
+    r2 = scored[(scored["split"] == "test") & (scored["metric"] == "r2")].set_index(
+        ["direction", "component"]
+    )
+    assert all(r2.loc[("fk", c), "value"] > 0 for c in ("tx", "ty", "tz"))
 
 
 def test_the_booster_comparison_runs_on_the_projects_data(smoke_project):

@@ -2,25 +2,27 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import mlflow
 import numpy as np
 import optuna
 import pytest
 
 from carmkin.errors import ConfigError
-from carmkin.learning.tuning import StudySpec, optuna_storage, run_study, study_spec
-from carmkin.reporting.screenshot import free_port  # a localhost port nothing listens on
-from carmkin.settings import (
+from carmkin.learning.settings import (
     Encoding,
-    FamilySettings,
     Heartbeat,
     TrainSettings,
     TuningSettings,
     check_search_space,
 )
-from tests.conftest import ROOT
+from carmkin.learning.tuning import StudySpec, optuna_storage, run_study, study_spec
+from carmkin.reporting.screenshot import free_port  # a localhost port nothing listens on
+from tests.conftest import ROOT, declared_families
 
 HEARTBEAT = Heartbeat(interval_s=1, grace_period_s=2, retries=1)
+RIDGE_FAMILY = declared_families()["ridge"]
 RIDGE = {"fixed": {}, "search": {"alpha": {"type": "float", "low": 1e-6, "high": 1.0, "log": True}}}
 
 
@@ -52,10 +54,12 @@ def test_study_logs_nested_trials_and_resumes(tmp_path, kind):
     mlflow.set_experiment("tuning-test")
     tags = {"stage": "train", "family": "ridge", "component": "tx"}
     with mlflow.start_run(run_name="stage") as parent:
-        best, mse, n = run_study(StudySpec("t-ridge", "ridge", RIDGE, 3, None, 5, 0), x, y, storage, tags)
+        best, mse, n = run_study(
+            StudySpec("t-ridge", RIDGE_FAMILY, RIDGE, 3, None, 5, 0), x, y, storage, tags
+        )
         assert n == 3 and mse < 1e-3 and best["alpha"] > 0
         best_again, mse_again, n_again = run_study(
-            StudySpec("t-ridge", "ridge", RIDGE, 5, None, 5, 0), x, y, storage, tags
+            StudySpec("t-ridge", RIDGE_FAMILY, RIDGE, 5, None, 5, 0), x, y, storage, tags
         )
     assert n_again == 5 and mse_again <= mse  # two more trials, not five new ones
     studies = optuna.get_all_study_summaries(storage)
@@ -69,10 +73,10 @@ def test_study_logs_nested_trials_and_resumes(tmp_path, kind):
 
 
 def test_changed_data_starts_a_new_study():
-    spec = StudySpec("t", "ridge", RIDGE, 1, None, 5, 0)
+    spec = StudySpec("t", RIDGE_FAMILY, RIDGE, 1, None, 5, 0)
     x, y = np.ones((10, 2)), np.ones((10, 1))
     assert spec.study_name(x, y) != spec.study_name(x * 2, y)
-    assert spec.study_name(x, y) == StudySpec("t", "ridge", RIDGE, 9, None, 5, 0).study_name(x, y)
+    assert spec.study_name(x, y) == StudySpec("t", RIDGE_FAMILY, RIDGE, 9, None, 5, 0).study_name(x, y)
 
 
 def test_add_trials_runs_exactly_that_many_more(tmp_path):
@@ -82,7 +86,7 @@ def test_add_trials_runs_exactly_that_many_more(tmp_path):
     storage = optuna_storage(f"journal:{tmp_path / 'optuna.log'}")
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow.set_experiment("tuning-add")
-    spec = StudySpec("t-add", "ridge", RIDGE, 2, None, 3, 0)
+    spec = StudySpec("t-add", RIDGE_FAMILY, RIDGE, 2, None, 3, 0)
     assert run_study(spec, x, y, storage, {})[2] == 2
     assert run_study(spec, x, y, storage, {}, add_trials=3)[2] == 5  # a worker adds its own, budget or not
 
@@ -92,7 +96,7 @@ def test_add_trials_runs_exactly_that_many_more(tmp_path):
 DEAD_WORKER = """
 import os, sqlite3, sys, time, optuna
 from carmkin.learning.tuning import optuna_storage
-from carmkin.settings import Heartbeat
+from carmkin.learning.settings import Heartbeat
 study = optuna.load_study(study_name=sys.argv[1], storage=optuna_storage(sys.argv[2], Heartbeat(1, 2, 1)))
 
 def beating(trial_id):
@@ -125,7 +129,7 @@ def test_a_trial_whose_worker_died_is_failed_run_again_and_the_study_reaches_its
     storage = optuna_storage(url, HEARTBEAT)
     mlflow.set_tracking_uri(f"sqlite:///{tmp_path / 'mlflow.db'}")
     mlflow.set_experiment("tuning-dead")
-    spec = StudySpec("t-dead", "ridge", RIDGE, 3, None, 3, 0)
+    spec = StudySpec("t-dead", RIDGE_FAMILY, RIDGE, 3, None, 3, 0)
     name = spec.study_name(x, y)
     optuna.create_study(study_name=name, storage=storage)
     dead = subprocess.run(
@@ -182,7 +186,7 @@ def test_tune_refuses_an_unreachable_storage_before_any_work(tmp_path, monkeypat
 
 def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
     """sampler: grid runs each combination of a discrete space once: the budget is the grid's size,
-    whatever tuning.n_trials says, and a resumed study adds nothing."""
+    whatever the family's n_trials says, and a resumed study adds nothing."""
     rng = np.random.default_rng(1)
     x = rng.normal(size=(120, 3))
     y = (x @ np.array([1.0, 0.5, -1.0]))[:, None]
@@ -190,9 +194,13 @@ def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
         "n_neighbors": {"type": "int", "low": 2, "high": 6, "step": 2},
         "p": {"type": "categorical", "choices": [1, 2]},
     }
-    families = {"knn": FamilySettings("knn", {}, space, "grid")}
-    tuning = TuningSettings("", HEARTBEAT, None, {"knn": 50}, 1, 1)
-    train = TrainSettings(("fk",), 0, Encoding("sincos", "matrix"), 3, 100, 1)
+    families = {
+        "knn": dataclasses.replace(
+            declared_families()["knn"], fixed={}, search=space, sampler="grid", n_trials=50
+        )
+    }
+    tuning = TuningSettings("", HEARTBEAT, None, None, 1, {5: 1})
+    train = TrainSettings(("fk",), 0, Encoding("sincos", "matrix"), 3, 100, 1, "zyx")
     spec = study_spec("t", 5, "fk", "knn", "tx", families, tuning, train)
     assert spec.n_trials == 6
     storage = optuna_storage(f"sqlite:///{tmp_path / 'optuna.db'}", HEARTBEAT)

@@ -3,6 +3,11 @@
 # HistGradientBoostingRegressor (every feature binned into at most 255 values; the search below);
 # booster: exact is its GradientBoostingRegressor with exact splits, the paper's (scikit-learn
 # 1.4.2), which reads learning_rate, n_estimators, max_depth and optionally subsample instead.
+defaults: [/family/base@_here_, _self_]
+label: Gradient boosting (HistGradientBoostingRegressor, GradientBoostingRegressor, or LightGBM)
+estimator: {_target_: carmkin.learning.families.gbm}
+staged: n_estimators
+n_trials: 4
 fixed: {booster: hist}
 search:
   learning_rate: {type: float, low: 0.03, high: 0.3, log: true}

@@ -1,9 +1,7 @@
 # @package model.mlp
-# The paper's protocol (conf/protocol/paper.yaml) for this family: `paper` entries are the values and
-# ranges the paper reports (with where), the search the grid over what it leaves open.
-# Every value is the paper's: nothing to tune, no study (optima.csv: source paper).
-fixed: {}
-search: {}
+# The paper's protocol (conf/protocol/paper.yaml): the paper's MLP recipe (conf/family/paper_mlp.yaml) with
+# its 256/128/64 architecture.
+defaults: [/family/base@_here_, /family/paper_mlp@_here_, _self_]
+label: MLP 256/128/64 with dropout (torch)
 paper:
-  - {values: {hidden: [256, 128, 64], dropout: [0.3, 0.2]}, source: "section 3.6: 256/128/64, dropout 0.3/0.2"}
-  - {values: {patience: 30, lr_patience: 20, lr_factor: 0.9, lr: 0.001, batch_size: 32}, source: "sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs, patience 30, lr x0.9 after 20"}
+  architecture: {values: {hidden: [256, 128, 64], dropout: [0.3, 0.2]}, source: "section 3.6: 256/128/64, dropout 0.3/0.2"}

@@ -1,5 +1,10 @@
 # @package model.rf
 # Random Forest. Trees are capped (max_leaf_nodes, max_samples) to keep models a few MB.
+defaults: [/family/base@_here_, _self_]
+label: Random Forest
+estimator: {_target_: carmkin.learning.families.rf}
+staged: n_estimators
+n_trials: 3
 fixed: {n_jobs: 2, max_leaf_nodes: 1024, max_samples: 0.5}
 search:
   n_estimators: {type: int, low: 20, high: 60, step: 10}

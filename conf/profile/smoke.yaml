@@ -18,7 +18,7 @@ train:
   torch_threads: 1       # CI runs two test workers on two cores
 tuning:
   timeout_s: 60
-  n_trials: {ridge: 2, ridge_kin: 1, knn: 1, rf: 1, gbm: 1, mlp_small: 1, mlp: 1, mlp_pca: 1}
+  max_trials: 1          # every TPE study one trial (a grid is still its own budget)
   mlp_max_epochs: {cv: 3, refit: 6}
 evaluate:
   latency_samples: 10

@@ -1,5 +1,4 @@
 # The C-arm + table robot (URDF shipped in the package: carmkin/data/carm_table.urdf).
-name: carm_table
 # rx ry rz (deg) of the data, the models and `carmkin fk` / `ik` files: zyx is R = Rz(rz) Ry(ry) Rx(rx),
 # xyz is R = Rx(rx) Ry(ry) Rz(rz) (MATLAB's "XYZ", the paper's: there rx ry rz are CW CT CO).
 pose_convention: zyx

@@ -50,18 +50,8 @@ POSE_CONVENTIONS = ("zyx", "xyz")
 CONVENTION_COLUMN = "pose_convention"
 ROTATION_ENCODINGS = ("matrix", "sincos", "euler")
 
-FAMILY_LABELS = {
-    "ridge": "Ridge",
-    "knn": "k-nearest neighbours (distance-weighted)",
-    "rf": "Random Forest",
-    "gbm": "Gradient boosting (HistGradientBoostingRegressor, GradientBoostingRegressor, or LightGBM)",
-    "mlp_small": "MLP 128/64/32 (torch)",
-    "mlp": "MLP 256/128/64 with dropout (torch)",
-    "mlp_pca": "MLP with PCA on the inputs (torch)",
-    "ridge_kin": "kinematics-informed Ridge (carmkin: sin/cos features, polynomial degree 3)",
-}
+#: The paper's families, by the names they train under (``model.<name>``; conf/protocol/paper.yaml).
 PAPER_FAMILIES = ("ridge", "knn", "rf", "gbm", "mlp_small", "mlp", "mlp_pca")
-MLP_FAMILIES = ("mlp_small", "mlp", "mlp_pca")
 #: ``model.gbm.fixed.booster``: scikit-learn's histogram booster (every feature binned into at most 255
 #: values), its exact-split ``GradientBoostingRegressor`` (the paper's, scikit-learn 1.4.2), or LightGBM
 #: grown the same way on fine bins (``max_bin``, default 65535).

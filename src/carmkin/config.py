@@ -13,8 +13,10 @@ from pathlib import Path
 
 import yaml
 
+from carmkin import settings
 from carmkin.errors import ConfigError
-from carmkin.settings import validate
+from carmkin.learning import settings as learning
+from carmkin.planning.settings import plan_stage, planning
 
 PARAMS_FILE = "params.yaml"
 CONF_DIR = "conf"
@@ -82,3 +84,32 @@ def load_params(path: str | Path = PARAMS_FILE) -> dict:
     params = yaml.safe_load(path.read_text())
     validate(params)
     return params
+
+
+def validate(raw: object) -> None:
+    """Build every section once; raise ConfigError (key, value, what is allowed) on the first problem."""
+    check_sections(settings.Params(raw))
+
+
+def check_sections(params: settings.Params) -> None:
+    """:func:`validate` on ``params`` (whose ``read`` then holds every key the sections read)."""
+    pipeline_dofs = settings.dofs(params)
+    settings.solver(params)  # before generation, which reads two of its keys
+    for dof in pipeline_dofs:
+        settings.generation(params, dof)
+    settings.dataset_sizes(params)
+    settings.split(params)
+    learning.families(params)
+    tuning = learning.tuning(params)
+    for dof in pipeline_dofs:
+        learning.refit_cap(tuning, dof)
+    learning.training(params)  # headline: checked by its stage (a one-DoF sandbox or a sweep job has none)
+    settings.evaluate(params)
+    settings.robustness(params)
+    settings.domain(params)
+    settings.interpret(params)
+    settings.revalidate(params)
+    settings.baseline(params)
+    settings.tracking(params)
+    planning(params)
+    plan_stage(params)

@@ -25,8 +25,10 @@ from carmkin.config import load_params
 from carmkin.data.samples import learning_data, learning_frames
 from carmkin.data.splits import stratified_split
 from carmkin.kinematics.robot import CarmTable
+from carmkin.learning import settings as learning_settings
 from carmkin.learning.encoding import Task
-from carmkin.learning.models import fit_estimator, make_estimator, predict
+from carmkin.learning.families import gbm
+from carmkin.learning.models import fit_estimator, predict
 from carmkin.paths import PATHS
 
 
@@ -43,7 +45,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--params", default="params.yaml")
     args = parser.parse_args(argv)
     params = settings.Params(load_params(args.params))
-    train, split = settings.training(params), settings.split(params)
+    train, split = learning_settings.training(params), settings.split(params)
     samples, _ = learning_data(PATHS, args.dof)
     task = Task(CarmTable(args.dof, pose_convention=train.pose_convention), "fk", train.encoding)
     free = samples[samples["label"] == "free"].reset_index(drop=True)
@@ -66,13 +68,14 @@ def main(argv: list[str] | None = None) -> None:
             y = task.targets(component, train_out)
             true = test_out[component.name].to_numpy(dtype=float)
             for booster, extra in boosters.items():
-                hp = {
+                estimator = gbm(
                     **extra,
-                    "learning_rate": args.learning_rate,
-                    "n_estimators": args.trees,
-                    "max_depth": args.depth,
-                }
-                estimator = make_estimator("gbm", hp, y.shape[1], seed)
+                    learning_rate=args.learning_rate,
+                    n_estimators=args.trees,
+                    max_depth=args.depth,
+                    n_outputs=y.shape[1],
+                    seed=seed,
+                )
                 start = time.perf_counter()
                 fit_estimator(estimator, x, y)
                 seconds[booster].append((time.perf_counter() - start) / args.trees / y.shape[1])

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from carmkin import settings
-from carmkin.config import compose
+from carmkin.config import compose, validate
 from carmkin.data.generation import Labeller, generate
 
 
@@ -57,7 +57,7 @@ def main() -> None:
     for step, rate in step_rates(settings.generation(params, 9), args.steps).items():
         print(f"  {step:<30} {rate:>12,.0f} samples/s  ({1e6 / rate:7.1f} us each, one process)")
     total_start = time.perf_counter()
-    settings.validate(params.raw)
+    validate(params.raw)
     for dof in settings.dofs(params):
         chosen = settings.generation(params, dof)
         if args.workers:

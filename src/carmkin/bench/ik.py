@@ -51,7 +51,7 @@ def free_poses(robot: CarmTable, n: int, seed: int) -> np.ndarray:
 def bench(dof: int, n: int, numeric_n: int, seed: int, params: Params) -> dict:
     robot = CarmTable(dof)
     poses = free_poses(robot, n, seed)
-    analytic = AnalyticSolver(robot, ik_rule(params), settings=solver_settings(params))
+    analytic = AnalyticSolver(robot, ik_rule(params), None, solver_settings(params))
     analytic.solve(poses[:10])  # warm-up
     start = time.perf_counter()  # the closed form alone, rotations from the pose columns included
     closed = analytic.ik.solve(
@@ -59,7 +59,7 @@ def bench(dof: int, n: int, numeric_n: int, seed: int, params: Params) -> dict:
     )
     closed_us = (time.perf_counter() - start) * 1e6 / n
     solved = analytic.solve(poses)
-    numeric = NumericIk(robot, checker=analytic.checker).solve(poses[:numeric_n])
+    numeric = NumericIk(robot, analytic.settings, analytic.checker).solve(poses[:numeric_n])
     p50 = float(np.median(numeric.time_us))
     return {
         "dof": dof,
@@ -88,7 +88,7 @@ SET_NOISE = 1e-8
 def bench_sets(dof: int, views: int, near: int, gimbal: int, seed: int, params: Params) -> list[dict]:
     """One row per test set (and noise level) of one DoF: :func:`carmkin.bench.poses.assess`'s figures."""
     robot = CarmTable(dof)  # zyx, as the uniform poses above
-    solver = AnalyticSolver(robot, ik_rule(params), settings=solver_settings(params))
+    solver = AnalyticSolver(robot, ik_rule(params), None, solver_settings(params))
     rows = []
     source = standard_views(robot, views, seed)
     for noise in VIEW_NOISE:

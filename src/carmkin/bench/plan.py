@@ -55,7 +55,7 @@ def percentiles(values: list[float]) -> dict[str, float]:
 def bench(dof: int, segments: int, seed: int, params: Params) -> dict:
     settings = planning(params)
     robot = CarmTable(dof)
-    planner = TourPlanner(AnalyticSolver(robot, ik_rule(params), settings=solver(params)), settings)
+    planner = TourPlanner(AnalyticSolver(robot, ik_rule(params), None, solver(params)), settings)
     limits = joint_limits(robot, settings)
     q = free_configurations(planner, 2 * segments, seed, dof)
     times: dict[str, list[float]] = {"direct": [], "planned": [], "failed": []}

@@ -161,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="an Optuna worker: run trials of one study in a shared storage",
         description="Run trials of one of the train stage's studies in the Optuna storage "
         "--storage (default: params.yaml tuning.storage) until the study holds its budget "
-        "(params.yaml tuning.n_trials of the family, or --until N) of finished trials, "
+        "(the family's model.NAME.n_trials in params.yaml, or --until N) of finished trials, "
         "counting every worker's; or exactly --n-trials K more. Start the same command on "
         "several processes or machines to share the study. On a server database (postgresql://) "
         "a worker that dies mid-trial is noticed by its missing heartbeat (tuning.heartbeat) and "

@@ -9,17 +9,23 @@ from pathlib import Path
 import yaml
 
 from carmkin.choices import DOF_CONFIGURATIONS
-from carmkin.config import compose, dump
+from carmkin.config import compose, dump, validate
 from carmkin.files import write_atomic
 from carmkin.kinematics.redundancy import check_ik_rule
 from carmkin.kinematics.robot import CarmTable
-from carmkin.settings import Params, ik_rule, validate
+from carmkin.learning.families import check_family
+from carmkin.learning.settings import families
+from carmkin.settings import Params, ik_rule
 
 
 def check_params(raw: object) -> None:
-    """Every section's settings, and the redundancy rule against the robot's joints and limits."""
+    """Every section's settings, each family's estimator built once from its declaration, and the redundancy
+    rule against the robot's joints and limits."""
     validate(raw)
-    check_ik_rule(ik_rule(Params(raw)), CarmTable(max(DOF_CONFIGURATIONS)))  # type: ignore[arg-type]
+    params = Params(raw)  # a mapping: validate checked it
+    for family in families(params).values():
+        check_family(family)
+    check_ik_rule(ik_rule(params), CarmTable(max(DOF_CONFIGURATIONS)))
 
 
 def params_command(overrides: Sequence[str], output: Path, check: bool) -> int:

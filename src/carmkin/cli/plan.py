@@ -218,7 +218,7 @@ def plan_command(
     convention, why = chosen_convention(convention, params_path)
     robot = CarmTable(dof, pose_convention=convention)
     rule = ik_rule(params)
-    solver_ = AnalyticSolver(robot, rule, settings=solver(params))
+    solver_ = AnalyticSolver(robot, rule, None, solver(params))
     waypoints = read_waypoints(robot, input_path, settings, rule.preferred, convention, why)
     initial = parse_start(robot, start, solver_.checker)
     if initial is None and len(waypoints) < 2:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from carmkin.cli.params import check_params
@@ -31,8 +31,14 @@ def project_files(root: Path) -> list[Path]:
     return [Path(p) for p in sorted(set(listed.split("\0"))) if p and (root / p).is_file()]
 
 
-def make_sandbox(dest: Path, overrides: Sequence[str] = (), root: Path | None = None) -> Path:
-    """Copy the project to ``dest`` (replaced if present), compose params.yaml with ``overrides``, commit."""
+def make_sandbox(
+    dest: Path,
+    overrides: Sequence[str] = (),
+    root: Path | None = None,
+    files: Mapping[str, str] | None = None,
+) -> Path:
+    """Copy the project to ``dest`` (replaced if present), add ``files`` (path in the project -> text, e.g. a
+    new ``conf/model/NAME.yaml``), compose params.yaml with ``overrides``, commit."""
     root = (root or project_root()).resolve()
     dest = Path(dest).resolve()
     if dest == root or root in dest.parents and not dest.is_relative_to(root / "build"):
@@ -43,6 +49,9 @@ def make_sandbox(dest: Path, overrides: Sequence[str] = (), root: Path | None = 
         target = dest / rel
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(root / rel, target)
+    for rel, text in (files or {}).items():
+        (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+        (dest / rel).write_text(text)
     params = compose(overrides, conf_dir=dest / "conf")
     check_params(params)
     (dest / "params.yaml").write_text(dump(params))

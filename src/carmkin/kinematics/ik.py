@@ -114,10 +114,10 @@ class NumericIk:
     def __init__(
         self,
         robot: CarmTable,
-        settings: SolverSettings | None = None,
+        settings: SolverSettings,
         checker: CollisionChecker | None = None,
     ):
-        self.robot, self.settings = robot, settings or SolverSettings()
+        self.robot, self.settings = robot, settings
         self.checker = checker or CollisionChecker(robot)
         self.mid_range = (robot.lower + robot.upper) / 2.0
         self._tol_m, self._tol_rad = (
@@ -240,10 +240,10 @@ class AnalyticSolver:
         self,
         robot: CarmTable,
         rule: IkRule,
-        checker: CollisionChecker | None = None,
-        settings: SolverSettings | None = None,
+        checker: CollisionChecker | None,
+        settings: SolverSettings,
     ):
-        self.robot, self.settings = robot, settings or SolverSettings()
+        self.robot, self.settings = robot, settings
         self.tolerance = Tolerance.from_file_units(self.settings.tol_mm, self.settings.tol_deg)
         self.ik = AnalyticIk(robot, RedundancyResolver(robot, rule.preferred, rule.weights), self.tolerance)
         self.fk = self.ik.fk

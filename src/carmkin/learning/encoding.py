@@ -25,7 +25,7 @@ import pandas as pd
 from carmkin.choices import DIRECTIONS, POSE_COMPONENTS, ROTATION_COMPONENTS, TRANSLATION_COMPONENTS
 from carmkin.errors import UnknownChoiceError
 from carmkin.kinematics.robot import CarmTable, Joint, rotation_matrices, wrap_degrees
-from carmkin.settings import Encoding
+from carmkin.learning.settings import Encoding
 
 
 @dataclass(frozen=True)

@@ -1,139 +1,19 @@
-"""The model families: the paper's five (Ridge, KNN, Random Forest, gradient boosting, MLP,
-the MLP also with PCA, in :mod:`carmkin.learning.mlp`) plus carmkin's kinematics-informed Ridge.
-One estimator per component.
-
-Every estimator scales its inputs itself (StandardScaler, and PCA for ``mlp_pca``), so the
-scaling is always fit on the rows the estimator is fit on: the training subset, or a CV fold.
-"""
+"""Fitting, predicting and bundling the families' estimators (built by :mod:`carmkin.learning.families`):
+staged tree predictions, fits and predictions with one OpenMP thread, and :class:`KinematicsModel`, one
+estimator per component decoded to file units."""
 
 from __future__ import annotations
 
 import functools
 import time
-from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from sklearn.base import BaseEstimator
-from sklearn.ensemble import GradientBoostingRegressor, HistGradientBoostingRegressor, RandomForestRegressor
-from sklearn.linear_model import Ridge
+from sklearn.ensemble import GradientBoostingRegressor, RandomForestRegressor
 from sklearn.multioutput import MultiOutputRegressor
-from sklearn.neighbors import KNeighborsRegressor
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import PolynomialFeatures, StandardScaler
 from threadpoolctl import ThreadpoolController
-
-from carmkin.choices import FAMILY_LABELS, GBM_BOOSTERS, MLP_FAMILIES
-from carmkin.errors import UnknownChoiceError
-
-
-def make_estimator(
-    family: str, hyperparameters: Mapping[str, object], n_outputs: int, seed: int
-) -> BaseEstimator:
-    """A fresh estimator of ``family`` with the given hyperparameters (fixed + tuned)."""
-    hp = dict(hyperparameters)
-    if family == "ridge":
-        return make_pipeline(StandardScaler(), Ridge(alpha=float(hp["alpha"])))
-    if family == "ridge_kin":
-        return make_pipeline(
-            PolynomialFeatures(degree=int(hp["degree"]), include_bias=False),
-            StandardScaler(),
-            Ridge(alpha=float(hp["alpha"])),
-        )
-    if family == "knn":
-        return make_pipeline(
-            StandardScaler(),
-            KNeighborsRegressor(
-                n_neighbors=int(hp["n_neighbors"]), weights="distance", p=int(hp.get("p", 2))
-            ),
-        )
-    if family == "rf":
-        return make_pipeline(
-            StandardScaler(),
-            RandomForestRegressor(
-                n_estimators=int(hp["n_estimators"]),
-                max_features=float(hp["max_features"]),
-                min_samples_leaf=int(hp["min_samples_leaf"]),
-                max_leaf_nodes=hp.get("max_leaf_nodes"),
-                max_samples=hp.get("max_samples"),
-                n_jobs=int(hp.get("n_jobs", 1)),
-                random_state=seed,
-            ),
-        )
-    if family == "gbm":
-        booster = gradient_booster(hp, seed)
-        return make_pipeline(StandardScaler(), MultiOutputRegressor(booster) if n_outputs > 1 else booster)
-    if family in MLP_FAMILIES:
-        from carmkin.learning.mlp import TorchMLPRegressor  # torch is imported only where an MLP is built
-
-        return TorchMLPRegressor(
-            hidden=tuple(hp["hidden"]),
-            dropout=tuple(hp["dropout"]),
-            lr=float(hp["lr"]),
-            batch_size=int(hp["batch_size"]),
-            max_epochs=int(hp["max_epochs"]),
-            patience=int(hp["patience"]),
-            lr_patience=int(hp["lr_patience"]),
-            lr_factor=float(hp["lr_factor"]),
-            pca_variance=float(hp.get("pca_variance", 1.0)),
-            seed=seed,
-        )
-    raise UnknownChoiceError("model family", family, FAMILY_LABELS)
-
-
-def gradient_booster(hp: Mapping[str, object], seed: int) -> BaseEstimator:
-    """One booster of the gbm family. ``hist`` (default) reads learning_rate, max_iter, max_leaf_nodes,
-    l2_regularization; ``exact`` reads learning_rate, n_estimators, max_depth and optionally subsample;
-    ``lightgbm`` the same as ``exact`` plus max_bin and n_jobs: LightGBM grown as scikit-learn's trees
-    (every node split down to max_depth, 2^max_depth leaves, no regularisation, one sample per leaf at
-    least) on up to max_bin bins per feature (``bench.gbm`` compares it with ``exact``)."""
-    kind = str(hp.get("booster", "hist"))
-    if kind == "hist":
-        return HistGradientBoostingRegressor(
-            learning_rate=float(hp["learning_rate"]),
-            max_iter=int(hp["max_iter"]),
-            max_leaf_nodes=int(hp["max_leaf_nodes"]),
-            l2_regularization=float(hp["l2_regularization"]),
-            early_stopping=False,
-            random_state=seed,
-        )
-    if kind == "exact":
-        return GradientBoostingRegressor(
-            learning_rate=float(hp["learning_rate"]),
-            n_estimators=int(hp["n_estimators"]),
-            max_depth=int(hp["max_depth"]),
-            subsample=float(hp.get("subsample", 1.0)),
-            random_state=seed,
-        )
-    if kind == "lightgbm":
-        from lightgbm import LGBMRegressor
-
-        depth = int(hp["max_depth"])
-        return LGBMRegressor(
-            n_estimators=int(hp["n_estimators"]),
-            learning_rate=float(hp["learning_rate"]),
-            max_depth=depth,
-            num_leaves=2**depth,
-            max_bin=int(hp.get("max_bin", 65535)),
-            min_child_samples=1,
-            min_data_in_bin=1,
-            min_child_weight=0.0,
-            min_split_gain=0.0,
-            reg_lambda=0.0,
-            subsample=float(hp.get("subsample", 1.0)),
-            subsample_freq=1 if float(hp.get("subsample", 1.0)) < 1 else 0,
-            n_jobs=int(hp.get("n_jobs", 1)),
-            deterministic=True,
-            force_row_wise=True,
-            random_state=seed,
-            verbose=-1,
-        )
-    raise UnknownChoiceError("gbm booster", kind, GBM_BOOSTERS)
-
-
-#: The hyperparameter whose values a study of these families evaluates from one fit (first k trees).
-STAGED = {"gbm": "n_estimators", "rf": "n_estimators"}
 
 
 def staged_predictions(estimator: BaseEstimator, x: np.ndarray, counts) -> dict[int, np.ndarray]:

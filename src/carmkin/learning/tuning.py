@@ -26,10 +26,10 @@ import numpy as np
 import optuna
 from sklearn.model_selection import KFold
 
-from carmkin.choices import MLP_FAMILIES
 from carmkin.errors import CarmkinError, UnknownChoiceError
-from carmkin.learning.models import STAGED, fit_estimator, make_estimator, predict, staged_predictions
-from carmkin.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings, grid_values
+from carmkin.learning.families import make_estimator
+from carmkin.learning.models import fit_estimator, predict, staged_predictions
+from carmkin.learning.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
@@ -49,8 +49,38 @@ def suggest(trial: optuna.Trial, space: Mapping[str, Mapping]) -> dict[str, obje
     return values
 
 
+def grid_values(space: Mapping[str, Mapping]) -> dict[str, list]:
+    """The values of each entry of a discrete search space: its ``choices``, or ``low`` to ``high`` by
+    ``step`` (default 1) for an int."""
+    return {
+        name: list(spec["choices"])
+        if spec["type"] == "categorical"
+        else list(range(int(spec["low"]), int(spec["high"]) + 1, int(spec.get("step", 1))))
+        for name, spec in space.items()
+    }
+
+
+def study_space(family: FamilySettings, dof: int, direction: str, component: str) -> tuple[dict, dict, dict]:
+    """(fixed, search, from_paper) of one component's study: the family's settings with the matching
+    ``paper`` entries applied in order (their values fixed and taken out of the search; their search
+    ranges replacing the family's); ``from_paper`` holds what the paper gave, per hyperparameter:
+    ``{value | search, source}``."""
+    fixed, search, given = dict(family.fixed), dict(family.search), {}
+    for entry in family.paper:
+        if entry.matches(dof, direction, component):
+            for name, value in entry.values.items():
+                fixed[name] = value
+                search.pop(name, None)
+                given[name] = {"value": value, "source": entry.source}
+            for name, spec in entry.search.items():
+                search[name] = spec
+                fixed.pop(name, None)
+                given[name] = {"search": dict(spec), "source": entry.source}
+    return fixed, search, given
+
+
 def cv_mse(
-    family: str,
+    family: FamilySettings,
     hyperparameters: Mapping,
     x: np.ndarray,
     y: np.ndarray,
@@ -65,7 +95,7 @@ def cv_mse(
         estimator = make_estimator(family, hyperparameters, y.shape[1], seed)
         fit_estimator(estimator, x[fit_rows], y[fit_rows])
         losses.append(float(np.mean((predict(estimator, x[held_rows]) - y[held_rows]) ** 2)))
-        if trial is not None and family in MLP_FAMILIES:
+        if trial is not None and family.network:
             trial.report(float(np.mean(losses)), k)
             if trial.should_prune():
                 raise optuna.TrialPruned()
@@ -73,7 +103,7 @@ def cv_mse(
 
 
 def staged_cv_mse(
-    family: str,
+    family: FamilySettings,
     hyperparameters: Mapping,
     name: str,
     counts,
@@ -99,7 +129,7 @@ class StudySpec:
     ``source``: ``paper`` (nothing left to tune), ``tuned`` or ``fixed`` (no search space)."""
 
     name_prefix: str
-    family: str
+    family: FamilySettings
     model_config: Mapping
     n_trials: int
     timeout_s: float | None
@@ -138,18 +168,19 @@ def study_spec(
     if family not in families:
         raise UnknownChoiceError("model family (params.yaml model)", family, families)
     chosen = families[family]
-    fixed, search, from_paper = chosen.study_space(dof, direction, component)
-    if family in MLP_FAMILIES:
+    fixed, search, from_paper = study_space(chosen, dof, direction, component)
+    if chosen.network:
         fixed["max_epochs"] = tuning.cv_epochs
     config: dict = {"fixed": fixed, "search": search}
-    n_trials = tuning.n_trials[family] if search else 0
+    budget = chosen.n_trials if tuning.max_trials is None else min(chosen.n_trials, tuning.max_trials)
+    n_trials = budget if search else 0
     if chosen.sampler == "grid" and search:  # the budget is the grid
         config["sampler"] = "grid"
         n_trials = int(np.prod([len(v) for v in grid_values(search).values()]))
     source = "tuned" if search else ("paper" if from_paper else "fixed")
     return StudySpec(
         f"{profile}-dof{dof}-{direction}-{family}-{component}",
-        family,
+        chosen,
         config,
         n_trials,
         tuning.timeout_s,
@@ -335,8 +366,8 @@ def run_study(
             f"study {name}: nothing to tune, every hyperparameter is fixed "
             f"({json.dumps(fixed, sort_keys=True, default=str)}; from the paper: {sorted(spec.from_paper)})"
         )
-    staged = STAGED.get(spec.family)
-    discrete = staged in space and space[staged]["type"] != "float"
+    staged = spec.family.staged
+    discrete = staged is not None and staged in space and space[staged]["type"] != "float"
     counts = grid_values({staged: space[staged]})[staged] if discrete else None
     staged_cache: dict[str, dict[int, float]] = {}
     study = optuna.create_study(

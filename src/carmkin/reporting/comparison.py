@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from carmkin.choices import FAMILY_LABELS, PAPER_FAMILIES
+from carmkin.choices import PAPER_FAMILIES
 from carmkin.reporting.headline import explanation_lines, headline_lines, optima_lines
 from carmkin.reporting.markdown import cell_values, table_rows, value_range, worst
 from carmkin.reporting.paper import PAPER_CELLS, PRISMATIC_9DOF, REVOLUTE_9DOF, ROTATIONS, TRANSLATIONS
@@ -90,6 +90,7 @@ def paper_cell_lines(results: pd.DataFrame) -> list[str]:
 def comparison_markdown(
     results: pd.DataFrame,
     registered: dict,
+    labels: dict[str, str],
     command: str,
     commit: str,
     headline: dict[str, pd.DataFrame] | None = None,
@@ -191,10 +192,10 @@ def comparison_markdown(
         "",
         "## Registered models (best family per DoF and direction)",
         "",
-        "| model | family | version | score |",
-        "|---|---|---|---|",
+        "| MLflow model (alias `best`) | family | score |",
+        "|---|---|---|",
     ]
     for name, entry in sorted(registered.items()):
-        lines.append(f"| {name} | {entry['family']} | {entry['version']} | {entry['score']:.4g} |")
-    lines += ["", "Families: " + "; ".join(f"`{k}` {v}" for k, v in FAMILY_LABELS.items()) + ".", ""]
+        lines.append(f"| {name}@best | {entry['family']} | {entry['score']:.4g} |")
+    lines += ["", "Families: " + "; ".join(f"`{k}` {v}" for k, v in labels.items()) + ".", ""]
     return "\n".join(lines)

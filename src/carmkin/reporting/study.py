@@ -142,11 +142,11 @@ def _baseline_lines(dofs: list[int]) -> list[str]:
                     f"{row['time_us_p50']:.0f} | {row['time_us_p99']:.0f} | {row['iterations_mean']:.2f} | "
                     f"{100 * row['collides']:.2f}% |"
                 )
-        for family, row in summary["hybrid_seeds"].items():
+        for seed, row in summary["hybrid_seeds"].items():
+            chosen = "yes" if seed == summary["hybrid_seed"] else ""
             seeds.append(
-                f"| {dof} | {family} | {row['seed_us']:.1f} | {100 * row['success']:.2f}% | "
-                f"{row['time_us_p50']:.0f} | {row['iterations_mean']:.2f} | "
-                f"{'yes' if family == summary['hybrid_seed'] else ''} |"
+                f"| {dof} | {seed} | {row['seed_us']:.1f} | {100 * row['success']:.2f}% | "
+                f"{row['time_us_p50']:.0f} | {row['iterations_mean']:.2f} | {chosen} |"
             )
         for family, errors in summary["ml_vs_analytic_joint_mae"].items():
             joints.append(

@@ -18,6 +18,7 @@ from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.files import write_csv, write_json
 from carmkin.kinematics.ik import AnalyticSolver, IkSolutions, NumericIk
 from carmkin.kinematics.robot import CarmTable
+from carmkin.learning import settings as learning
 from carmkin.learning.models import load_model
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
@@ -34,6 +35,7 @@ class BaselineStage:
     solver: settings.SolverSettings
     rule: settings.IkRule
     seed: int
+    families: tuple[str, ...]  # trained for IK by the train stage, in name order
 
 
 def configure(params: settings.Params, dof: int) -> BaselineStage:
@@ -42,7 +44,8 @@ def configure(params: settings.Params, dof: int) -> BaselineStage:
         settings.baseline(params),
         settings.solver(params),
         settings.ik_rule(params),
-        settings.seed(params),
+        learning.seed(params),
+        tuple(sorted(learning.families(params))),
     )
 
 
@@ -125,12 +128,6 @@ def near_poses(samples: pd.DataFrame, n: int, seed: int) -> np.ndarray:
     return near.iloc[rows][list(POSE_COMPONENTS)].to_numpy()
 
 
-def ik_families(dof: int) -> list[str]:
-    """The IK families the evaluate stage scored for this DoF."""
-    learned = pd.read_csv(PATHS.table("results", dof))
-    return sorted(set(learned.loc[learned["direction"] == "ik", "family"]))
-
-
 def choose_seed(rows: list[dict]) -> str:
     """The hybrid seed family: the fastest (p50) of those reaching HYBRID_MIN_SUCCESS of the test poses,
     else the most successful (then the fastest)."""
@@ -151,13 +148,69 @@ def joint_errors(robot: CarmTable, family: str, q_ml: np.ndarray, analytic: IkSo
     ]
 
 
+def learned_rows(robot, models: dict, poses_in: pd.DataFrame, solver: NumericIk, analytic) -> tuple:
+    """Per family: the ML prediction as a solution (``ml``) and as the numeric solver's seed (``hybrid``) on
+    the test poses, and its joint errors against the analytic solutions: (ml rows, hybrid rows, errors)."""
+    poses = poses_in[list(POSE_COMPONENTS)].to_numpy()
+    ml, hybrid, errors = [], [], []
+    for family, model in models.items():
+        start = time.perf_counter()
+        predicted = model.predict(poses_in)
+        seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
+        joints = robot.to_si(predicted[list(robot.codes)].to_numpy())
+        ml.append(method_row(robot.dof, "test", "ml", family, solver.assess(poses, joints, seed_us)))
+        solved = solver.solve(poses, joints, seed_time_us=seed_us)
+        hybrid.append(
+            method_row(robot.dof, "test", "hybrid", family, solved) | {"seed_us": float(seed_us[0])}
+        )
+        errors += joint_errors(robot, family, joints, analytic)
+    return ml, hybrid, errors
+
+
+def summary_of(
+    dof: int, rows: list[dict], seed_rows: list[dict], errors: list[dict], best: str, fk: dict
+) -> dict:
+    """``reports/metrics/baseline/dof<N>.json``: the headline methods (ML: the registered family; hybrid:
+    the chosen seed family), the near-table poses, every hybrid seed, ML joint errors, FK latencies."""
+    chosen = choose_seed(seed_rows)
+    by_key = {(r["poses"], r["method"], r["model_family"]): r for r in rows}
+    headline = {
+        "analytic": by_key[("test", "analytic", "")],
+        "ml": by_key[("test", "ml", best)],
+        "numeric": by_key[("test", "numeric", "")],
+        "hybrid": by_key[("test", "hybrid", chosen)],
+    }
+    drop = ("dof", "method", "poses")
+    numeric_p50 = headline["numeric"]["time_us_p50"]
+    return {
+        "dof": dof,
+        "ik": {m: {k: v for k, v in r.items() if k not in drop} for m, r in headline.items()},
+        "near": {
+            r["method"]: {k: v for k, v in r.items() if k not in drop} for r in rows if r["poses"] == "near"
+        },
+        "hybrid_seed": chosen,
+        "hybrid_seeds": {
+            r["model_family"]: {k: r[k] for k in ("seed_us", "success", "time_us_p50", "iterations_mean")}
+            for r in seed_rows
+        },
+        "ml_vs_analytic_joint_mae": {
+            r["model_family"]: {
+                e["joint"]: e["mae"] for e in errors if e["model_family"] == r["model_family"]
+            }
+            for r in seed_rows
+        },
+        "fk": fk,
+        "hybrid_speedup_p50": numeric_p50 / headline["hybrid"]["time_us_p50"],
+        "analytic_speedup_p50": numeric_p50 / headline["analytic"]["time_us_p50"],
+    }
+
+
 def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
     seed = stage.seed
     samples, index = learning_data(PATHS, dof)
     poses_in, _ = subsample(learning_frames(samples, index, "ik", "test"), stage.baseline.max_poses, seed)
     best = best_family("ik", dof)
-    families = ik_families(dof)
-    models = {family: load_model(PATHS.model(dof, "ik", family)) for family in families}
+    models = {family: load_model(PATHS.model(dof, "ik", family)) for family in stage.families}
     robot = models[best].task.robot
     solver = NumericIk(robot, stage.solver)
     analytic = AnalyticSolver(robot, stage.rule, solver.checker, stage.solver)
@@ -165,22 +218,9 @@ def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
     near = near_poses(samples, stage.baseline.max_poses, seed)
     with stage_run(stage.tracking, "baseline", dof):
         test = {"analytic": analytic.solve(poses), "numeric": solver.solve(poses)}
-        rows = [method_row(dof, "test", method, "", s) for method, s in test.items()]
-        seeds, seed_rows, errors = {}, [], []
-        for family, model in models.items():
-            start = time.perf_counter()
-            predicted = model.predict(poses_in)
-            seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
-            seeds[family] = (robot.to_si(predicted[list(robot.codes)].to_numpy()), seed_us)
-            rows.append(method_row(dof, "test", "ml", family, solver.assess(poses, *seeds[family])))
-            hybrid = solver.solve(poses, seeds[family][0], seed_time_us=seed_us)
-            seed_rows.append(
-                method_row(dof, "test", "hybrid", family, hybrid) | {"seed_us": float(seed_us[0])}
-            )
-            errors += joint_errors(robot, family, seeds[family][0], test["analytic"])
-        chosen = choose_seed(seed_rows)
-        rows += seed_rows
+        ml, seed_rows, errors = learned_rows(robot, models, poses_in, solver, test["analytic"])
         near_solutions = {"analytic": analytic.solve(near), "numeric": solver.solve(near)}
+        rows = [method_row(dof, "test", method, "", s) for method, s in test.items()] + ml + seed_rows
         rows += [method_row(dof, "near", method, "", s) for method, s in near_solutions.items()]
         table = pd.DataFrame(rows)
         write_csv(PATHS.table("baseline", dof), table)
@@ -188,46 +228,12 @@ def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
         plots.success_against_time(
             table, f"{dof}-DoF IK: success against time per solve", PATHS.figure("baseline", dof)
         )
-        by_key = {(r["poses"], r["method"], r["model_family"]): r for r in rows}
-        headline = {
-            "analytic": by_key[("test", "analytic", "")],
-            "ml": by_key[("test", "ml", best)],
-            "numeric": by_key[("test", "numeric", "")],
-            "hybrid": by_key[("test", "hybrid", chosen)],
-        }
         fk = {**fk_latency(robot, samples, stage.baseline.fk_latency_samples, seed), **learned_fk(dof)}
-        numeric_p50 = headline["numeric"]["time_us_p50"]
-        summary = {
-            "dof": dof,
-            "ik": {
-                m: {k: v for k, v in r.items() if k not in ("dof", "method", "poses")}
-                for m, r in headline.items()
-            },
-            "near": {
-                m: {k: v for k, v in by_key[("near", m, "")].items() if k not in ("dof", "method", "poses")}
-                for m in near_solutions
-            },
-            "hybrid_seed": chosen,
-            "hybrid_seeds": {
-                r["model_family"]: {k: r[k] for k in ("seed_us", "success", "time_us_p50", "iterations_mean")}
-                for r in seed_rows
-            },
-            "ml_vs_analytic_joint_mae": {
-                family: {e["joint"]: e["mae"] for e in errors if e["model_family"] == family}
-                for family in families
-            },
-            "fk": fk,
-            "hybrid_speedup_p50": numeric_p50 / headline["hybrid"]["time_us_p50"],
-            "analytic_speedup_p50": numeric_p50 / headline["analytic"]["time_us_p50"],
-        }
+        summary = summary_of(dof, rows, seed_rows, errors, best, fk)
         write_json(PATHS.metrics("baseline", dof), summary)
-        for name, r in headline.items():
+        for name, r in summary["ik"].items():
             mlflow.log_metrics({f"{name}.{k}": float(v) for k, v in r.items() if isinstance(v, float)})
-        mlflow.log_param("hybrid_seed", chosen)
-        for path in (
-            PATHS.table("baseline", dof),
-            PATHS.baseline_joints(dof),
-            PATHS.figure("baseline", dof),
-        ):
+        mlflow.log_param("hybrid_seed", summary["hybrid_seed"])
+        for path in (PATHS.table("baseline", dof), PATHS.baseline_joints(dof), PATHS.figure("baseline", dof)):
             mlflow.log_artifact(str(path))
     return table

@@ -9,6 +9,7 @@ import pandas as pd
 
 from carmkin import settings
 from carmkin.files import write_atomic
+from carmkin.learning.settings import families
 from carmkin.paths import PATHS
 from carmkin.provenance import git_commit
 from carmkin.reporting.comparison import comparison_markdown
@@ -16,13 +17,16 @@ from carmkin.reporting.comparison import comparison_markdown
 
 @dataclass(frozen=True)
 class CompareStage:
-    """The headline DoF (whose split's leakage check is reported); everything else is in its input files."""
+    """The headline DoF (whose split's leakage check is reported) and the families' labels; everything else
+    is in its input files."""
 
     headline_dof: int
+    labels: dict[str, str]
 
 
 def configure(params: settings.Params) -> CompareStage:
-    return CompareStage(params.integer("headline.dof"))
+    labels = {name: family.label for name, family in families(params).items()}
+    return CompareStage(params.integer("headline.dof"), labels)
 
 
 def run(stage: CompareStage) -> str:
@@ -37,6 +41,7 @@ def run(stage: CompareStage) -> str:
     text = comparison_markdown(
         results,
         registered,
+        stage.labels,
         "make repro",
         git_commit(),
         headline,

@@ -1,5 +1,5 @@
 """Stage ``domain``: refit every family (its chosen hyperparameters; MLPs as ensembles, see
-:func:`carmkin.stages.train.refit`) on the domain split's training
+:func:`carmkin.learning.refit.refit`) on the domain split's training
 clusters; metrics on held-in validation rows (split ``domain_val``) and on the withheld workspace
 clusters (split ``domain_test``)."""
 
@@ -13,10 +13,11 @@ import pandas as pd
 from carmkin import settings
 from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.files import write_csv
+from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, tidy
 from carmkin.learning.models import load_model
+from carmkin.learning.refit import refit_bundle
 from carmkin.paths import PATHS
-from carmkin.stages.train import refit_bundle
 from carmkin.tracking.runs import log_table, stage_run
 
 
@@ -26,16 +27,16 @@ class DomainStage:
     domain: settings.DomainSettings
     directions: tuple[str, ...]
     seed: int
-    families: tuple[str, ...]
+    families: dict[str, learning.FamilySettings]
 
 
 def configure(params: settings.Params, dof: int) -> DomainStage:
     return DomainStage(
         settings.tracking(params),
         settings.domain(params),
-        settings.directions(params),
-        settings.seed(params),
-        tuple(settings.families(params)),
+        learning.directions(params),
+        learning.seed(params),
+        learning.families(params),
     )
 
 
@@ -51,9 +52,9 @@ def run(stage: DomainStage, dof: int) -> pd.DataFrame:
             }
             train = subsample(frames["train"], chosen.max_train_rows, seed)
             evaluated = {f"domain_{s}": subsample(frames[s], chosen.max_rows, seed) for s in ("val", "test")}
-            for family in stage.families:
+            for family, spec in stage.families.items():
                 tuned = load_model(PATHS.model(dof, direction, family))
-                model = refit_bundle(tuned, tuned.task, train, evaluated["domain_val"], seed)
+                model = refit_bundle(tuned, spec, tuned.task, train, evaluated["domain_val"], seed)
                 metrics = {s: evaluate_split(tuned.task, model.predict, *f) for s, f in evaluated.items()}
                 tables.append(
                     tidy(metrics, profile=stage.tracking.profile, dof=dof, direction=direction, family=family)

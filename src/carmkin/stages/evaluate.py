@@ -14,6 +14,7 @@ from carmkin.choices import HEADLINE_COMPONENTS
 from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.data.splits import SUBSETS
 from carmkin.files import write_csv, write_json
+from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, runtime, tidy
 from carmkin.learning.models import load_model
 from carmkin.paths import PATHS
@@ -51,69 +52,62 @@ def configure(params: settings.Params, dof: int) -> EvaluateStage:
     return EvaluateStage(
         settings.tracking(params),
         settings.evaluate(params),
-        settings.directions(params),
-        settings.seed(params),
-        tuple(settings.families(params)),
+        learning.directions(params),
+        learning.seed(params),
+        tuple(learning.families(params)),
     )
 
 
+def evaluate_family(stage: EvaluateStage, dof: int, direction: str, family: str, frames: dict) -> tuple:
+    """One trained model's metrics on every subset and its test runtimes, logged as a nested MLflow run with
+    the model itself: (tidy table, logged model URI)."""
+    path, profile = PATHS.model(dof, direction, family), stage.tracking.profile
+    model = load_model(path)
+    metrics = {s: evaluate_split(model.task, model.predict, *frames[s]) for s in SUBSETS}
+    fit_s = sum(d["fit_s"] for d in model.details.values())
+    metrics["test"]["runtime"] = runtime(
+        model.predict, frames["test"][0], fit_s, stage.evaluate.latency_samples
+    )
+    table = tidy(metrics, profile=profile, dof=dof, direction=direction, family=family)
+    tags = {"stage": "evaluate", "dof": str(dof), "direction": direction, "family": family}
+    tags |= {"component": "all", "profile": profile}
+    with mlflow.start_run(run_name=f"evaluate-{dof}dof-{direction}-{family}", nested=True, tags=tags):
+        mlflow.log_params(model_params(family, model.details))
+        mlflow.log_metrics(
+            {
+                f"{r.split}.{r.component}.{r.metric}": float(r.value)
+                for r in table.itertuples()
+                if np.isfinite(r.value)
+            }
+        )
+        example = frames["test"][0].head(5)
+        return table, log_kinematics_model(path, example, model.predict(example))
+
+
 def run(stage: EvaluateStage, dof: int) -> pd.DataFrame:
-    chosen, profile = stage.evaluate, stage.tracking.profile
     samples, index = learning_data(PATHS, dof)
     tables, logged = [], {}
     with stage_run(stage.tracking, "evaluate", dof):
         for direction in stage.directions:
             frames = {
-                s: subsample(learning_frames(samples, index, direction, s), chosen.max_rows, stage.seed)
+                s: subsample(
+                    learning_frames(samples, index, direction, s), stage.evaluate.max_rows, stage.seed
+                )
                 for s in SUBSETS
             }
             for family in stage.families:
-                path = PATHS.model(dof, direction, family)
-                model = load_model(path)
-                metrics = {s: evaluate_split(model.task, model.predict, *frames[s]) for s in SUBSETS}
-                fit_s = sum(d["fit_s"] for d in model.details.values())
-                metrics["test"]["runtime"] = runtime(
-                    model.predict, frames["test"][0], fit_s, chosen.latency_samples
+                table, logged[f"{direction}/{family}"] = evaluate_family(
+                    stage, dof, direction, family, frames
                 )
-                table = tidy(metrics, profile=profile, dof=dof, direction=direction, family=family)
                 tables.append(table)
-                tags = {
-                    "stage": "evaluate",
-                    "dof": str(dof),
-                    "direction": direction,
-                    "family": family,
-                    "component": "all",
-                    "profile": profile,
-                }
-                with mlflow.start_run(
-                    run_name=f"evaluate-{dof}dof-{direction}-{family}", nested=True, tags=tags
-                ):
-                    mlflow.log_params(model_params(family, model.details))
-                    mlflow.log_metrics(
-                        {
-                            f"{r.split}.{r.component}.{r.metric}": float(r.value)
-                            for r in table.itertuples()
-                            if np.isfinite(r.value)
-                        }
-                    )
-                    example = frames["test"][0].head(5)
-                    logged[f"{direction}/{family}"] = log_kinematics_model(
-                        path, example, model.predict(example)
-                    )
         results = pd.concat(tables, ignore_index=True)
         write_csv(PATHS.table("results", dof), results)
         test = results[(results["split"] == "test") & (results["component"] != "runtime")]
-        write_json(
-            PATHS.metrics("evaluate", dof),
-            {
-                "dof": dof,
-                "model_uri": logged,
-                "test": {
-                    f"{r.direction}/{r.family}/{r.component}/{r.metric}": float(r.value)
-                    for r in test.itertuples()
-                    if r.component in HEADLINE_COMPONENTS
-                },
-            },
-        )
+        headline = {
+            f"{r.direction}/{r.family}/{r.component}/{r.metric}": float(r.value)
+            for r in test.itertuples()
+            if r.component in HEADLINE_COMPONENTS
+        }
+        write_json(PATHS.metrics("evaluate", dof), {"dof": dof, "model_uri": logged, "test": headline})
         mlflow.log_artifact(str(PATHS.table("results", dof)))
     return results

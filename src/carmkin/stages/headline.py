@@ -7,7 +7,8 @@ beyond the one trained run, each refit with the hyperparameters the train stage 
   (``headline.own_encoding``) instead of the protocol's;
 - ``epoch_cap``: every MLP family at ``headline.epoch_cap_dof`` refit with the epoch cap of
   ``headline.dof``, beside its trained (uncapped) model;
-- ``gbm_trees``: the trained gradient-boosting models' test MAE per component against the number of trees.
+- ``gbm_trees``: the trained tree models' (of a family with a ``staged`` tree count: gradient boosting in
+  ``headline.families``) test MAE per component against the number of trees.
 
 Writes ``reports/headline/cells.csv`` (test metrics with columns ``variant`` and ``seed``),
 ``reports/headline/gbm_trees.csv``, ``reports/metrics/headline/dof<N>.json`` and a figure of the trees.
@@ -24,16 +25,17 @@ import torch
 from tqdm import tqdm
 
 from carmkin import settings
-from carmkin.choices import MLP_FAMILIES, TRANSLATION_COMPONENTS
+from carmkin.choices import TRANSLATION_COMPONENTS
 from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.data.splits import stratified_split
 from carmkin.files import write_csv, write_json
+from carmkin.learning import settings as learning
 from carmkin.learning.encoding import Task
 from carmkin.learning.metrics import evaluate_split, tidy
 from carmkin.learning.models import KinematicsModel, load_model, staged_predictions
+from carmkin.learning.refit import refit_bundle
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
-from carmkin.stages.train import refit_bundle
 from carmkin.tracking.runs import log_table, stage_run
 
 TREE_COUNTS = (10, 25, 50, 100, 150, 200, 250, 300, 400, 500)
@@ -42,27 +44,27 @@ TREE_COUNTS = (10, 25, 50, 100, 150, 200, 250, 300, 400, 500)
 @dataclass(frozen=True)
 class HeadlineStage:
     tracking: settings.TrackingSettings
-    train: settings.TrainSettings
+    train: learning.TrainSettings
     split: settings.SplitSettings
-    tuning: settings.TuningSettings
-    headline: settings.HeadlineSettings
-    families: tuple[str, ...]
+    tuning: learning.TuningSettings
+    headline: learning.HeadlineSettings
+    families: dict[str, learning.FamilySettings]
     max_rows: int
 
 
 def configure(params: settings.Params) -> HeadlineStage:
-    families = settings.families(params)
-    tuning = settings.tuning(params, families)
-    chosen = settings.headline(params, tuple(families))
+    families = learning.families(params)
+    tuning = learning.tuning(params)
+    chosen = learning.headline(params, tuple(families))
     for dof in (chosen.dof, chosen.epoch_cap_dof):
-        settings.refit_cap(tuning, dof)
+        learning.refit_cap(tuning, dof)
     return HeadlineStage(
         settings.tracking(params),
-        settings.training(params),
+        learning.training(params),
         settings.split(params),
         tuning,
         chosen,
-        tuple(families),
+        families,
         params.integer("evaluate.max_rows"),
     )
 
@@ -85,13 +87,15 @@ def test_rows(model: KinematicsModel, frames, variant: str, seed: int, **keys) -
     return rows.assign(variant=variant, seed=seed)
 
 
-def tree_curve(model: KinematicsModel, test: tuple[pd.DataFrame, pd.DataFrame]) -> list[dict]:
+def tree_curve(
+    model: KinematicsModel, tree_count: str, test: tuple[pd.DataFrame, pd.DataFrame]
+) -> list[dict]:
     """Test MAE per component (mm or deg) of the model made of its first k trees, for each k of
-    :data:`TREE_COUNTS` up to the component's tree count."""
+    :data:`TREE_COUNTS` up to the component's tree count (hyperparameter ``tree_count``)."""
     task, rows = model.task, []
     x = task.features(test[0])
     for component in task.components:
-        trees = int(model.details[component.name]["hyperparameters"]["n_estimators"])
+        trees = int(model.details[component.name]["hyperparameters"][tree_count])
         counts = [k for k in TREE_COUNTS if k < trees] + [trees]
         staged = staged_predictions(model.estimators[component.name], x, counts)
         true = test[1][component.name].to_numpy(dtype=float)
@@ -104,61 +108,82 @@ def tree_curve(model: KinematicsModel, test: tuple[pd.DataFrame, pd.DataFrame]) 
     return rows
 
 
-def run(stage: HeadlineStage) -> pd.DataFrame:
+def seed_cells(stage: HeadlineStage, bar) -> tuple[list[pd.DataFrame], list[dict]]:
+    """The ``seed`` and ``own_encoding`` rows of every headline family, and the tree curves of the trained
+    models of the families with a staged tree count."""
     h, profile = stage.headline, stage.tracking.profile
-    torch.set_num_threads(stage.train.torch_threads)
-    seeds = (stage.train.seed, *h.seeds)
-    mlps = [f for f in stage.families if f in MLP_FAMILIES]
-    directions = stage.train.directions
-    fits = len(directions) * (len(h.families) * (len(seeds) + 1) + 2 * len(mlps))
-    bar = tqdm(total=fits, desc="headline", unit="fit")
+    samples, main_index = learning_data(PATHS, h.dof)
+    trained = {
+        (d, f): load_model(PATHS.model(h.dof, d, f)) for d in stage.train.directions for f in h.families
+    }
     tables, trees = [], []
-    with stage_run(stage.tracking, "headline", h.dof):
-        samples, main_index = learning_data(PATHS, h.dof)
-        trained = {(d, f): load_model(PATHS.model(h.dof, d, f)) for d in directions for f in h.families}
-        for seed in seeds:
-            index = split_index(samples, main_index, stage.split, seed)
-            for direction in directions:
-                frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
-                frames["test"] = subsample(frames["test"], stage.max_rows, seed)
-                for family in h.families:
-                    tuned = trained[direction, family]
-                    keys = {"profile": profile, "dof": h.dof, "direction": direction, "family": family}
-                    if seed == stage.train.seed:
-                        own = Task(tuned.task.robot, direction, h.own_encoding)
-                        variants = {
-                            "seed": tuned,
-                            "own_encoding": refit_bundle(tuned, own, frames["train"], frames["val"], seed),
-                        }
-                        if (
-                            family == "gbm"
-                            and "n_estimators" in next(iter(tuned.details.values()))["hyperparameters"]
-                        ):
-                            trees += [{**keys, **r} for r in tree_curve(tuned, frames["test"])]
-                    else:
-                        variants = {
-                            "seed": refit_bundle(tuned, tuned.task, frames["train"], frames["val"], seed)
-                        }
-                    for variant, model in variants.items():
-                        bar.set_postfix_str(f"{variant} {seed} {direction} {family}")
-                        tables.append(test_rows(model, frames, variant, seed, **keys))
-                        bar.update()
-        capped_epochs = settings.refit_cap(stage.tuning, h.dof)
-        samples, index = learning_data(PATHS, h.epoch_cap_dof)
-        for direction in directions:
+    for seed in (stage.train.seed, *h.seeds):
+        index = split_index(samples, main_index, stage.split, seed)
+        for direction in stage.train.directions:
             frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
-            frames["test"] = subsample(frames["test"], stage.max_rows, stage.train.seed)
-            for family in mlps:
-                tuned = load_model(PATHS.model(h.epoch_cap_dof, direction, family))
-                capped = refit_bundle(
-                    tuned, tuned.task, frames["train"], frames["val"], stage.train.seed, capped_epochs
-                )
-                keys = {"profile": profile, "dof": h.epoch_cap_dof, "direction": direction, "family": family}
-                for variant, model in (("uncapped", tuned), (f"epochs{capped_epochs}", capped)):
-                    rows = test_rows(model, frames, variant, stage.train.seed, **keys)
-                    epochs = [d.get("epochs") for d in model.details.values()]
-                    tables.append(rows.assign(epochs_max=max(e for e in epochs if e is not None)))
-                bar.update(2)
+            frames["test"] = subsample(frames["test"], stage.max_rows, seed)
+            for name in h.families:
+                tuned, family = trained[direction, name], stage.families[name]
+                keys = {"profile": profile, "dof": h.dof, "direction": direction, "family": name}
+                if seed != stage.train.seed:
+                    variants = {
+                        "seed": refit_bundle(tuned, family, tuned.task, frames["train"], frames["val"], seed)
+                    }
+                else:
+                    own = Task(tuned.task.robot, direction, h.own_encoding)
+                    variants = {
+                        "seed": tuned,
+                        "own_encoding": refit_bundle(
+                            tuned, family, own, frames["train"], frames["val"], seed
+                        ),
+                    }
+                    if family.staged in next(iter(tuned.details.values()))["hyperparameters"]:
+                        trees += [{**keys, **r} for r in tree_curve(tuned, family.staged, frames["test"])]
+                for variant, model in variants.items():
+                    bar.set_postfix_str(f"{variant} {seed} {direction} {name}")
+                    tables.append(test_rows(model, frames, variant, seed, **keys))
+                    bar.update()
+    return tables, trees
+
+
+def epoch_cap_cells(stage: HeadlineStage, networks: list[str], bar) -> list[pd.DataFrame]:
+    """Each network family at ``headline.epoch_cap_dof``: its trained (uncapped) model and its refit with the
+    epoch cap of ``headline.dof``, with the most epochs any component ran."""
+    h, seed = stage.headline, stage.train.seed
+    capped_epochs = learning.refit_cap(stage.tuning, h.dof)
+    samples, index = learning_data(PATHS, h.epoch_cap_dof)
+    tables = []
+    for direction in stage.train.directions:
+        frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
+        frames["test"] = subsample(frames["test"], stage.max_rows, seed)
+        for name in networks:
+            tuned = load_model(PATHS.model(h.epoch_cap_dof, direction, name))
+            capped = refit_bundle(
+                tuned, stage.families[name], tuned.task, frames["train"], frames["val"], seed, capped_epochs
+            )
+            keys = {
+                "profile": stage.tracking.profile,
+                "dof": h.epoch_cap_dof,
+                "direction": direction,
+                "family": name,
+            }
+            for variant, model in (("uncapped", tuned), (f"epochs{capped_epochs}", capped)):
+                rows = test_rows(model, frames, variant, seed, **keys)
+                epochs = [d.get("epochs") for d in model.details.values()]
+                tables.append(rows.assign(epochs_max=max(e for e in epochs if e is not None)))
+            bar.update(2)
+    return tables
+
+
+def run(stage: HeadlineStage) -> pd.DataFrame:
+    h = stage.headline
+    torch.set_num_threads(stage.train.torch_threads)
+    networks = [name for name, family in stage.families.items() if family.network]
+    fits = len(stage.train.directions) * (len(h.families) * (len(h.seeds) + 2) + 2 * len(networks))
+    bar = tqdm(total=fits, desc="headline", unit="fit")
+    with stage_run(stage.tracking, "headline", h.dof):
+        tables, trees = seed_cells(stage, bar)
+        tables += epoch_cap_cells(stage, networks, bar)
         bar.close()
         cells = pd.concat(tables, ignore_index=True)
         write_csv(PATHS.headline("cells"), cells)

@@ -12,8 +12,9 @@ from carmkin import settings
 from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.errors import ConfigError
 from carmkin.files import write_csv
+from carmkin.learning import settings as learning
 from carmkin.learning.importance import impurity_importance, permutation_importances
-from carmkin.learning.models import load_model
+from carmkin.learning.models import KinematicsModel, load_model
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.tracking.runs import stage_run
@@ -36,8 +37,49 @@ def configure(params: settings.Params, dof: int) -> InterpretStage:
             "interpret.dofs", list(chosen.dofs), f"a list that includes the requested DoF {dof}"
         )
     return InterpretStage(
-        settings.tracking(params), chosen, settings.seed(params), tuple(settings.families(params))
+        settings.tracking(params), chosen, learning.seed(params), tuple(learning.families(params))
     )
+
+
+def importances(model: KinematicsModel, test_in, test_out, chosen: settings.InterpretSettings, seed: int):
+    """One FK model's permutation importances per joint and component, and its trees' impurity importances
+    summed per joint (where it has trees)."""
+    task, family = model.task, model.family
+    parts = [
+        permutation_importances(model, test_in, test_out, chosen.repeats, seed).assign(
+            family=family, kind="permutation"
+        )
+    ]
+    for component in task.output_columns:
+        importance = impurity_importance(model.estimators[component])
+        if importance is not None:
+            per_joint = pd.Series(importance, index=task.feature_joints()).groupby(level=0).sum()
+            codes = list(task.robot.codes)
+            parts.append(
+                pd.DataFrame(
+                    {
+                        "family": family,
+                        "component": component,
+                        "joint": codes,
+                        "kind": "impurity",
+                        "value": per_joint[codes].to_numpy(),
+                        "std": 0.0,
+                    }
+                )
+            )
+    return parts
+
+
+def draw_first_tree(model: KinematicsModel, chosen: settings.InterpretSettings, dof: int) -> None:
+    """The first tree of the model of ``tree_component`` (of a tree family), logged to MLflow."""
+    pipeline = model.estimators[chosen.tree_component]
+    tree = plots.first_tree(pipeline)
+    if tree is not None:
+        title = f"{dof}-DoF FK {chosen.tree_component}: first tree of {model.family} "
+        title += f"(depth <= {chosen.tree_depth})"
+        figure = PATHS.stage_figure("interpret", dof, f"tree_{model.family}")
+        path = plots.draw_tree(pipeline, tree, model.task.feature_names(), chosen.tree_depth, title, figure)
+        mlflow.log_artifact(str(path))
 
 
 def run(stage: InterpretStage, dof: int) -> pd.DataFrame:
@@ -48,38 +90,8 @@ def run(stage: InterpretStage, dof: int) -> pd.DataFrame:
     with stage_run(stage.tracking, "interpret", dof):
         for family in stage.families:
             model = load_model(PATHS.model(dof, "fk", family))
-            task = model.task
-            permutation = permutation_importances(model, test_in, test_out, chosen.repeats, seed)
-            parts.append(permutation.assign(family=family, kind="permutation"))
-            for component in task.output_columns:
-                importance = impurity_importance(model.estimators[component])
-                if importance is not None:
-                    per_joint = pd.Series(importance, index=task.feature_joints()).groupby(level=0).sum()
-                    parts.append(
-                        pd.DataFrame(
-                            {
-                                "family": family,
-                                "component": component,
-                                "joint": list(task.robot.codes),
-                                "kind": "impurity",
-                                "value": per_joint[list(task.robot.codes)].to_numpy(),
-                                "std": 0.0,
-                            }
-                        )
-                    )
-            pipeline = model.estimators[chosen.tree_component]
-            tree = plots.first_tree(pipeline)
-            if tree is not None:
-                path = plots.draw_tree(
-                    pipeline,
-                    tree,
-                    task.feature_names(),
-                    chosen.tree_depth,
-                    f"{dof}-DoF FK {chosen.tree_component}: first tree of {family} "
-                    f"(depth <= {chosen.tree_depth})",
-                    PATHS.stage_figure("interpret", dof, f"tree_{family}"),
-                )
-                mlflow.log_artifact(str(path))
+            parts += importances(model, test_in, test_out, chosen, seed)
+            draw_first_tree(model, chosen, dof)
         table = pd.concat(parts, ignore_index=True)[COLUMNS]
         write_csv(PATHS.table("interpret", dof), table)
         for kind, part in table.groupby("kind"):

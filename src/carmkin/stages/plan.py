@@ -142,7 +142,7 @@ def summary(table: pd.DataFrame) -> dict:
 def run(stage: PlanStage, dof: int) -> pd.DataFrame:
     robot = CarmTable(dof)
     with stage_run(stage.tracking, "plan", dof):
-        planner = TourPlanner(AnalyticSolver(robot, stage.rule, settings=stage.solver), stage.planning)
+        planner = TourPlanner(AnalyticSolver(robot, stage.rule, None, stage.solver), stage.planning)
         rows = []
         for run_index, waypoints in enumerate(sequences(robot, stage, dof)):
             rows += measured(planner, stage, waypoints, "sequences", run_index)

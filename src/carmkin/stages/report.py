@@ -14,6 +14,7 @@ import pandas as pd
 from carmkin import settings
 from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.files import write_atomic
+from carmkin.learning import settings as learning
 from carmkin.learning.models import load_model
 from carmkin.paths import PATHS
 from carmkin.provenance import git_commit
@@ -36,13 +37,13 @@ def configure(params: settings.Params) -> ReportStage:
     scope = StudyScope(
         settings.profile(params),
         tuple(pipeline_dofs),
-        settings.directions(params),
+        learning.directions(params),
         settings.sigmas(params),
         params.integer("robustness.repeats"),
         params.integer("domain.max_train_rows"),
         settings.interpret_dofs(params, pipeline_dofs),
     )
-    return ReportStage(settings.tracking(params), scope, settings.seed(params))
+    return ReportStage(settings.tracking(params), scope, learning.seed(params))
 
 
 def predicted_figure(seed: int):

@@ -71,47 +71,40 @@ def tuning_records(dofs: tuple[int, ...]) -> None:
         write_csv(PATHS.tuning_table(name), pd.concat([pd.read_csv(p) for p in paths], ignore_index=True))
 
 
+def register_best(client: MlflowClient, dof: int, direction: str, test: pd.DataFrame) -> dict:
+    """Register the best family of (DoF, direction) by :data:`BEST_FAMILY_SCORE` on its ``test`` rows as
+    ``carmkin-<direction>-<dof>dof@best``, tagged with its headline metrics; return its entry (no registry
+    version: the summary stays the same when no metric changes)."""
+    scores = {}
+    for family, rows in test.groupby("family"):
+        value = rows.set_index(["component", "metric"])["value"]
+        scores[family] = float(sum(value[key] for key in BEST_FAMILY_SCORE[direction]))
+    best = min(scores, key=scores.get)
+    uri = json.loads(PATHS.metrics("evaluate", dof).read_text())["model_uri"][f"{direction}/{best}"]
+    name = f"carmkin-{direction}-{dof}dof"
+    version = mlflow.register_model(uri, name)
+    cells = test[test["family"] == best].set_index(["component", "metric"])["value"]
+    for (component, metric), value in cells.items():
+        if component in HEADLINE_COMPONENTS:
+            client.set_model_version_tag(name, version.version, f"test.{component}.{metric}", f"{value:.6g}")
+    client.set_model_version_tag(name, version.version, "family", best)
+    client.set_registered_model_alias(name, "best", version.version)
+    mlflow.log_metric(f"best_score.{direction}.{dof}dof", scores[best])
+    return {"family": best, "score": scores[best], "scores": scores}
+
+
 def run(stage: ResultsStage) -> dict:
     results = pd.concat(gathered_tables(stage.dofs), ignore_index=True)
     check_results_complete(results)
     write_csv(PATHS.results, results)
     tuning_records(stage.dofs)
-    registered = {}
     with stage_run(stage.tracking, "results"):
         client = MlflowClient()
         test = results[results["split"] == "test"]
-        for (dof, direction), group in test.groupby(["dof", "direction"]):
-            scores = {}
-            for family, rows in group.groupby("family"):
-                value = rows.set_index(["component", "metric"])["value"]
-                scores[family] = float(sum(value[key] for key in BEST_FAMILY_SCORE[direction]))
-            best = min(scores, key=scores.get)
-            uri = json.loads(PATHS.metrics("evaluate", int(dof)).read_text())["model_uri"][
-                f"{direction}/{best}"
-            ]
-            name = f"carmkin-{direction}-{dof}dof"
-            version = mlflow.register_model(uri, name)
-            for (component, metric), value in (
-                group[group["family"] == best].set_index(["component", "metric"])["value"].items()
-            ):
-                if component in HEADLINE_COMPONENTS:
-                    client.set_model_version_tag(
-                        name, version.version, f"test.{component}.{metric}", f"{value:.6g}"
-                    )
-            client.set_model_version_tag(name, version.version, "family", best)
-            client.set_registered_model_alias(name, "best", version.version)
-            registered[name] = {
-                "family": best,
-                "version": int(version.version),
-                "score": scores[best],
-                "scores": scores,
-            }
-            mlflow.log_metric(f"best_score.{direction}.{dof}dof", scores[best])
-        write_json(
-            PATHS.registry_summary,
-            {
-                "registered": registered,
-                "score": {d: [list(k) for k in keys] for d, keys in BEST_FAMILY_SCORE.items()},
-            },
-        )
+        registered = {
+            f"carmkin-{direction}-{dof}dof": register_best(client, int(dof), direction, group)
+            for (dof, direction), group in test.groupby(["dof", "direction"])
+        }
+        summary = {"score": {d: [list(k) for k in keys] for d, keys in BEST_FAMILY_SCORE.items()}}
+        write_json(PATHS.registry_summary, {"registered": registered, **summary})
     return registered

@@ -21,6 +21,7 @@ from carmkin.data.samples import learning_data, learning_frames
 from carmkin.files import write_csv, write_json
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable, rotation_matrices
+from carmkin.learning import settings as learning
 from carmkin.learning.metrics import geodesic_deg, tidy
 from carmkin.learning.models import load_model
 from carmkin.paths import PATHS
@@ -36,7 +37,7 @@ class RevalidateStage:
 
 def configure(params: settings.Params, dof: int) -> RevalidateStage:
     return RevalidateStage(
-        settings.tracking(params), settings.revalidate(params), tuple(settings.families(params))
+        settings.tracking(params), settings.revalidate(params), tuple(learning.families(params))
     )
 
 

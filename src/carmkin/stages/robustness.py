@@ -17,6 +17,7 @@ import pandas as pd
 from carmkin import settings
 from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.files import write_csv
+from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, tidy
 from carmkin.learning.models import KinematicsModel, load_model
 from carmkin.paths import PATHS
@@ -38,8 +39,8 @@ def configure(params: settings.Params, dof: int) -> RobustnessStage:
     return RobustnessStage(
         settings.tracking(params),
         settings.robustness(params),
-        settings.directions(params),
-        tuple(settings.families(params)),
+        learning.directions(params),
+        tuple(learning.families(params)),
     )
 
 
@@ -73,9 +74,33 @@ def _noisy_metrics(
     return cells
 
 
+def noise_cells(model: KinematicsModel, train_in, test, chosen, sigmas: list[float], key: list[int]) -> tuple:
+    """One model's test metrics at every noise level (``rng([*key, level])``): (metrics per component, the
+    curve rows of every component and ``overall``)."""
+    spread, x = model.task.features(train_in).std(axis=0), model.task.features(test[0])
+    rows: dict[str, dict[str, float]] = {}
+    curves = []
+    for s, sigma in enumerate(sigmas):
+        for component, values in _noisy_metrics(
+            model, x, spread, test, sigma, chosen.repeats, [*key, s]
+        ).items():
+            rows.setdefault(component, {}).update(values)
+        curves += [
+            {
+                "direction": model.direction,
+                "family": model.family,
+                "component": c,
+                "sigma": sigma,
+                **{m: rows[c][noise_metric(m, sigma)] for m in CURVE_METRICS},
+                **{f"{m}_std": rows[c][noise_metric(m, sigma) + "_std"] for m in CURVE_METRICS},
+            }
+            for c in [*model.task.output_columns, "overall"]
+        ]
+    return rows, curves
+
+
 def run(stage: RobustnessStage, dof: int) -> pd.DataFrame:
     chosen, profile = stage.robustness, stage.tracking.profile
-    sigmas = [0.0, *chosen.sigmas]
     samples, index = learning_data(PATHS, dof)
     tables, curves = [], []
     with stage_run(stage.tracking, "robustness", dof):
@@ -84,25 +109,10 @@ def run(stage: RobustnessStage, dof: int) -> pd.DataFrame:
             test = subsample(learning_frames(samples, index, direction, "test"), chosen.max_rows, chosen.seed)
             for family in stage.families:
                 model = load_model(PATHS.model(dof, direction, family))
-                spread, x = model.task.features(train_in).std(axis=0), model.task.features(test[0])
-                rows: dict[str, dict[str, float]] = {}
-                for s, sigma in enumerate(sigmas):
-                    cells = _noisy_metrics(
-                        model, x, spread, test, sigma, chosen.repeats, [chosen.seed, dof, d, s]
-                    )
-                    for component, values in cells.items():
-                        rows.setdefault(component, {}).update(values)
-                    curves += [
-                        {
-                            "direction": direction,
-                            "family": family,
-                            "component": c,
-                            "sigma": sigma,
-                            **{m: rows[c][noise_metric(m, sigma)] for m in CURVE_METRICS},
-                            **{f"{m}_std": rows[c][noise_metric(m, sigma) + "_std"] for m in CURVE_METRICS},
-                        }
-                        for c in [*model.task.output_columns, "overall"]
-                    ]
+                rows, curve = noise_cells(
+                    model, train_in, test, chosen, [0.0, *chosen.sigmas], [chosen.seed, dof, d]
+                )
+                curves += curve
                 tables.append(
                     tidy({"test": rows}, profile=profile, dof=dof, direction=direction, family=family)
                 )

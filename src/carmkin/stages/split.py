@@ -35,60 +35,72 @@ def pose_features(free: pd.DataFrame) -> np.ndarray:
     return np.column_stack([free[list(TRANSLATION_COMPONENTS)].to_numpy(), np.sin(angles), np.cos(angles)])
 
 
+def split_table(free: pd.DataFrame, chosen: settings.SplitSettings) -> pd.DataFrame:
+    """Per free sample: its stratum and subset of the stratified split, its workspace cluster and subset of
+    the domain split."""
+    translation = free[list(TRANSLATION_COMPONENTS)].to_numpy()
+    strata, subset = splits.stratified_split(
+        translation, dict(chosen.fractions), chosen.n_strata, chosen.seed
+    )
+    clusters, domain = splits.domain_split(
+        translation,
+        chosen.domain_clusters,
+        chosen.domain_test_fraction,
+        chosen.domain_val_fraction,
+        chosen.seed,
+    )
+    return pd.DataFrame(
+        {
+            "sample": free["sample"].to_numpy(),
+            "stratum": strata.astype(np.int64),
+            "split": subset.astype(str),
+            "domain_cluster": clusters.astype(np.int64),
+            "domain_split": domain.astype(str),
+        }
+    )
+
+
+def split_summary(dof: int, free: pd.DataFrame, index: pd.DataFrame) -> dict:
+    """Counts and shares per subset, the strata's deviation, the leakage check (nearest training row of each
+    val / test row, in the FK inputs (joints) and the IK inputs (pose; angles as sin/cos, continuous across
+    +-180 deg)) and the domain split's withheld clusters."""
+    subset, domain = index["split"].to_numpy(), index["domain_split"].to_numpy()
+    ik_ok = free["ik_status"].isin(IK_LABELLED).to_numpy()
+    return {
+        "dof": dof,
+        "n": len(index),
+        "counts": {name: int((subset == name).sum()) for name in splits.SUBSETS},
+        "fractions": {name: float((subset == name).mean()) for name in splits.SUBSETS},
+        "ik_counts": {name: int(((subset == name) & ik_ok).sum()) for name in splits.SUBSETS},
+        "max_stratum_deviation_pp": splits.stratum_deviation(index["stratum"].to_numpy(), subset),
+        "nearest_train": {
+            "joints": splits.nearest_train_distances(free[list(DOF_CONFIGURATIONS[dof])].to_numpy(), subset),
+            "pose": splits.nearest_train_distances(pose_features(free), subset),
+        },
+        "domain": {
+            "withheld_clusters": sorted(int(c) for c in np.unique(index["domain_cluster"][domain == "test"])),
+            "counts": {name: int((domain == name).sum()) for name in splits.SUBSETS},
+            "test_share": float((domain == "test").mean()),
+        },
+    }
+
+
 def run(stage: SplitStage, dof: int) -> dict:
-    chosen = stage.split
     start = time.perf_counter()
     with stage_run(stage.tracking, "split", dof):
-        mlflow.log_params({"dof": dof, **flatten({"split": asdict(chosen)})})
+        mlflow.log_params({"dof": dof, **flatten({"split": asdict(stage.split)})})
         samples = read_samples(PATHS.samples(dof), dof)
         free = samples[samples["label"] == "free"].reset_index(drop=True)
-        translation = free[list(TRANSLATION_COMPONENTS)].to_numpy()
-        strata, subset = splits.stratified_split(
-            translation, dict(chosen.fractions), chosen.n_strata, chosen.seed
-        )
-        clusters, domain = splits.domain_split(
-            translation,
-            chosen.domain_clusters,
-            chosen.domain_test_fraction,
-            chosen.domain_val_fraction,
-            chosen.seed,
-        )
-        index = pd.DataFrame(
-            {
-                "sample": free["sample"].to_numpy(),
-                "stratum": strata.astype(np.int64),
-                "split": subset.astype(str),
-                "domain_cluster": clusters.astype(np.int64),
-                "domain_split": domain.astype(str),
-            }
-        )
+        index = split_table(free, stage.split)
         out = write_parquet(PATHS.split_index(dof), index)
-        ik_ok = free["ik_status"].isin(IK_LABELLED).to_numpy()
         summary = {
-            "dof": dof,
-            "n": len(index),
-            "counts": {name: int((subset == name).sum()) for name in splits.SUBSETS},
-            "fractions": {name: float((subset == name).mean()) for name in splits.SUBSETS},
-            "ik_counts": {name: int(((subset == name) & ik_ok).sum()) for name in splits.SUBSETS},
-            "max_stratum_deviation_pp": splits.stratum_deviation(strata, subset),
-            # leakage check: nearest training row of each val / test row, in the FK inputs (joints) and
-            # the IK inputs (pose; angles as sin/cos, continuous across +-180 deg)
-            "nearest_train": {
-                "joints": splits.nearest_train_distances(
-                    free[list(DOF_CONFIGURATIONS[dof])].to_numpy(), subset
-                ),
-                "pose": splits.nearest_train_distances(pose_features(free), subset),
-            },
-            "domain": {
-                "withheld_clusters": sorted(int(c) for c in np.unique(clusters[domain == "test"])),
-                "counts": {name: int((domain == name).sum()) for name in splits.SUBSETS},
-                "test_share": float((domain == "test").mean()),
-            },
+            **split_summary(dof, free, index),
             "duration_s": time.perf_counter() - start,
             "file": str(out),
             "sha256": sha256_file(out),
         }
         summary_file = write_json(PATHS.metrics("split", dof), summary)
+        subset = index["split"].to_numpy()
         figure = plots.scatter_groups(
             free, subset, plots.SUBSET_COLOURS, f"{dof}-DoF stratified split", PATHS.figure("split", dof)
         )

@@ -8,18 +8,20 @@ from dataclasses import asdict, dataclass
 
 import joblib
 import mlflow
+import numpy as np
 import pandas as pd
 import torch
 from tqdm import tqdm
 
 from carmkin import settings
-from carmkin.choices import MLP_FAMILIES
 from carmkin.data.samples import learning_data, learning_frames
 from carmkin.files import write_atomic, write_csv, write_json
 from carmkin.kinematics.robot import CarmTable
-from carmkin.learning.encoding import Task
-from carmkin.learning.mlp import can_share_ensemble, fit_ensemble
-from carmkin.learning.models import KinematicsModel, fit_estimator, make_estimator
+from carmkin.learning import settings as learning
+from carmkin.learning.encoding import Component, Task
+from carmkin.learning.families import check_family
+from carmkin.learning.models import KinematicsModel
+from carmkin.learning.refit import refit
 from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_counts, study_spec
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import flatten, stage_run
@@ -28,95 +30,107 @@ from carmkin.tracking.runs import flatten, stage_run
 @dataclass(frozen=True)
 class TrainStage:
     tracking: settings.TrackingSettings
-    train: settings.TrainSettings
-    tuning: settings.TuningSettings
-    families: dict[str, settings.FamilySettings]
+    train: learning.TrainSettings
+    tuning: learning.TuningSettings
+    families: dict[str, learning.FamilySettings]
 
 
 def configure(params: settings.Params, dof: int) -> TrainStage:
-    families = settings.families(params)
-    tuning = settings.tuning(params, families)
-    settings.refit_cap(tuning, dof)  # refused before any work
-    return TrainStage(settings.tracking(params), settings.training(params), tuning, families)
+    families = learning.families(params)
+    for family in families.values():
+        check_family(family)  # refused before any work
+    tuning = learning.tuning(params)
+    learning.refit_cap(tuning, dof)
+    return TrainStage(settings.tracking(params), learning.training(params), tuning, families)
 
 
-def refit(task: Task, family: str, chosen: dict, x, train_out, x_val, val_out, seed: int) -> dict:
-    """Each component's estimator refit on the training subset with its chosen hyperparameters:
-    {component: (estimator, {fit_s, and for MLPs epochs, best_epoch, final_lr, ensemble})}. The MLP
-    components that share an architecture train as one vectorised ensemble
-    (:func:`carmkin.learning.mlp.fit_ensemble`; fit_s is then the ensemble's time over its members)."""
-    components = {c.name: c for c in task.components}
-    ys = {name: task.targets(components[name], train_out) for name in chosen}
-    ys_val = {name: task.targets(components[name], val_out) for name in chosen}
-    estimators = {
-        name: make_estimator(family, best, ys[name].shape[1], seed) for name, best in chosen.items()
-    }
-    out = {}
-    if family in MLP_FAMILIES:
-        for group in ensemble_groups(estimators, {name: y.shape[1] for name, y in ys.items()}):
-            start = time.perf_counter()
-            fit_ensemble(
-                [estimators[n] for n in group], x, [ys[n] for n in group], x_val, [ys_val[n] for n in group]
-            )
-            share = (time.perf_counter() - start) / len(group)
-            for name in group:
-                e = estimators[name]
-                out[name] = (
-                    e,
-                    {
-                        "fit_s": share,
-                        "epochs": e.epochs_,
-                        "best_epoch": e.best_epoch_,
-                        "final_lr": e.final_lr_,
-                        "ensemble": len(group),
-                    },
-                )
-        return {name: out[name] for name in chosen}
-    for name, estimator in estimators.items():
-        out[name] = (estimator, {"fit_s": fit_estimator(estimator, x, ys[name], x_val, ys_val[name])})
-    return out
+@dataclass(frozen=True)
+class TaskRows:
+    """One direction's encoded training and validation rows, and the seeded rows of its cross-validation."""
+
+    task: Task
+    x: np.ndarray
+    train_out: pd.DataFrame
+    x_val: np.ndarray
+    val_out: pd.DataFrame
+    cv_rows: np.ndarray
 
 
-def refit_bundle(
-    tuned: KinematicsModel,
-    task: Task,
-    train: tuple[pd.DataFrame, pd.DataFrame],
-    val: tuple[pd.DataFrame, pd.DataFrame],
-    seed: int,
-    max_epochs: int | None = None,
-) -> KinematicsModel:
-    """``tuned``'s family with its chosen hyperparameters (MLPs: ``max_epochs`` instead when given) refit
-    with :func:`refit` on other rows, for ``task`` (its encoding may differ from ``tuned``'s)."""
-    chosen = {}
-    for name, d in tuned.details.items():
-        chosen[name] = dict(d["hyperparameters"])
-        if max_epochs is not None and tuned.family in MLP_FAMILIES:
-            chosen[name]["max_epochs"] = max_epochs
-    x, x_val = task.features(train[0]), task.features(val[0])
-    fitted = refit(task, tuned.family, chosen, x, train[1], x_val, val[1], seed)
-    return KinematicsModel(
-        tuned.dof,
-        task.direction,
-        task.encoding,
-        tuned.family,
-        {name: estimator for name, (estimator, _) in fitted.items()},
-        {name: {**tuned.details[name], **fit} for name, (_, fit) in fitted.items()},
-        task.robot.pose_convention,
+def task_rows(
+    task: Task, samples: pd.DataFrame, index: pd.DataFrame, train: learning.TrainSettings
+) -> TaskRows:
+    train_in, train_out = learning_frames(samples, index, task.direction, "train")
+    val_in, val_out = learning_frames(samples, index, task.direction, "val")
+    x = task.features(train_in)
+    return TaskRows(
+        task, x, train_out, task.features(val_in), val_out, cv_row_index(len(x), train.cv_rows, train.seed)
     )
 
 
-def ensemble_groups(estimators: dict, widths: dict[str, int]) -> list[list[str]]:
-    """Component names grouped so that each group can train as one ensemble: the same architecture and
-    the same number of target columns (first come, first grouped)."""
-    groups: list[list[str]] = []
-    for name, estimator in estimators.items():
-        for group in groups:
-            if widths[group[0]] == widths[name] and can_share_ensemble([estimators[group[0]], estimator]):
-                group.append(name)
-                break
-        else:
-            groups.append([name])
-    return groups
+def choose(
+    stage: TrainStage,
+    dof: int,
+    rows: TaskRows,
+    family: learning.FamilySettings,
+    component: Component,
+    storage,
+) -> dict:
+    """One component's hyperparameters (a study where anything is left to tune) and where they come from."""
+    direction, profile = rows.task.direction, stage.tracking.profile
+    spec = study_spec(
+        profile, dof, direction, family.name, component.name, stage.families, stage.tuning, stage.train
+    )
+    x, y = rows.x[rows.cv_rows], rows.task.targets(component, rows.train_out)[rows.cv_rows]
+    if spec.tunes:
+        tags = {"stage": "train", "dof": str(dof), "direction": direction, "family": family.name}
+        best, best_mse, n_trials = run_study(
+            spec, x, y, storage, {**tags, "component": component.name, "profile": profile}
+        )
+        counts = study_counts(spec, x, y, storage)
+    else:  # the paper (or the config) gives every value: no study
+        best, best_mse, n_trials = dict(spec.model_config["fixed"]), None, 0
+        counts = {"complete": 0, "pruned": 0}
+    if family.network:
+        best["max_epochs"] = learning.refit_cap(stage.tuning, dof)
+    return {
+        "hyperparameters": best,
+        "from_paper": dict(spec.from_paper),
+        "cv_mse": best_mse,
+        "n_trials": n_trials,
+        "trials_complete": counts["complete"],
+        "trials_pruned": counts["pruned"],
+        "source": spec.source,
+        "n_train": len(rows.x),
+    }
+
+
+def train_family(
+    stage: TrainStage, dof: int, rows: TaskRows, family: learning.FamilySettings, storage, bar
+) -> dict:
+    """Tune every component of one family, refit them on the training rows and write the bundle; return
+    the details per component."""
+    task, details = rows.task, {}
+    for component in task.components:
+        bar.set_postfix_str(f"{task.direction} {family.name} {component.name}")
+        details[component.name] = choose(stage, dof, rows, family, component, storage)
+        bar.update()
+    bar.set_postfix_str(f"{task.direction} {family.name} refit")
+    chosen = {name: d["hyperparameters"] for name, d in details.items()}
+    fitted = refit(task, family, chosen, rows.x, rows.train_out, rows.x_val, rows.val_out, stage.train.seed)
+    for name, (_, fit) in fitted.items():
+        details[name].update(fit)
+    estimators = {name: estimator for name, (estimator, _) in fitted.items()}
+    bundle = KinematicsModel(
+        dof,
+        task.direction,
+        stage.train.encoding,
+        family.name,
+        estimators,
+        details,
+        stage.train.pose_convention,
+    )
+    write_atomic(PATHS.model(dof, task.direction, family.name), lambda tmp: joblib.dump(bundle, tmp))
+    return details
 
 
 OPTIMA_COLUMNS = ("source", "trials_complete", "trials_pruned", "cv_mse", "from_paper", "hyperparameters")
@@ -152,82 +166,32 @@ def record_tables(profile: str, dof: int, studies: dict) -> dict[str, pd.DataFra
 
 
 def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
-    train, tuning, families = stage.train, stage.tuning, stage.families
-    profile = stage.tracking.profile
-    storage = optuna_storage(tuning.storage, tuning.heartbeat)  # one that cannot be opened stops here
+    train = stage.train
+    storage = optuna_storage(stage.tuning.storage, stage.tuning.heartbeat)  # one that cannot open stops here
     torch.set_num_threads(train.torch_threads)
     samples, index = learning_data(PATHS, dof)
-    robot = CarmTable(dof, pose_convention=train.pose_convention)
+    tasks = [
+        Task(CarmTable(dof, pose_convention=train.pose_convention), d, train.encoding)
+        for d in train.directions
+    ]
     summary: dict = {"dof": dof, "studies": {}}
     start = time.perf_counter()
     with stage_run(stage.tracking, "train", dof):
         mlflow.log_params(
             {"dof": dof, **flatten({"train": {**asdict(train), "directions": list(train.directions)}})}
         )
-        tasks = [Task(robot, d, train.encoding) for d in train.directions]
-        bar = tqdm(
-            total=sum(len(t.components) for t in tasks) * len(families),
-            desc=f"train {dof}-DoF",
-            unit="study",
-            disable=not progress,
-        )
+        total = sum(len(t.components) for t in tasks) * len(stage.families)
+        bar = tqdm(total=total, desc=f"train {dof}-DoF", unit="study", disable=not progress)
         for task in tasks:
-            train_in, train_out = learning_frames(samples, index, task.direction, "train")
-            val_in, val_out = learning_frames(samples, index, task.direction, "val")
-            x, x_val = task.features(train_in), task.features(val_in)
-            cv_rows = cv_row_index(len(x), train.cv_rows, train.seed)
-            for family in families:
-                chosen, details = {}, {}
-                for component in task.components:
-                    bar.set_postfix_str(f"{task.direction} {family} {component.name}")
-                    y = task.targets(component, train_out)
-                    spec = study_spec(
-                        profile, dof, task.direction, family, component.name, families, tuning, train
-                    )
-                    tags = {
-                        "stage": "train",
-                        "dof": str(dof),
-                        "direction": task.direction,
-                        "family": family,
-                        "component": component.name,
-                        "profile": profile,
-                    }
-                    if spec.tunes:
-                        best, best_mse, n_trials = run_study(spec, x[cv_rows], y[cv_rows], storage, tags)
-                        counts = study_counts(spec, x[cv_rows], y[cv_rows], storage)
-                    else:  # the paper (or the config) gives every value: no study
-                        best, best_mse, n_trials = dict(spec.model_config["fixed"]), None, 0
-                        counts = {"complete": 0, "pruned": 0}
-                    if family in MLP_FAMILIES:
-                        best["max_epochs"] = settings.refit_cap(tuning, dof)
-                    chosen[component.name] = best
-                    details[component.name] = {
-                        "hyperparameters": best,
-                        "from_paper": dict(spec.from_paper),
-                        "cv_mse": best_mse,
-                        "n_trials": n_trials,
-                        "trials_complete": counts["complete"],
-                        "trials_pruned": counts["pruned"],
-                        "source": spec.source,
-                        "n_train": len(x),
-                    }
-                    bar.update()
-                bar.set_postfix_str(f"{task.direction} {family} refit")
-                fitted = refit(task, family, chosen, x, train_out, x_val, val_out, train.seed)
-                for name, (_, fit) in fitted.items():
-                    details[name].update(fit)
-                estimators = {name: estimator for name, (estimator, _) in fitted.items()}
-                bundle = KinematicsModel(
-                    dof, task.direction, train.encoding, family, estimators, details, train.pose_convention
+            rows = task_rows(task, samples, index, train)
+            for family in stage.families.values():
+                summary["studies"][f"{task.direction}/{family.name}"] = train_family(
+                    stage, dof, rows, family, storage, bar
                 )
-                write_atomic(
-                    PATHS.model(dof, task.direction, family), lambda tmp, b=bundle: joblib.dump(b, tmp)
-                )
-                summary["studies"][f"{task.direction}/{family}"] = details
         bar.close()
         summary["duration_s"] = time.perf_counter() - start
         mlflow.log_metric("duration_s", summary["duration_s"])
         write_json(PATHS.training_summary(dof), summary)
-        for name, table in record_tables(profile, dof, summary["studies"]).items():
+        for name, table in record_tables(stage.tracking.profile, dof, summary["studies"]).items():
             write_csv(PATHS.train_table(name, dof), table)
     return summary

@@ -12,17 +12,20 @@ multirun :class:`SummaryCallback` prints one table of every job's test metrics a
 
 from __future__ import annotations
 
+import importlib
 import json
 from pathlib import Path
 
 import pandas as pd
+import yaml
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from carmkin.choices import DIRECTIONS, check_dof
+from carmkin.config import validate
 from carmkin.errors import UnknownChoiceError
 from carmkin.files import write_csv, write_json
-from carmkin.settings import Params, validate
+from carmkin.settings import Params
 
 SUMMARY_METRICS = {
     "fk": [("overall", "mae"), ("overall", "r2"), ("rotation_geodesic", "median_deg")],
@@ -58,15 +61,49 @@ def job_params(cfg: DictConfig, root: Path) -> tuple[dict, int, str]:
     return params, dof, direction
 
 
-def run_job(cfg: DictConfig, root: Path) -> dict:
-    """Generate, split, train and evaluate one (DoF, direction) in the current folder; return its summary."""
-    from carmkin.stages import evaluate, generate, split, train
+#: The DVC stage whose results a sweep job reports; the job runs it and every stage it needs (:func:`chain`).
+JOB_TARGET = "evaluate"
 
+
+def chain(target: str, dvc_file: Path) -> list[str]:
+    """The per-DoF stages of ``dvc_file`` that ``target`` needs (a stage needs another when one of its deps
+    lies at or under one of the other's outs), ``target`` last, each after the stages it needs."""
+    stages = yaml.safe_load(dvc_file.read_text())["stages"]
+    body = {name: stage.get("do", stage) for name, stage in stages.items()}
+    outs = {
+        name: [next(iter(o)) if isinstance(o, dict) else o for o in b.get("outs", [])]
+        for name, b in body.items()
+    }
+
+    def needs(name: str) -> list[str]:
+        deps = body[name].get("deps", [])
+        return [
+            o
+            for o in body
+            if o != name and any(d == p or d.startswith(p + "/") for d in deps for p in outs[o])
+        ]
+
+    ordered: list[str] = []
+
+    def visit(name: str) -> None:
+        for other in needs(name):
+            if other not in ordered:
+                visit(other)
+        ordered.append(name)
+
+    visit(target)
+    return ordered
+
+
+def run_job(cfg: DictConfig, root: Path) -> dict:
+    """Run one (DoF, direction) in the current folder through the code of the DVC stages :data:`JOB_TARGET`
+    needs (dvc.yaml's chain: generate, split, train, evaluate); return its summary."""
     params, dof, direction = job_params(cfg, root)
-    generate.run(generate.configure(Params(params), dof), dof, progress=False)
-    split.run(split.configure(Params(params), dof), dof)
-    training = train.run(train.configure(Params(params), dof), dof, progress=False)
-    results = evaluate.run(evaluate.configure(Params(params), dof), dof)
+    outputs = {}
+    for name in chain(JOB_TARGET, root / "dvc.yaml"):
+        stage = importlib.import_module(f"carmkin.stages.{name}")
+        outputs[name] = stage.run(stage.configure(Params(params), dof), dof)
+    results, training = outputs[JOB_TARGET], outputs["train"]
     test = results[results["split"] == "test"].set_index(["family", "component", "metric"])["value"]
     summary = {
         "profile": params["profile"]["name"],
@@ -111,11 +148,12 @@ class SharedStoresCallback(Callback):
 
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         from carmkin import settings
+        from carmkin.learning.settings import tuning as tuning_settings
         from carmkin.learning.tuning import optuna_storage
         from carmkin.tracking.runs import open_experiment
 
         params = Params(job_params(config, Path.cwd())[0])
-        tuning = settings.tuning(params, settings.families(params))
+        tuning = tuning_settings(params)
         optuna_storage(tuning.storage, tuning.heartbeat)
         open_experiment(settings.tracking(params))
 

@@ -1,0 +1,88 @@
+"""Refits: each component's estimator fit on the training subset with its chosen hyperparameters, the
+torch networks of one family as vectorised ensembles, and a fitted bundle refit on other rows."""
+
+from __future__ import annotations
+
+import time
+
+import pandas as pd
+
+from carmkin.learning.encoding import Task
+from carmkin.learning.families import make_estimator
+from carmkin.learning.mlp import can_share_ensemble, fit_ensemble
+from carmkin.learning.models import KinematicsModel, fit_estimator
+from carmkin.learning.settings import FamilySettings
+
+
+def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val, val_out, seed: int) -> dict:
+    """Each component's estimator refit on the training subset with its chosen hyperparameters:
+    {component: (estimator, {fit_s, and for networks epochs, best_epoch, final_lr, ensemble})}. The network
+    components that share an architecture train as one vectorised ensemble
+    (:func:`carmkin.learning.mlp.fit_ensemble`; fit_s is then the ensemble's time over its members)."""
+    components = {c.name: c for c in task.components}
+    ys = {name: task.targets(components[name], train_out) for name in chosen}
+    ys_val = {name: task.targets(components[name], val_out) for name in chosen}
+    estimators = {
+        name: make_estimator(family, best, ys[name].shape[1], seed) for name, best in chosen.items()
+    }
+    if not family.network:
+        return {
+            name: (estimator, {"fit_s": fit_estimator(estimator, x, ys[name], x_val, ys_val[name])})
+            for name, estimator in estimators.items()
+        }
+    out = {}
+    for group in ensemble_groups(estimators, {name: y.shape[1] for name, y in ys.items()}):
+        start = time.perf_counter()
+        fit_ensemble(
+            [estimators[n] for n in group], x, [ys[n] for n in group], x_val, [ys_val[n] for n in group]
+        )
+        share = (time.perf_counter() - start) / len(group)
+        for name in group:
+            e = estimators[name]
+            fit = {"fit_s": share, "epochs": e.epochs_, "best_epoch": e.best_epoch_, "final_lr": e.final_lr_}
+            out[name] = (e, {**fit, "ensemble": len(group)})
+    return {name: out[name] for name in chosen}
+
+
+def refit_bundle(
+    tuned: KinematicsModel,
+    family: FamilySettings,
+    task: Task,
+    train: tuple[pd.DataFrame, pd.DataFrame],
+    val: tuple[pd.DataFrame, pd.DataFrame],
+    seed: int,
+    max_epochs: int | None = None,
+) -> KinematicsModel:
+    """``tuned`` (a bundle of ``family``) with its chosen hyperparameters (networks: ``max_epochs`` instead
+    when given) refit with :func:`refit` on other rows, for ``task`` (its encoding may differ from
+    ``tuned``'s)."""
+    chosen = {}
+    for name, d in tuned.details.items():
+        chosen[name] = dict(d["hyperparameters"])
+        if max_epochs is not None and family.network:
+            chosen[name]["max_epochs"] = max_epochs
+    x, x_val = task.features(train[0]), task.features(val[0])
+    fitted = refit(task, family, chosen, x, train[1], x_val, val[1], seed)
+    return KinematicsModel(
+        tuned.dof,
+        task.direction,
+        task.encoding,
+        tuned.family,
+        {name: estimator for name, (estimator, _) in fitted.items()},
+        {name: {**tuned.details[name], **fit} for name, (_, fit) in fitted.items()},
+        task.robot.pose_convention,
+    )
+
+
+def ensemble_groups(estimators: dict, widths: dict[str, int]) -> list[list[str]]:
+    """Component names grouped so that each group can train as one ensemble: the same architecture and
+    the same number of target columns (first come, first grouped)."""
+    groups: list[list[str]] = []
+    for name, estimator in estimators.items():
+        for group in groups:
+            if widths[group[0]] == widths[name] and can_share_ensemble([estimators[group[0]], estimator]):
+                group.append(name)
+                break
+        else:
+            groups.append([name])
+    return groups

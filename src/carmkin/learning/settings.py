@@ -1,0 +1,366 @@
+"""The learning sections of the composed params, typed and checked once: ``train``, ``model`` (the families,
+each declared by one ``conf/model/NAME.yaml``), ``tuning`` and ``headline``.
+
+Every value comes from ``conf/`` (no field here has a default; ``conf/family/base.yaml`` holds what a family
+file may leave out). Errors name the key, its value and what is allowed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from carmkin.choices import (
+    DIRECTIONS,
+    DOF_CONFIGURATIONS,
+    JOINT_CODES,
+    POSE_COMPONENTS,
+    POSE_CONVENTIONS,
+    REVOLUTE_ENCODINGS,
+    ROTATION_ENCODINGS,
+)
+from carmkin.errors import ConfigError, UnknownChoiceError
+from carmkin.settings import Params, dofs
+
+PARAM_TYPES = ("float", "int", "categorical")
+SAMPLERS = ("tpe", "grid")
+#: The keys of ``model.<family>`` (``conf/family/base.yaml`` gives the optional ones).
+FAMILY_KEYS = ("label", "estimator", "network", "staged", "n_trials", "sampler", "fixed", "search", "paper")
+REPORTED_KEYS = ("values", "search", "source", "directions", "dofs", "components")
+
+
+@dataclass(frozen=True)
+class Encoding:
+    """``train.encoding``: how revolute joints and rotations are fed to and learned by the models."""
+
+    revolute: str
+    rotation: str
+
+    def __post_init__(self):
+        if self.revolute not in REVOLUTE_ENCODINGS:
+            raise UnknownChoiceError("train.encoding.revolute", self.revolute, REVOLUTE_ENCODINGS)
+        if self.rotation not in ROTATION_ENCODINGS:
+            raise UnknownChoiceError("train.encoding.rotation", self.rotation, ROTATION_ENCODINGS)
+
+
+def encoding(params: Params, key: str) -> Encoding:
+    """An :class:`Encoding` from the mapping at ``key`` (``train.encoding``, ``headline.own_encoding``)."""
+    value = params.mapping(key, "a mapping with exactly the keys revolute and rotation")
+    if sorted(value) != ["revolute", "rotation"]:
+        raise ConfigError(key, value, "a mapping with exactly the keys revolute and rotation")
+    return Encoding(str(value["revolute"]), str(value["rotation"]))
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """``train``: directions, seed, encoding, cross-validation and torch threads; the pose convention
+    of the data (``robot.pose_convention``)."""
+
+    directions: tuple[str, ...]
+    seed: int
+    encoding: Encoding
+    cv_folds: int
+    cv_rows: int
+    torch_threads: int
+    pose_convention: str
+
+
+def directions(params: Params) -> tuple[str, ...]:
+    values = params.get("train.directions")
+    if not isinstance(values, list) or not values or any(d not in DIRECTIONS for d in values):
+        raise ConfigError("train.directions", values, f"a non-empty list drawn from {list(DIRECTIONS)}")
+    return tuple(values)
+
+
+def seed(params: Params) -> int:
+    """``train.seed``: models, CV rows and every seeded subsample of the learning stages."""
+    return params.integer("train.seed", minimum=0)
+
+
+def training(params: Params) -> TrainSettings:
+    convention = params.get("robot.pose_convention")
+    if convention not in POSE_CONVENTIONS:
+        raise ConfigError("robot.pose_convention", convention, f"one of {list(POSE_CONVENTIONS)}")
+    return TrainSettings(
+        directions(params),
+        seed(params),
+        encoding(params, "train.encoding"),
+        params.integer("train.cv_folds", minimum=2),
+        params.integer("train.cv_rows", minimum=10),
+        params.integer("train.torch_threads"),
+        str(convention),
+    )
+
+
+@dataclass(frozen=True)
+class Reported:
+    """One entry of ``model.<family>.paper``: hyperparameter values (``values``) or search ranges
+    (``search``) the paper reports for some components (``components``; all when absent) of some
+    directions and DoFs, with where it says so (``source``)."""
+
+    values: Mapping[str, object]
+    search: Mapping[str, Mapping]
+    source: str
+    directions: tuple[str, ...]
+    dofs: tuple[int, ...]
+    components: tuple[str, ...] | None
+
+    def matches(self, dof: int, direction: str, component: str) -> bool:
+        return (
+            dof in self.dofs
+            and direction in self.directions
+            and (self.components is None or component in self.components)
+        )
+
+
+@dataclass(frozen=True)
+class FamilySettings:
+    """``model.<family>``, one family as its conf file declares it: a label; ``estimator``, the callable
+    (``_target_``, with fixed keyword arguments beside it) that Hydra's ``instantiate`` calls with the
+    hyperparameters, ``n_outputs`` and ``seed`` (:func:`carmkin.learning.families.make_estimator`);
+    ``network``: a torch network (epoch caps of ``tuning.mlp_max_epochs``, CV folds pruned, refit in
+    ensembles); ``staged``: the tree count whose values one fit evaluates, or None; the trial budget of a
+    ``tpe`` search (a ``grid`` is its own budget); hyperparameters held fixed, the search space of the
+    others, and what the paper reports (``paper``, applied in order)."""
+
+    name: str
+    label: str
+    estimator: Mapping[str, object]
+    network: bool
+    staged: str | None
+    n_trials: int
+    sampler: str
+    fixed: Mapping[str, object]
+    search: Mapping[str, Mapping]
+    paper: tuple[Reported, ...]
+
+
+def reported(family: str, entries: object) -> tuple[Reported, ...]:
+    """``model.<family>.paper``: named :class:`Reported` entries (a mapping, so that a shared recipe and its
+    variants merge), each checked."""
+    key = f"model.{family}.paper"
+    if not isinstance(entries, Mapping):
+        raise ConfigError(
+            key, entries, "a mapping of named entries {values/search, source, directions, dofs, components}"
+        )
+    out = []
+    for name, entry in entries.items():
+        at = f"{key}.{name}"
+        if not isinstance(entry, Mapping) or set(entry) - set(REPORTED_KEYS):
+            raise ConfigError(at, entry, f"a mapping with keys drawn from {list(REPORTED_KEYS)}")
+        values, search = dict(entry.get("values") or {}), dict(entry.get("search") or {})
+        if not values and not search:
+            raise ConfigError(at, entry, "values or search (what the paper reports)")
+        check_search_space(family, search)
+        if not isinstance(entry.get("source"), str) or not entry["source"].strip():
+            raise ConfigError(f"{at}.source", entry.get("source"), "where the paper reports it (text)")
+        out.append(
+            Reported(
+                values,
+                search,
+                entry["source"],
+                _listed(entry, at, "directions", DIRECTIONS) or DIRECTIONS,
+                _listed(entry, at, "dofs", tuple(DOF_CONFIGURATIONS)) or tuple(DOF_CONFIGURATIONS),
+                _listed(entry, at, "components", POSE_COMPONENTS + JOINT_CODES),
+            )
+        )
+    return tuple(out)
+
+
+def _listed(entry: Mapping, at: str, field: str, allowed: tuple) -> tuple | None:
+    """An entry's list ``field`` (None when absent), each item drawn from ``allowed``."""
+    value = entry.get(field)
+    if value is None:
+        return None
+    if not isinstance(value, list) or not value or any(v not in allowed for v in value):
+        raise ConfigError(f"{at}.{field}", value, f"a non-empty list drawn from {list(allowed)}")
+    return tuple(value)
+
+
+def check_search_space(family: str, space: Mapping[str, Mapping]) -> None:
+    """Refuse a malformed search space, naming the key."""
+    for name, spec in space.items():
+        key = f"model.{family}.search.{name}"
+        kind = spec.get("type") if isinstance(spec, Mapping) else None
+        if kind not in PARAM_TYPES:
+            raise ConfigError(f"{key}.type", kind, f"one of {list(PARAM_TYPES)}")
+        if kind == "categorical":
+            if not spec.get("choices"):
+                raise ConfigError(f"{key}.choices", spec.get("choices"), "a non-empty list")
+            continue
+        low, high = spec.get("low"), spec.get("high")
+        if not isinstance(low, (int, float)) or not isinstance(high, (int, float)) or low > high:
+            raise ConfigError(key, {"low": low, "high": high}, "numbers with low <= high")
+        if spec.get("log") and low <= 0:
+            raise ConfigError(f"{key}.low", low, "a number > 0 for a log-scale range")
+
+
+def family(params: Params, name: str) -> FamilySettings:
+    """``model.<name>``: one family, every key of :data:`FAMILY_KEYS` required (a family file takes the
+    optional ones from ``conf/family/base.yaml``)."""
+    key = f"model.{name}"
+    spec = params.mapping(key, f"a mapping with the keys {list(FAMILY_KEYS)} (conf/model/{name}.yaml)")
+    missing, unknown = sorted(set(FAMILY_KEYS) - set(spec)), sorted(set(spec) - set(FAMILY_KEYS))
+    if missing or unknown:
+        raise ConfigError(
+            key,
+            sorted(spec),
+            f"exactly the keys {list(FAMILY_KEYS)} (missing {missing}, unknown {unknown}; "
+            "start the family file with `defaults: [/family/base@_here_, _self_]`)",
+        )
+    estimator = params.mapping(f"{key}.estimator", "a mapping with _target_ (a callable's dotted path)")
+    if not isinstance(estimator.get("_target_"), str) or not estimator["_target_"].strip():
+        raise ConfigError(f"{key}.estimator._target_", estimator.get("_target_"), "a callable's dotted path")
+    network = params.get(f"{key}.network")
+    if not isinstance(network, bool):
+        raise ConfigError(f"{key}.network", network, "true or false")
+    staged = params.get(f"{key}.staged")
+    if staged is not None and not isinstance(staged, str):
+        raise ConfigError(f"{key}.staged", staged, "null or the name of a tree-count hyperparameter")
+    sampler = params.get(f"{key}.sampler")
+    if sampler not in SAMPLERS:
+        raise ConfigError(f"{key}.sampler", sampler, f"one of {list(SAMPLERS)}")
+    search = params.mapping(f"{key}.search", "a mapping of hyperparameter name to range")
+    check_search_space(name, search)
+    paper = reported(name, params.get(f"{key}.paper"))
+    continuous = [n for n, entry in search.items() if entry["type"] == "float"]
+    continuous += [n for entry in paper for n, e in entry.search.items() if e["type"] == "float"]
+    if sampler == "grid" and continuous:
+        raise ConfigError(
+            f"{key}.search.{continuous[0]}",
+            dict(search.get(continuous[0], {})),
+            "an int range or categorical choices (a grid needs discrete values; or sampler: tpe)",
+        )
+    return FamilySettings(
+        name,
+        params.text(f"{key}.label"),
+        estimator,
+        network,
+        staged,
+        params.integer(f"{key}.n_trials"),
+        str(sampler),
+        params.mapping(f"{key}.fixed", "a mapping of hyperparameter name to value"),
+        search,
+        paper,
+    )
+
+
+def families(params: Params) -> dict[str, FamilySettings]:
+    """``model``: the trained families (the ``model`` defaults list of ``conf/config.yaml``)."""
+    models = params.get("model")
+    if not isinstance(models, Mapping) or not models:
+        raise ConfigError("model", models, "a mapping of one or more families (config group model/)")
+    return {name: family(params, name) for name in models}
+
+
+@dataclass(frozen=True)
+class Heartbeat:
+    """``tuning.heartbeat``: how a running trial shows that its worker lives, and how often a trial
+    whose worker died is queued again."""
+
+    interval_s: int
+    grace_period_s: int
+    retries: int
+
+
+@dataclass(frozen=True)
+class TuningSettings:
+    """``tuning``: where studies live, a profile's cap on every family's trial budget (None: none), the
+    study timeout and the MLP epoch caps in CV and in the refit (per DoF)."""
+
+    storage: str
+    heartbeat: Heartbeat
+    timeout_s: float | None
+    max_trials: int | None
+    cv_epochs: int
+    refit_epochs: Mapping[int, int]
+
+
+def tuning(params: Params) -> TuningSettings:
+    timeout = params.get("tuning.timeout_s")
+    if timeout is not None:
+        timeout = params.number("tuning.timeout_s")
+    cap = params.get("tuning.max_trials")
+    if cap is not None:
+        cap = params.integer("tuning.max_trials")
+    interval = params.integer("tuning.heartbeat.interval_s")
+    grace = params.integer("tuning.heartbeat.grace_period_s")
+    if grace <= interval:
+        raise ConfigError(
+            "tuning.heartbeat.grace_period_s", grace, f"an integer > tuning.heartbeat.interval_s ({interval})"
+        )
+    return TuningSettings(
+        params.text("tuning.storage"),
+        Heartbeat(interval, grace, params.integer("tuning.heartbeat.retries", minimum=0)),
+        timeout,
+        cap,
+        params.integer("tuning.mlp_max_epochs.cv"),
+        refit_epochs(params),
+    )
+
+
+def refit_epochs(params: Params) -> dict[int, int]:
+    """``tuning.mlp_max_epochs.refit``: the MLP epoch cap of the refit, one integer for every DoF or a
+    mapping ``dofN: epochs`` (a DoF it leaves out is refused where it is trained: :func:`refit_cap`)."""
+    key = "tuning.mlp_max_epochs.refit"
+    value = params.get(key)
+    if not isinstance(value, Mapping):
+        epochs = params.integer(key)
+        return {d: epochs for d in DOF_CONFIGURATIONS}
+    unknown = [k for k in value if k not in {f"dof{d}" for d in DOF_CONFIGURATIONS}]
+    if unknown:
+        raise ConfigError(f"{key}.{unknown[0]}", value[unknown[0]], f"keys dof{list(DOF_CONFIGURATIONS)}")
+    return {int(k[3:]): params.integer(f"{key}.{k}") for k in value}
+
+
+def refit_cap(tuning: TuningSettings, dof: int) -> int:
+    """The refit's MLP epoch cap at ``dof``, or ConfigError naming the missing key."""
+    if dof not in tuning.refit_epochs:
+        raise ConfigError(
+            f"tuning.mlp_max_epochs.refit.dof{dof}",
+            None,
+            "an epoch cap for every trained DoF (an integer >= 1)",
+        )
+    return tuning.refit_epochs[dof]
+
+
+@dataclass(frozen=True)
+class HeadlineSettings:
+    """``headline``: the DoF and families whose test cells are rerun over more seeds (split and model),
+    with carmkin's own encodings, and the DoF whose MLPs are refit with ``dof``'s epoch cap."""
+
+    dof: int
+    families: tuple[str, ...]
+    seeds: tuple[int, ...]
+    own_encoding: Encoding
+    epoch_cap_dof: int
+
+
+def headline(params: Params, trained: tuple[str, ...]) -> HeadlineSettings:
+    pipeline = dofs(params)
+    chosen = {}
+    for name in ("dof", "epoch_cap_dof"):
+        value = params.get(f"headline.{name}")
+        if value not in pipeline:
+            raise ConfigError(f"headline.{name}", value, f"one of the pipeline's dofs {pipeline}")
+        chosen[name] = int(value)
+    families_ = params.get("headline.families")
+    if not isinstance(families_, list) or not families_ or any(f not in trained for f in families_):
+        raise ConfigError("headline.families", families_, f"a non-empty list drawn from {list(trained)}")
+    seeds = params.get("headline.seeds")
+    if (
+        not isinstance(seeds, list)
+        or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in seeds)
+        or len(set(seeds)) != len(seeds)
+        or seed(params) in seeds
+    ):
+        raise ConfigError(
+            "headline.seeds", seeds, f"a list of distinct integers >= 0 besides train.seed ({seed(params)})"
+        )
+    return HeadlineSettings(
+        chosen["dof"],
+        tuple(families_),
+        tuple(seeds),
+        encoding(params, "headline.own_encoding"),
+        chosen["epoch_cap_dof"],
+    )
