@@ -567,6 +567,62 @@ stages:
     metrics:
     - reports/metrics/headline/dof${headline.dof}.json:
         cache: false
+  explain:
+    cmd: python pipelines/explain.py
+    deps:
+    - data/raw
+    - data/splits
+    - models/dof${explain.dof}
+    - reports/results.csv
+    - pipelines/explain.py
+    - src/carmkin/__init__.py
+    - src/carmkin/choices.py
+    - src/carmkin/config.py
+    - src/carmkin/data/__init__.py
+    - src/carmkin/data/carm_table.shapes.yaml
+    - src/carmkin/data/carm_table.urdf
+    - src/carmkin/data/samples.py
+    - src/carmkin/errors.py
+    - src/carmkin/files.py
+    - src/carmkin/kinematics/__init__.py
+    - src/carmkin/kinematics/robot.py
+    - src/carmkin/learning/__init__.py
+    - src/carmkin/learning/encoding.py
+    - src/carmkin/learning/families.py
+    - src/carmkin/learning/mlp.py
+    - src/carmkin/learning/models.py
+    - src/carmkin/learning/settings.py
+    - src/carmkin/paths.py
+    - src/carmkin/planning/__init__.py
+    - src/carmkin/planning/settings.py
+    - src/carmkin/planning/timing.py
+    - src/carmkin/process.py
+    - src/carmkin/provenance.py
+    - src/carmkin/reporting/__init__.py
+    - src/carmkin/reporting/paper.py
+    - src/carmkin/reporting/plots.py
+    - src/carmkin/settings.py
+    - src/carmkin/stages/__init__.py
+    - src/carmkin/stages/explain.py
+    - src/carmkin/stages/runner.py
+    - src/carmkin/tracking/__init__.py
+    - src/carmkin/tracking/runs.py
+    params:
+    - dofs
+    - explain
+    - model
+    - train
+    - evaluate.max_rows
+    - robot.pose_convention
+    - profile.name
+    outs:
+    - reports/explain:
+        cache: false
+    - reports/figures/explain_trees_dof${explain.dof}.png:
+        cache: false
+    metrics:
+    - reports/metrics/explain.json:
+        cache: false
   compare:
     cmd: python pipelines/compare.py
     deps:
@@ -575,6 +631,10 @@ stages:
     - reports/headline
     - reports/tuning/optima.csv
     - reports/metrics/split/dof${headline.dof}.json
+    - reports/explain
+    - reports/interpret
+    - reports/metrics/baseline
+    - reports/metrics/generate
     - pipelines/compare.py
     - src/carmkin/__init__.py
     - src/carmkin/choices.py
@@ -590,6 +650,7 @@ stages:
     - src/carmkin/process.py
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
+    - src/carmkin/reporting/claims.py
     - src/carmkin/reporting/comparison.py
     - src/carmkin/reporting/headline.py
     - src/carmkin/reporting/markdown.py
@@ -601,6 +662,8 @@ stages:
     params:
     - headline.dof
     - model
+    - dofs
+    - interpret.dofs
     outs:
     - reports/results.md:
         cache: false
@@ -702,6 +765,7 @@ stages:
     - src/carmkin/process.py
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
+    - src/carmkin/reporting/claims.py
     - src/carmkin/reporting/comparison.py
     - src/carmkin/reporting/headline.py
     - src/carmkin/reporting/markdown.py
@@ -751,6 +815,9 @@ plots:
       - fk_mlp_small
       - fk_mlp
       - fk_mlp_pca
+      - fk_mlp_small_multi
+      - fk_mlp_multi
+      - fk_mlp_pca_multi
 - robustness_ik_dof9:
     template: linear
     x: sigma
@@ -763,3 +830,6 @@ plots:
       - ik_mlp_small
       - ik_mlp
       - ik_mlp_pca
+      - ik_mlp_small_multi
+      - ik_mlp_multi
+      - ik_mlp_pca_multi

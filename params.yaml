@@ -97,6 +97,20 @@ headline:
     revolute: sincos
     rotation: matrix
   epoch_cap_dof: 5
+explain:
+  dof: 9
+  family: gbm
+  trees:
+  - 100
+  - 200
+  - 300
+  - 500
+  - 1000
+  - 2000
+  lattice_levels: 4
+  lattice_rows: 20000
+  pca_variance: 0.99
+  seed: 2026
 baseline:
   max_poses: 2000
   fk_latency_samples: 1000
@@ -195,10 +209,13 @@ robot:
 model:
   ridge:
     network: false
+    epoch_cap: true
+    outputs: per_component
     staged: null
     n_trials: 10
     sampler: grid
     fixed: {}
+    sources: {}
     search:
       alpha:
         type: categorical
@@ -238,10 +255,13 @@ model:
       _target_: carmkin.learning.families.ridge
   knn:
     network: false
+    epoch_cap: true
+    outputs: per_component
     staged: null
     n_trials: 10
     sampler: grid
     fixed: {}
+    sources: {}
     search:
       n_neighbors:
         type: int
@@ -282,6 +302,8 @@ model:
       _target_: carmkin.learning.families.knn
   rf:
     network: false
+    epoch_cap: true
+    outputs: per_component
     staged: n_estimators
     n_trials: 10
     sampler: grid
@@ -291,6 +313,16 @@ model:
       max_samples: 0.5
       max_features: 1.0
       min_samples_leaf: 1
+    sources:
+      n_jobs: 'carmkin: two threads (the machine''s two cores); the fit does not depend
+        on it'
+      max_leaf_nodes: 'carmkin: the paper names none; trees capped at 1024 leaves
+        to keep each model a few MB'
+      max_samples: 'carmkin: the paper names none; half-sample bootstraps, with the
+        leaf cap'
+      max_features: 'carmkin: the paper names none; scikit-learn''s default (every
+        feature at every split)'
+      min_samples_leaf: 'carmkin: the paper names none; scikit-learn''s default'
     search: {}
     paper:
       trees:
@@ -320,6 +352,8 @@ model:
       _target_: carmkin.learning.families.rf
   gbm:
     network: false
+    epoch_cap: true
+    outputs: per_component
     staged: n_estimators
     n_trials: 10
     sampler: grid
@@ -327,6 +361,13 @@ model:
       booster: lightgbm
       max_bin: 65535
       n_jobs: 2
+    sources:
+      booster: 'carmkin: LightGBM grown as the paper''s GradientBoostingRegressor
+        (exact splits), 10x faster'
+      max_bin: 'carmkin: 65,535 bins per feature, so that splits are as fine as exact
+        ones'
+      n_jobs: 'carmkin: two threads (the machine''s two cores); the fit does not depend
+        on it'
     search:
       learning_rate:
         type: categorical
@@ -386,10 +427,13 @@ model:
       _target_: carmkin.learning.families.gbm
   mlp_small:
     network: true
+    epoch_cap: true
+    outputs: per_component
     staged: null
     n_trials: 10
     sampler: tpe
     fixed: {}
+    sources: {}
     search: {}
     paper:
       recipe:
@@ -399,6 +443,7 @@ model:
           lr_factor: 0.9
           lr: 0.001
           batch_size: 32
+          max_epochs: 300
         source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
           patience 30, lr x0.9 after 20'
       architecture:
@@ -414,10 +459,13 @@ model:
     label: MLP 128/64/32 (torch)
   mlp:
     network: true
+    epoch_cap: true
+    outputs: per_component
     staged: null
     n_trials: 10
     sampler: tpe
     fixed: {}
+    sources: {}
     search: {}
     paper:
       recipe:
@@ -427,6 +475,7 @@ model:
           lr_factor: 0.9
           lr: 0.001
           batch_size: 32
+          max_epochs: 300
         source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
           patience 30, lr x0.9 after 20'
       architecture:
@@ -444,11 +493,15 @@ model:
     label: MLP 256/128/64 with dropout (torch)
   mlp_pca:
     network: true
+    epoch_cap: true
+    outputs: per_component
     staged: null
     n_trials: 10
     sampler: tpe
     fixed:
       pca_variance: 0.99
+    sources:
+      pca_variance: 'carmkin: the paper names no variance share; 0.99'
     search: {}
     paper:
       recipe:
@@ -458,6 +511,7 @@ model:
           lr_factor: 0.9
           lr: 0.001
           batch_size: 32
+          max_epochs: 300
         source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
           patience 30, lr x0.9 after 20'
       architecture:
@@ -473,6 +527,109 @@ model:
     estimator:
       _target_: carmkin.learning.families.mlp
     label: MLP with PCA on the inputs (torch)
+  mlp_small_multi:
+    network: true
+    epoch_cap: false
+    outputs: multi
+    staged: null
+    n_trials: 10
+    sampler: tpe
+    fixed: {}
+    sources: {}
+    search: {}
+    paper:
+      recipe:
+        values:
+          patience: 30
+          lr_patience: 20
+          lr_factor: 0.9
+          lr: 0.001
+          batch_size: 32
+          max_epochs: 300
+        source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+          patience 30, lr x0.9 after 20'
+      architecture:
+        values:
+          hidden:
+          - 128
+          - 64
+          - 32
+          dropout: []
+        source: 'section 3.5.5: the 128/64/32 variant'
+    estimator:
+      _target_: carmkin.learning.families.mlp
+    label: MLP 128/64/32, one network for every component (torch)
+  mlp_multi:
+    network: true
+    epoch_cap: false
+    outputs: multi
+    staged: null
+    n_trials: 10
+    sampler: tpe
+    fixed: {}
+    sources: {}
+    search: {}
+    paper:
+      recipe:
+        values:
+          patience: 30
+          lr_patience: 20
+          lr_factor: 0.9
+          lr: 0.001
+          batch_size: 32
+          max_epochs: 300
+        source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+          patience 30, lr x0.9 after 20'
+      architecture:
+        values:
+          hidden:
+          - 256
+          - 128
+          - 64
+          dropout:
+          - 0.3
+          - 0.2
+        source: 'section 3.6: 256/128/64, dropout 0.3/0.2'
+    estimator:
+      _target_: carmkin.learning.families.mlp
+    label: MLP 256/128/64 with dropout, one network for every component (torch)
+  mlp_pca_multi:
+    network: true
+    epoch_cap: false
+    outputs: multi
+    staged: null
+    n_trials: 10
+    sampler: tpe
+    fixed:
+      pca_variance: 0.99
+    sources:
+      pca_variance: 'carmkin: the paper names no variance share; 0.99'
+    search: {}
+    paper:
+      recipe:
+        values:
+          patience: 30
+          lr_patience: 20
+          lr_factor: 0.9
+          lr: 0.001
+          batch_size: 32
+          max_epochs: 300
+        source: 'sections 3.5.5 and 3.6: Adam lr 1e-3, MSE, batch 32, <= 300 epochs,
+          patience 30, lr x0.9 after 20'
+      architecture:
+        values:
+          hidden:
+          - 256
+          - 128
+          - 64
+          dropout:
+          - 0.3
+          - 0.2
+        source: 'section 3.6: 256/128/64, dropout 0.3/0.2, with PCA'
+    estimator:
+      _target_: carmkin.learning.families.mlp
+    label: MLP 256/128/64 with dropout and PCA on the inputs, one network for every
+      component (torch)
 profile:
   name: paper
 dofs:

@@ -94,6 +94,15 @@ headline:                      # stage headline: the headline cells beyond one r
   own_encoding: {revolute: sincos, rotation: matrix}   # carmkin's encodings, same data, split, hyperparameters
   epoch_cap_dof: 5             # its MLPs refit with the epoch cap of `dof`, beside the uncapped ones
 
+explain:                       # stage explain: the headline gap's hypotheses, measured (results.md)
+  dof: 9                       # the DoF of the tree curve
+  family: gbm                  # its boosting family, refit once with the most trees below
+  trees: [100, 200, 300, 500, 1000, 2000]   # test and train MAE of the first k trees of that one fit
+  lattice_levels: 4            # PCA's kept components on joints on a regular lattice: values per joint ...
+  lattice_rows: 20000          # ... and configurations drawn from it (beside the uniform training inputs)
+  pca_variance: 0.99           # the variance share PCA keeps (the paper protocol's mlp_pca)
+  seed: 2026
+
 baseline:
   max_poses: 2000              # test poses per DoF solved by ml, numeric and hybrid
   fk_latency_samples: 1000     # single-configuration analytic FK calls timed

@@ -241,6 +241,30 @@ stages:
     - reports/metrics/headline/dof${headline.dof}.json:
         cache: false
 
+  explain:
+    cmd: python pipelines/explain.py
+    deps:
+    - data/raw
+    - data/splits
+    - models/dof${explain.dof}
+    - reports/results.csv
+    params:
+    - dofs
+    - explain
+    - model
+    - train
+    - evaluate.max_rows
+    - robot.pose_convention
+    - profile.name
+    outs:
+    - reports/explain:
+        cache: false
+    - reports/figures/explain_trees_dof${explain.dof}.png:
+        cache: false
+    metrics:
+    - reports/metrics/explain.json:
+        cache: false
+
   compare:
     cmd: python pipelines/compare.py
     deps:
@@ -249,9 +273,15 @@ stages:
     - reports/headline
     - reports/tuning/optima.csv
     - reports/metrics/split/dof${headline.dof}.json
+    - reports/explain
+    - reports/interpret
+    - reports/metrics/baseline
+    - reports/metrics/generate
     params:
     - headline.dof
     - model
+    - dofs
+    - interpret.dofs
     outs:
     - reports/results.md:
         cache: false

@@ -45,7 +45,8 @@ def configured(*overrides: str) -> Params:
 #: Every family conf/model/ declares, per protocol (the paper's files carry the prefix ``paper_``).
 FAMILY_FILES = {
     "carmkin": "ridge,knn,rf,gbm,mlp_small,mlp,mlp_pca,ridge_kin",
-    "paper": "paper_ridge,paper_knn,paper_rf,paper_gbm,paper_mlp_small,paper_mlp,paper_mlp_pca",
+    "paper": "paper_ridge,paper_knn,paper_rf,paper_gbm,paper_mlp_small,paper_mlp,paper_mlp_pca,"
+    "paper_mlp_small_multi,paper_mlp_multi,paper_mlp_pca_multi",
 }
 
 

@@ -75,7 +75,13 @@ def _broken(composed, key, value):
         ("model.gbm.search.max_iter", {"type": "int", "low": 500, "high": 100}, "low <= high"),
         ("model.rf.n_trials", 0, "integer >= 1"),
         ("tuning.max_trials", 0, "integer >= 1"),
-        ("model.knn.fixed.colour", 3, "hyperparameters that carmkin.learning.families.knn takes"),
+        (
+            "model.knn.search.colour",
+            {"type": "int", "low": 1, "high": 2},
+            "hyperparameters that carmkin.learning.families.knn takes",
+        ),
+        ("model.rf.sources", {}, "a source for exactly the fixed values"),
+        ("model.rf.sources.n_jobs", "because", "a text starting with 'paper: ' or 'carmkin: '"),
         ("model.rf.fixed.n_jobs", "two", "values that carmkin.learning.families.rf accepts"),
         ("model.ridge.estimator._target_", "carmkin.learning.nowhere.ridge", "an importable callable"),
         ("model.ridge.network", "no", "true or false"),
@@ -108,7 +114,7 @@ def test_bad_values_are_refused_naming_the_key(composed, key, value, message):
 
 
 def test_a_family_without_its_declaration_names_what_is_missing(composed):
-    with pytest.raises(ConfigError, match=r"missing \['estimator', 'label', 'n_trials', 'network'") as info:
+    with pytest.raises(ConfigError, match=r"missing \['epoch_cap', 'estimator', 'label', 'n_trials'") as info:
         check_params(_broken(composed, "model.svm", {"fixed": {}, "search": {}}))
     assert "model.svm" in str(info.value) and "/family/base@_here_" in str(info.value)
 
@@ -149,8 +155,9 @@ def test_no_setting_has_a_default_that_conf_does_not_own(module):
 @pytest.mark.parametrize("protocol", ["paper", "carmkin"])
 def test_every_settings_section_reads_every_key_conf_gives_it(profile, protocol):
     """What conf/ composes is what the settings read: no key of params.yaml is left unread by
-    :func:`carmkin.config.validate` and the stages' own sections (a key nobody reads is a default nobody
-    owns)."""
+    :func:`carmkin.config.validate` and the sections only their stages check (headline, explain): a key
+    nobody reads is a default nobody owns."""
+    from carmkin.stages.explain import configure as explain
     from carmkin.stages.headline import configure as headline
     from carmkin.stages.report import configure as report
 
@@ -158,6 +165,7 @@ def test_every_settings_section_reads_every_key_conf_gives_it(profile, protocol)
     params = Params(raw)
     check_sections(params)
     headline(params)
+    explain(params)
     report(params)
     unread = sorted(k for k in leaves(raw) if not any(k == r or k.startswith(r + ".") for r in params.read))
     assert unread == []
@@ -178,7 +186,11 @@ def test_train_stage_and_workers_share_one_study_definition(composed):
     spec = study_spec("paper", 9, "ik", "mlp", "TL", stage.families, stage.tuning, stage.train)
     assert spec.name_prefix == "paper-dof9-ik-mlp-TL" and spec.n_trials == 0 and not spec.tunes
     assert spec.source == "paper" and spec.model_config["fixed"]["batch_size"] == 32
-    assert spec.model_config["fixed"]["max_epochs"] == composed["tuning"]["mlp_max_epochs"]["cv"]
+    assert spec.model_config["fixed"]["max_epochs"] == 300  # the paper's budget: no CV folds to cap
+    assert spec.sources["max_epochs"]["source"].startswith("paper: ")
+    own = configure(Params(compose(["protocol=carmkin"], conf_dir=ROOT / "conf")), 9)
+    tuned = study_spec("paper", 9, "fk", "mlp", "tx", own.families, own.tuning, own.train)
+    assert tuned.tunes and tuned.model_config["fixed"]["max_epochs"] == own.tuning.cv_epochs  # CV capped
     gbm = study_spec("paper", 9, "ik", "gbm", "TL", stage.families, stage.tuning, stage.train)
     assert (
         gbm.source == "tuned" and gbm.n_trials == 12
@@ -208,13 +220,15 @@ def test_paper_entries_fix_their_values_and_narrow_the_search_in_order(composed)
     chosen = families(Params(composed))
     fixed, search, given = study_space(chosen["rf"], 9, "fk", "tx")
     assert fixed["n_estimators"] == 300 and "n_estimators" not in search  # the later entry wins
-    assert given["n_estimators"]["source"].startswith("section 3.6")
+    assert given["n_estimators"]["source"].startswith("paper: section 3.6")
+    assert given["max_leaf_nodes"]["source"].startswith("carmkin: ")  # a fixed value, with carmkin's reason
     fixed, search, given = study_space(chosen["rf"], 9, "ik", "TL")
     assert "n_estimators" not in fixed and search["n_estimators"]["choices"] == [100, 150, 200]
     fixed, search, _ = study_space(chosen["gbm"], 9, "fk", "rx")
     assert fixed["learning_rate"] == 0.1 and set(search) == {"n_estimators", "max_depth"}
     _, search, given = study_space(chosen["gbm"], 9, "ik", "TL")
-    assert given == {} and set(search) == {"learning_rate", "n_estimators", "max_depth"}
+    assert set(search) == {"learning_rate", "n_estimators", "max_depth"}
+    assert {n: s["source"] for n, s in given.items() if n in search} == dict.fromkeys(search, "tuned")
 
 
 @pytest.mark.parametrize(
@@ -258,3 +272,12 @@ def test_the_slurm_launcher_composes_into_a_submitit_slurm_launcher():
     assert folder.startswith("build/sweeps/") and folder.endswith("/.submitit/%j")
     built = instantiate(launcher)
     assert type(built).__name__ == "SlurmLauncher" and built.params["partition"] == "cpu"
+
+
+def test_the_paper_rmse_and_r2_of_a_cell_imply_its_target_sd():
+    """R2 = 1 - MSE / Var: RMSE 0.23-0.64 mm with R2 0.92-0.99 bound the SD by 0.23 / sqrt(0.08) and
+    0.64 / sqrt(0.01)."""
+    from carmkin.reporting.paper import PAPER_SPREADS
+
+    low, high = PAPER_SPREADS[0].implied_sd()
+    assert low == pytest.approx(0.23 / 0.08**0.5) and high == pytest.approx(6.4)

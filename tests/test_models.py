@@ -255,3 +255,33 @@ def test_lightgbm_impurity_importance_is_its_normalised_gain(fk_data):
     importance = impurity_importance(estimator)
     gain = estimator[-1].booster_.feature_importance(importance_type="gain")
     assert importance.sum() == pytest.approx(1.0) and np.allclose(importance, gain / gain.sum())
+
+
+def test_a_multi_output_family_trains_one_network_that_every_component_reads(fk_data):
+    """``outputs: multi`` (the paper's MIMO reading): one network on every component's targets side by side;
+    each component's estimator is its columns of that one network, which the bundle predicts once and
+    pickles once."""
+    from carmkin.learning.models import OutputSlice
+    from carmkin.learning.refit import refit
+
+    task, joints, pose = fk_data
+    family = declared_families("paper")["mlp_small_multi"]
+    assert family.outputs == "multi" and not family.epoch_cap
+    hp = {**dict(family.paper[0].values), **dict(family.paper[1].values), "max_epochs": 5}
+    chosen = {c.name: dict(hp) for c in task.components}
+    x = task.features(joints)
+    fitted = refit(task, family, chosen, x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], seed=0)
+    slices = [estimator for estimator, _ in fitted.values()]
+    assert all(isinstance(s, OutputSlice) and s.estimator is slices[0].estimator for s in slices)
+    widths = [task.targets(c, pose[:5]).shape[1] for c in task.components]
+    assert [s.stop - s.start for s in slices] == widths and slices[-1].stop == sum(widths)
+    assert sum(fit["fit_s"] for _, fit in fitted.values()) > 0 and {
+        f["epochs"] for _, f in fitted.values()
+    } == {5}
+    model = KinematicsModel(9, "fk", ENCODING, family.name, {n: e for n, (e, _) in fitted.items()}, {})
+    network = predict(slices[0].estimator, x[2500:])
+    out = model.predict_features(x[2500:], joints.index[2500:])
+    for c, s in zip(task.components, slices):
+        assert np.array_equal(out[c.name].to_numpy(), task.decode(c, network[:, s.start : s.stop]))
+    restored = pickle.loads(pickle.dumps(model))
+    assert restored.estimators["tx"].estimator is restored.estimators["rz"].estimator

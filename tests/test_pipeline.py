@@ -243,10 +243,13 @@ def test_tuning_records_every_models_optimum_and_training(smoke_project):
         optima["source"] == "paper", "cv_mse"
     ].isna().all()
     assert set(optima.loc[optima["source"] == "paper", "family"]) >= {"mlp_small", "mlp", "mlp_pca"}
-    for row in optima.itertuples():  # every value the paper gave is the one used, and names its source
-        chosen, given = json.loads(row.hyperparameters), json.loads(row.from_paper)
-        for name, entry in given.items():
-            assert entry["source"] and ("value" not in entry or chosen[name] == entry["value"])
+    for row in optima.itertuples():  # every value has a source; a value the paper gave is the one used
+        chosen, sources = json.loads(row.hyperparameters), json.loads(row.sources)
+        assert set(sources) == set(chosen), row
+        for name, entry in sources.items():
+            kind, _, why = entry["source"].partition(": ")
+            assert kind in ("paper", "tuned", "carmkin") and (why or kind == "tuned"), entry
+            assert "value" not in entry or chosen[name] == entry["value"], (row, name)
     summary = json.loads((smoke_project / "models/dof9/training.json").read_text())["studies"]
     for row in optima[optima["dof"] == 9].itertuples():
         chosen = summary[f"{row.direction}/{row.family}"][row.component]
@@ -304,6 +307,54 @@ def test_comparison_report_lists_every_paper_cell(smoke_project):
         assert f"| carmkin-ik-{dof}dof@best |" in text and f"| {dof} | mlp_small |" in text
     assert "## The headline cells three ways" in text and "**Leakage check**" in text
     assert "**The MLP epoch cap**" in text and "| gbm | fk | rotations | 9 |" in text
+
+
+def test_results_open_with_every_claim_checked_against_a_measurement(smoke_project):
+    """results.md starts with the claims table: one row per claim the data can place, each with the paper's
+    number, carmkin's, one of three verdicts and its reason; the counts line adds up."""
+    from carmkin.reporting.claims import NOT, REPRODUCED, UNTESTABLE
+
+    text = (smoke_project / "reports/results.md").read_text()
+    section = text.split("## The paper's claims, checked")[1].split("\n## ")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| ") and not line.startswith("| claim")]
+    verdicts = [line.split("|")[5].strip().strip("*") for line in rows]
+    assert len(rows) >= 20 and set(verdicts) <= {REPRODUCED, NOT, UNTESTABLE}
+    counted = {v: verdicts.count(v) for v in (REPRODUCED, NOT, UNTESTABLE)}
+    assert f"{len(rows)} claims: " + ", ".join(f"{n} {v}" for v, n in counted.items()) in section
+    assert all(line.split("|")[6].strip() for line in rows)  # every verdict says why
+    claims = [line.split("|")[1].strip() for line in rows]
+    for expected in ("FK, GBM, translations: test MAE", "GBM: impurity importance (MDI) of the joints"):
+        assert expected in claims
+    assert "## What the paper's own numbers imply" in text
+
+
+def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project):
+    """units.csv's SD is the test target's standard deviation, the one R2 divides by (RMSE / sqrt(1 - R2)
+    where R2 leaves digits to tell), the tree
+    curve comes from one fit per component at every requested count on train and test, PCA counts are
+    within the inputs' width."""
+    from carmkin.data.samples import learning_data, learning_frames
+    from carmkin.paths import Paths
+
+    explain = smoke_params()["explain"]
+    units = pd.read_csv(smoke_project / "reports/explain/units.csv")
+    samples, index = learning_data(Paths(smoke_project), 5)
+    _, outputs = learning_frames(samples, index, "fk", "test")
+    for component, scale in (("tx", 1000.0), ("rz", 1.0)):  # mm and deg
+        recorded = units[
+            (units["dof"] == 5) & (units["direction"] == "fk") & (units["component"] == component)
+        ]
+        assert len(recorded) == len(smoke_params()["model"])
+        assert np.allclose(recorded["sd"], scale * outputs[component].std(ddof=0), rtol=1e-9)
+        assert np.allclose(recorded["mae_per_sd"], recorded["mae"] / recorded["sd"])
+        loose = recorded[recorded["r2"] < 0.999]
+        assert np.allclose(loose["rmse"] / np.sqrt(1 - loose["r2"]), loose["sd"], rtol=1e-4)
+    trees = pd.read_csv(smoke_project / "reports/explain/trees.csv")
+    assert sorted(set(trees["trees"])) == explain["trees"] and set(trees["subset"]) == {"train", "test"}
+    assert set(trees["component"]) == {"tx", "ty", "tz", "rx", "ry", "rz"}
+    pca = pd.read_csv(smoke_project / "reports/explain/pca.csv")
+    assert ((pca["kept_uniform"] >= 1) & (pca["kept_uniform"] <= pca["inputs"])).all()
+    assert len(pca) == len(DOFS) * 2
 
 
 def cell(results: pd.DataFrame, **keys) -> float:

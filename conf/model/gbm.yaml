@@ -9,6 +9,7 @@ estimator: {_target_: carmkin.learning.families.gbm}
 staged: n_estimators
 n_trials: 4
 fixed: {booster: hist}
+sources: {booster: "carmkin: scikit-learn's histogram booster, fast on 2 cores (its own protocol)"}
 search:
   learning_rate: {type: float, low: 0.03, high: 0.3, log: true}
   max_iter: {type: int, low: 100, high: 500, step: 50}

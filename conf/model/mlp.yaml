@@ -3,3 +3,4 @@
 defaults: [/family/base@_here_, /family/mlp@_here_, _self_]
 label: MLP 256/128/64 with dropout (torch)
 fixed: {hidden: [256, 128, 64], dropout: [0.3, 0.2]}
+sources: {hidden: "paper: section 3.6: 256/128/64, dropout 0.3/0.2", dropout: "paper: section 3.6: 256/128/64, dropout 0.3/0.2"}

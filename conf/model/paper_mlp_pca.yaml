@@ -6,5 +6,6 @@
 defaults: [/family/base@_here_, /family/paper_mlp@_here_, _self_]
 label: MLP with PCA on the inputs (torch)
 fixed: {pca_variance: 0.99}
+sources: {pca_variance: "carmkin: the paper names no variance share; 0.99"}
 paper:
   architecture: {values: {hidden: [256, 128, 64], dropout: [0.3, 0.2]}, source: "section 3.6: 256/128/64, dropout 0.3/0.2, with PCA"}

@@ -7,5 +7,6 @@ label: "kinematics-informed Ridge (carmkin: sin/cos features, polynomial degree 
 estimator: {_target_: carmkin.learning.families.ridge_kin}
 n_trials: 3
 fixed: {degree: 3}
+sources: {degree: "carmkin: the degree of FK translations and matrix rotations in the prismatic joints and the sin/cos of the revolute ones"}
 search:
   alpha: {type: float, low: 1.0e-12, high: 1.0e-3, log: true}

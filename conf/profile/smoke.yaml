@@ -31,6 +31,9 @@ domain:
 interpret:
   max_rows: 100
   repeats: 1
+explain:
+  trees: [50, 100, 200]
+  lattice_rows: 500
 baseline:
   max_poses: 100
   fk_latency_samples: 100

@@ -4,7 +4,7 @@
 # where it leaves a value open. Each `paper:` entry names where the paper reports it; optima.csv
 # records per model which values came from the paper (`from_paper`) and which were tuned.
 defaults:
-  - override /model: [paper_ridge, paper_knn, paper_rf, paper_gbm, paper_mlp_small, paper_mlp, paper_mlp_pca]
+  - override /model: [paper_ridge, paper_knn, paper_rf, paper_gbm, paper_mlp_small, paper_mlp, paper_mlp_pca, paper_mlp_small_multi, paper_mlp_multi, paper_mlp_pca_multi]
 
 robot:
   pose_convention: xyz     # MATLAB "XYZ" Euler angles, R = Rx(rx) Ry(ry) Rz(rz) (section 3.3)

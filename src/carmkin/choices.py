@@ -51,7 +51,18 @@ CONVENTION_COLUMN = "pose_convention"
 ROTATION_ENCODINGS = ("matrix", "sincos", "euler")
 
 #: The paper's families, by the names they train under (``model.<name>``; conf/protocol/paper.yaml).
-PAPER_FAMILIES = ("ridge", "knn", "rf", "gbm", "mlp_small", "mlp", "mlp_pca")
+PAPER_FAMILIES = (
+    "ridge",
+    "knn",
+    "rf",
+    "gbm",
+    "mlp_small",
+    "mlp",
+    "mlp_pca",
+    "mlp_small_multi",
+    "mlp_multi",
+    "mlp_pca_multi",
+)
 #: ``model.gbm.fixed.booster``: scikit-learn's histogram booster (every feature binned into at most 255
 #: values), its exact-split ``GradientBoostingRegressor`` (the paper's, scikit-learn 1.4.2), or LightGBM
 #: grown the same way on fine bins (``max_bin``, default 65535).

@@ -60,6 +60,15 @@ class Paths:
         """``reports/headline/<name>.csv`` (stage ``headline``): ``cells`` or ``gbm_trees``."""
         return self.root / "reports/headline" / f"{name}.csv"
 
+    def explain(self, name: str) -> Path:
+        """``reports/explain/<name>.csv`` (stage ``explain``): units, implied_sd, pca or trees."""
+        return self.root / "reports/explain" / f"{name}.csv"
+
+    @property
+    def explain_summary(self) -> Path:
+        """``reports/metrics/explain.json``: the explain stage's headline numbers."""
+        return self.root / "reports/metrics/explain.json"
+
     def tuning_table(self, name: str) -> Path:
         """``reports/tuning/<name>.csv``: every DoF's ``optima`` or ``training`` rows (results stage)."""
         return self.root / "reports/tuning" / f"{name}.csv"

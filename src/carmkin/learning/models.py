@@ -79,6 +79,17 @@ def predict(estimator: BaseEstimator, x: np.ndarray) -> np.ndarray:
     return out.reshape(len(x), -1)
 
 
+class OutputSlice:
+    """One component's columns ``start:stop`` of an estimator fit on every component's targets at once (a
+    family with ``outputs: multi``); the components of one model share the estimator."""
+
+    def __init__(self, estimator: BaseEstimator, start: int, stop: int):
+        self.estimator, self.start, self.stop = estimator, start, stop
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        return predict(self.estimator, x)[:, self.start : self.stop]
+
+
 class KinematicsModel:
     """A fitted mapping for one DoF and direction: one estimator per component, decoded to file units.
 
@@ -128,11 +139,18 @@ class KinematicsModel:
         return self.predict_features(self.task.features(inputs), inputs.index)
 
     def predict_features(self, x: np.ndarray, index) -> pd.DataFrame:
-        """Decoded predictions (file units) from already encoded features."""
-        return pd.DataFrame(
-            {c.name: self.task.decode(c, predict(self.estimators[c.name], x)) for c in self.task.components},
-            index=index,
-        )
+        """Decoded predictions (file units) from already encoded features (an estimator shared by several
+        components, :class:`OutputSlice`, predicts once)."""
+        shared: dict[int, np.ndarray] = {}
+        columns = {}
+        for c in self.task.components:
+            estimator = self.estimators[c.name]
+            if isinstance(estimator, OutputSlice):
+                out = shared.setdefault(id(estimator.estimator), predict(estimator.estimator, x))
+                columns[c.name] = self.task.decode(c, out[:, estimator.start : estimator.stop])
+            else:
+                columns[c.name] = self.task.decode(c, predict(estimator, x))
+        return pd.DataFrame(columns, index=index)
 
     def __getstate__(self):
         state = self.__dict__.copy()

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pandas as pd
 
 from carmkin.learning.encoding import Task
 from carmkin.learning.families import make_estimator
 from carmkin.learning.mlp import can_share_ensemble, fit_ensemble
-from carmkin.learning.models import KinematicsModel, fit_estimator
+from carmkin.learning.models import KinematicsModel, OutputSlice, fit_estimator
 from carmkin.learning.settings import FamilySettings
 
 
@@ -22,6 +23,8 @@ def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val,
     components = {c.name: c for c in task.components}
     ys = {name: task.targets(components[name], train_out) for name in chosen}
     ys_val = {name: task.targets(components[name], val_out) for name in chosen}
+    if family.outputs == "multi":
+        return refit_multi(family, chosen, x, ys, x_val, ys_val, seed)
     estimators = {
         name: make_estimator(family, best, ys[name].shape[1], seed) for name, best in chosen.items()
     }
@@ -42,6 +45,37 @@ def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val,
             fit = {"fit_s": share, "epochs": e.epochs_, "best_epoch": e.best_epoch_, "final_lr": e.final_lr_}
             out[name] = (e, {**fit, "ensemble": len(group)})
     return {name: out[name] for name in chosen}
+
+
+def refit_multi(family: FamilySettings, chosen: dict, x, ys: dict, x_val, ys_val: dict, seed: int) -> dict:
+    """One estimator fit on every component's targets side by side (``outputs: multi``; the components share
+    one set of hyperparameters), each component answered by its columns (:class:`OutputSlice`); fit_s and the
+    network's epochs are the one fit's (fit_s shared out over the components)."""
+    names = list(chosen)
+    if any(chosen[n] != chosen[names[0]] for n in names):
+        raise ValueError(
+            f"{family.name}: outputs: multi needs one set of hyperparameters for every component"
+        )
+    widths = [ys[n].shape[1] for n in names]
+    estimator = make_estimator(family, chosen[names[0]], sum(widths), seed)
+    y, y_val = np.hstack([ys[n] for n in names]), np.hstack([ys_val[n] for n in names])
+    if family.network:
+        start = time.perf_counter()
+        fit_ensemble([estimator], x, [y], x_val, [y_val])
+        seconds = time.perf_counter() - start
+        fit = {
+            "epochs": estimator.epochs_,
+            "best_epoch": estimator.best_epoch_,
+            "final_lr": estimator.final_lr_,
+        }
+        fit |= {"ensemble": 1}
+    else:
+        seconds, fit = fit_estimator(estimator, x, y, x_val, y_val), {}
+    edges = np.concatenate([[0], np.cumsum(widths)])
+    return {
+        n: (OutputSlice(estimator, int(edges[i]), int(edges[i + 1])), {"fit_s": seconds / len(names), **fit})
+        for i, n in enumerate(names)
+    }
 
 
 def refit_bundle(

@@ -25,7 +25,25 @@ from carmkin.settings import Params, dofs
 PARAM_TYPES = ("float", "int", "categorical")
 SAMPLERS = ("tpe", "grid")
 #: The keys of ``model.<family>`` (``conf/family/base.yaml`` gives the optional ones).
-FAMILY_KEYS = ("label", "estimator", "network", "staged", "n_trials", "sampler", "fixed", "search", "paper")
+FAMILY_KEYS = (
+    "label",
+    "estimator",
+    "network",
+    "epoch_cap",
+    "outputs",
+    "staged",
+    "n_trials",
+    "sampler",
+    "fixed",
+    "sources",
+    "search",
+    "paper",
+)
+#: ``model.<family>.outputs``: one estimator per component (the paper's results section) or one for every
+#: component of a direction (its method section's multi-output reading, "MIMO").
+OUTPUTS = ("per_component", "multi")
+#: How a fixed value's source starts: the paper said so, or carmkin chose it (and says why).
+SOURCE_KINDS = ("paper: ", "carmkin: ")
 REPORTED_KEYS = ("values", "search", "source", "directions", "dofs", "components")
 
 
@@ -118,19 +136,25 @@ class FamilySettings:
     """``model.<family>``, one family as its conf file declares it: a label; ``estimator``, the callable
     (``_target_``, with fixed keyword arguments beside it) that Hydra's ``instantiate`` calls with the
     hyperparameters, ``n_outputs`` and ``seed`` (:func:`carmkin.learning.families.make_estimator`);
-    ``network``: a torch network (epoch caps of ``tuning.mlp_max_epochs``, CV folds pruned, refit in
-    ensembles); ``staged``: the tree count whose values one fit evaluates, or None; the trial budget of a
-    ``tpe`` search (a ``grid`` is its own budget); hyperparameters held fixed, the search space of the
-    others, and what the paper reports (``paper``, applied in order)."""
+    ``network``: a torch network (CV folds pruned, refit in ensembles; ``epoch_cap``: its refit epochs capped
+    by ``tuning.mlp_max_epochs.refit``, else its own ``max_epochs``); ``outputs``: ``per_component`` or
+    ``multi`` (one estimator for every component of a direction); ``staged``: the tree count whose values
+    one fit evaluates, or None; the trial budget of a
+    ``tpe`` search (a ``grid`` is its own budget); hyperparameters held fixed with the source of each
+    (``paper: ...`` or ``carmkin: ...``), the search space of the others, and what the paper reports
+    (``paper``, applied in order)."""
 
     name: str
     label: str
     estimator: Mapping[str, object]
     network: bool
+    epoch_cap: bool
+    outputs: str
     staged: str | None
     n_trials: int
     sampler: str
     fixed: Mapping[str, object]
+    sources: Mapping[str, str]
     search: Mapping[str, Mapping]
     paper: tuple[Reported, ...]
 
@@ -211,9 +235,13 @@ def family(params: Params, name: str) -> FamilySettings:
     estimator = params.mapping(f"{key}.estimator", "a mapping with _target_ (a callable's dotted path)")
     if not isinstance(estimator.get("_target_"), str) or not estimator["_target_"].strip():
         raise ConfigError(f"{key}.estimator._target_", estimator.get("_target_"), "a callable's dotted path")
-    network = params.get(f"{key}.network")
-    if not isinstance(network, bool):
-        raise ConfigError(f"{key}.network", network, "true or false")
+    network, epoch_cap = params.get(f"{key}.network"), params.get(f"{key}.epoch_cap")
+    for name_, flag in (("network", network), ("epoch_cap", epoch_cap)):
+        if not isinstance(flag, bool):
+            raise ConfigError(f"{key}.{name_}", flag, "true or false")
+    outputs = params.get(f"{key}.outputs")
+    if outputs not in OUTPUTS:
+        raise ConfigError(f"{key}.outputs", outputs, f"one of {list(OUTPUTS)}")
     staged = params.get(f"{key}.staged")
     if staged is not None and not isinstance(staged, str):
         raise ConfigError(f"{key}.staged", staged, "null or the name of a tree-count hyperparameter")
@@ -231,18 +259,55 @@ def family(params: Params, name: str) -> FamilySettings:
             dict(search.get(continuous[0], {})),
             "an int range or categorical choices (a grid needs discrete values; or sampler: tpe)",
         )
+    fixed = params.mapping(f"{key}.fixed", "a mapping of hyperparameter name to value")
+    if outputs == "multi" and (search or any(entry.search for entry in paper)):
+        raise ConfigError(
+            f"{key}.search", sorted(search), "nothing to tune for outputs: multi (one set of values)"
+        )
+    declared = {*fixed, *(n for entry in paper for n in entry.values)}
+    if network and not epoch_cap and "max_epochs" not in declared:
+        raise ConfigError(
+            f"{key}.fixed.max_epochs", None, "an epoch budget of its own where epoch_cap is false"
+        )
     return FamilySettings(
         name,
         params.text(f"{key}.label"),
         estimator,
         network,
+        epoch_cap,
+        str(outputs),
         staged,
         params.integer(f"{key}.n_trials"),
         str(sampler),
-        params.mapping(f"{key}.fixed", "a mapping of hyperparameter name to value"),
+        fixed,
+        fixed_sources(params, name, fixed),
         search,
         paper,
     )
+
+
+def fixed_sources(params: Params, name: str, fixed: Mapping[str, object]) -> dict[str, str]:
+    """``model.<name>.sources``: where each fixed value comes from, exactly the fixed keys, each text starting
+    with one of :data:`SOURCE_KINDS`."""
+    key = f"model.{name}.sources"
+    sources = params.mapping(key, "a mapping of fixed hyperparameter name to its source")
+    missing, unknown = sorted(set(fixed) - set(sources)), sorted(set(sources) - set(fixed))
+    if missing or unknown:
+        raise ConfigError(
+            key,
+            sorted(sources),
+            f"a source for exactly the fixed values (missing {missing}, not fixed {unknown})",
+        )
+    for hp, text in sources.items():
+        if (
+            not isinstance(text, str)
+            or not text.startswith(SOURCE_KINDS)
+            or not text.split(":", 1)[1].strip()
+        ):
+            raise ConfigError(
+                f"{key}.{hp}", text, f"a text starting with {' or '.join(map(repr, SOURCE_KINDS))}"
+            )
+    return {hp: str(text) for hp, text in sources.items()}
 
 
 def families(params: Params) -> dict[str, FamilySettings]:
@@ -363,4 +428,48 @@ def headline(params: Params, trained: tuple[str, ...]) -> HeadlineSettings:
         tuple(seeds),
         encoding(params, "headline.own_encoding"),
         chosen["epoch_cap_dof"],
+    )
+
+
+@dataclass(frozen=True)
+class ExplainSettings:
+    """``explain``: the DoF and boosting family of the tree curve (test and train MAE of the first k trees
+    of one fit, for each k of ``trees``), the lattice (``lattice_levels`` values per joint, ``lattice_rows``
+    drawn configurations) on which PCA's kept components are counted, the variance share PCA keeps, and the
+    seed of the lattice draw and the refit."""
+
+    dof: int
+    family: str
+    trees: tuple[int, ...]
+    lattice_levels: int
+    lattice_rows: int
+    pca_variance: float
+    seed: int
+
+
+def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSettings:
+    pipeline = dofs(params)
+    dof = params.get("explain.dof")
+    if dof not in pipeline:
+        raise ConfigError("explain.dof", dof, f"one of the pipeline's dofs {pipeline}")
+    family_ = params.get("explain.family")
+    staged = [name for name, f in trained.items() if f.staged is not None]
+    if family_ not in staged:
+        raise ConfigError("explain.family", family_, f"a trained family with a staged tree count: {staged}")
+    trees = params.get("explain.trees")
+    if (
+        not isinstance(trees, list)
+        or not trees
+        or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 for k in trees)
+        or sorted(set(trees)) != trees
+    ):
+        raise ConfigError("explain.trees", trees, "an increasing list of integers >= 1")
+    return ExplainSettings(
+        int(dof),
+        str(family_),
+        tuple(trees),
+        params.integer("explain.lattice_levels", minimum=2),
+        params.integer("explain.lattice_rows"),
+        params.fraction("explain.pca_variance"),
+        params.integer("explain.seed", minimum=0),
     )

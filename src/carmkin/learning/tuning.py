@@ -61,22 +61,27 @@ def grid_values(space: Mapping[str, Mapping]) -> dict[str, list]:
 
 
 def study_space(family: FamilySettings, dof: int, direction: str, component: str) -> tuple[dict, dict, dict]:
-    """(fixed, search, from_paper) of one component's study: the family's settings with the matching
+    """(fixed, search, sources) of one component's study: the family's settings with the matching
     ``paper`` entries applied in order (their values fixed and taken out of the search; their search
-    ranges replacing the family's); ``from_paper`` holds what the paper gave, per hyperparameter:
-    ``{value | search, source}``."""
-    fixed, search, given = dict(family.fixed), dict(family.search), {}
+    ranges replacing the family's); ``sources`` says where each hyperparameter comes from:
+    ``{value | search, source}`` with source ``paper: <where>`` (a value the paper reports), ``tuned``
+    (searched; ``tuned: in the paper's range, <where>`` for a range it reports) or the family's source of
+    a fixed value (``paper: ...`` or ``carmkin: <why>``)."""
+    fixed, search = dict(family.fixed), dict(family.search)
+    sources = {name: {"value": v, "source": family.sources[name]} for name, v in fixed.items()}
+    sources |= {name: {"search": dict(spec), "source": "tuned"} for name, spec in search.items()}
     for entry in family.paper:
         if entry.matches(dof, direction, component):
             for name, value in entry.values.items():
                 fixed[name] = value
                 search.pop(name, None)
-                given[name] = {"value": value, "source": entry.source}
+                sources[name] = {"value": value, "source": f"paper: {entry.source}"}
             for name, spec in entry.search.items():
                 search[name] = spec
                 fixed.pop(name, None)
-                given[name] = {"search": dict(spec), "source": entry.source}
-    return fixed, search, given
+                within = f"tuned: in the paper's range, {entry.source}"
+                sources[name] = {"search": dict(spec), "source": within}
+    return fixed, search, sources
 
 
 def cv_mse(
@@ -125,8 +130,9 @@ def staged_cv_mse(
 
 @dataclass
 class StudySpec:
-    """What one study tunes, and on which rows; ``from_paper``: the values and ranges the paper gave it,
-    ``source``: ``paper`` (nothing left to tune), ``tuned`` or ``fixed`` (no search space)."""
+    """What one study tunes, and on which rows; ``sources``: where each hyperparameter comes from
+    (:func:`study_space`), ``source``: ``paper`` (nothing left to tune, values the paper gave), ``tuned``
+    or ``fixed`` (no search space)."""
 
     name_prefix: str
     family: FamilySettings
@@ -135,7 +141,7 @@ class StudySpec:
     timeout_s: float | None
     folds: int
     seed: int
-    from_paper: Mapping = dataclasses.field(default_factory=dict)
+    sources: Mapping = dataclasses.field(default_factory=dict)
     source: str = "tuned"
 
     @property
@@ -168,15 +174,17 @@ def study_spec(
     if family not in families:
         raise UnknownChoiceError("model family (params.yaml model)", family, families)
     chosen = families[family]
-    fixed, search, from_paper = study_space(chosen, dof, direction, component)
-    if chosen.network:
+    fixed, search, sources = study_space(chosen, dof, direction, component)
+    if chosen.network and search:  # the CV folds' epochs
         fixed["max_epochs"] = tuning.cv_epochs
+        sources["max_epochs"] = {"value": tuning.cv_epochs, "source": "carmkin: tuning.mlp_max_epochs.cv"}
     config: dict = {"fixed": fixed, "search": search}
     budget = chosen.n_trials if tuning.max_trials is None else min(chosen.n_trials, tuning.max_trials)
     n_trials = budget if search else 0
     if chosen.sampler == "grid" and search:  # the budget is the grid
         config["sampler"] = "grid"
         n_trials = int(np.prod([len(v) for v in grid_values(search).values()]))
+    from_paper = any(s["source"].startswith("paper: ") for s in sources.values())
     source = "tuned" if search else ("paper" if from_paper else "fixed")
     return StudySpec(
         f"{profile}-dof{dof}-{direction}-{family}-{component}",
@@ -186,7 +194,7 @@ def study_spec(
         tuning.timeout_s,
         train.cv_folds,
         train.seed,
-        from_paper,
+        sources,
         source,
     )
 
@@ -362,9 +370,10 @@ def run_study(
     space = dict(spec.model_config.get("search", {}))
     name = spec.study_name(x, y)
     if not space:
+        given = sorted(n for n, s in spec.sources.items() if s["source"].startswith("paper: "))
         raise CarmkinError(
             f"study {name}: nothing to tune, every hyperparameter is fixed "
-            f"({json.dumps(fixed, sort_keys=True, default=str)}; from the paper: {sorted(spec.from_paper)})"
+            f"({json.dumps(fixed, sort_keys=True, default=str)}; from the paper: {given})"
         )
     staged = spec.family.staged
     discrete = staged is not None and staged in space and space[staged]["type"] != "float"

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from carmkin.choices import PAPER_FAMILIES
+from carmkin.reporting.claims import Evidence, claims_lines, implied_sd_lines
 from carmkin.reporting.headline import explanation_lines, headline_lines, optima_lines
 from carmkin.reporting.markdown import cell_values, table_rows, value_range, worst
 from carmkin.reporting.paper import PAPER_CELLS, PRISMATIC_9DOF, REVOLUTE_9DOF, ROTATIONS, TRANSLATIONS
@@ -95,6 +96,8 @@ def comparison_markdown(
     commit: str,
     headline: dict[str, pd.DataFrame] | None = None,
     split_summary: dict | None = None,
+    evidence: Evidence | None = None,
+    implied: pd.DataFrame | None = None,
 ) -> str:
     """The comparison report as Markdown text; with ``headline`` (``cells``, ``gbm_trees`` and ``optima``
     tables) the headline cells three ways, the chosen hyperparameters and the measured explanations."""
@@ -106,6 +109,24 @@ def comparison_markdown(
         "`reports/results.csv`). Test split; mm for translations and prismatic joints, degrees for angles "
         "(angle errors wrapped).",
         "",
+        *(
+            ["## The paper's claims, checked", "", *claims_lines(evidence), ""]
+            if evidence is not None
+            else []
+        ),
+        *(
+            [
+                "## What the paper's own numbers imply",
+                "",
+                "Where the paper gives a cell's test RMSE and R2, the two fix its test target's standard "
+                "deviation (R2 = 1 - MSE / Var, stage explain):",
+                "",
+                *implied_sd_lines(implied),
+                "",
+            ]
+            if implied is not None
+            else []
+        ),
         "## The paper's cells",
         "",
         *paper_cell_lines(results),
@@ -122,9 +143,9 @@ def comparison_markdown(
             *explanation_lines(headline["cells"], headline["gbm_trees"], split_summary),
             "## Hyperparameters: chosen by the grid, or reported by the paper (Table 5)",
             "",
-            "`reports/tuning/optima.csv` has every model's values, CV score and trials. Source `paper`: "
-            "every value from the paper; `tuned`: an exhaustive grid (5-fold CV) over what it leaves "
-            "open, with its reported values and ranges fixed (column `from_paper`).",
+            "`reports/tuning/optima.csv` has every model's values, CV score and trials, and where each value "
+            "comes from (column `sources`): `paper` (with where it says so), `tuned` (an exhaustive grid, "
+            "5-fold CV, over what the paper leaves open) or `carmkin` (with the reason).",
             "",
             *optima_lines(headline["optima"]),
         ]

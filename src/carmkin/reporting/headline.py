@@ -66,40 +66,45 @@ def _group(direction: str, component: str) -> str:
 
 
 def optima_lines(optima: pd.DataFrame) -> list[str]:
-    """Table-5-like: per family, direction, component group and DoF the chosen values (each with how
-    many components chose it) and where they came from."""
+    """Table-5-like: per family, direction, component group and DoF the values that differ between the
+    family's models (each with how many components chose it, and the kinds of their sources: ``paper``,
+    ``tuned``, ``carmkin``); then, per family, the values every one of its models shares, with their
+    sources."""
     lines = [
         "| family | direction | components | DoF | chosen (components) | source | paper (section 3.6) |",
         "|---|---|---|---|---|---|---|",
     ]
-    optima = optima.assign(group=[_group(d, c) for d, c in zip(optima["direction"], optima["component"])])
-    for (family, direction, group, dof), part in optima.groupby(
-        ["family", "direction", "group", "dof"], sort=False
-    ):
-        shown: dict[str, int] = {}
-        for text, given in zip(part["hyperparameters"], part["from_paper"]):
-            chosen = json.loads(text)
-            tuned_or_paper = {k: chosen[k] for k in sorted(chosen) if k in _interesting(family)}
-            key = ", ".join(f"{k} {v}" for k, v in tuned_or_paper.items())
-            shown[key] = shown.get(key, 0) + 1
-        sources = ", ".join(sorted(set(part["source"])))
-        paper = PAPER_OPTIMA.get("mlp" if family.startswith("mlp") else family, "")
-        lines.append(
-            f"| {family} | {direction} | {group} | {dof} | "
-            f"{'; '.join(f'{k} ({n})' for k, n in shown.items())} | {sources} | {paper} |"
-        )
+    optima = optima.assign(
+        group=[_group(d, c) for d, c in zip(optima["direction"], optima["component"])],
+        chosen=optima["hyperparameters"].map(json.loads),
+        given=optima["sources"].map(json.loads),
+    )
+    shared = {}
+    for family, models in optima.groupby("family", sort=False):
+        values = {
+            k: {json.dumps(c.get(k), sort_keys=True) for c in models["chosen"]}
+            for k in models["chosen"].iloc[0]
+        }
+        varying = {k for k, seen in values.items() if len(seen) > 1 or len(models) == 1}
+        shared[family] = {k: models["given"].iloc[0][k] for k in sorted(set(values) - varying)}
+        for (direction, group, dof), part in models.groupby(["direction", "group", "dof"], sort=False):
+            shown: dict[str, int] = {}
+            kinds = set()
+            for chosen, given in zip(part["chosen"], part["given"]):
+                key = ", ".join(f"{k} {chosen[k]}" for k in sorted(chosen) if k in varying)
+                shown[key] = shown.get(key, 0) + 1
+                kinds |= {given[k]["source"].split(":")[0] for k in chosen if k in varying}
+            paper = PAPER_OPTIMA.get("mlp" if family.startswith("mlp") else family, "")
+            chosen, kinds_text = "; ".join(f"{k} ({n})" for k, n in shown.items()), ", ".join(sorted(kinds))
+            lines.append(f"| {family} | {direction} | {group} | {dof} | {chosen} | {kinds_text} | {paper} |")
+    lines.append("")
+    for family, values in shared.items():
+        if values:
+            same = "; ".join(
+                f"{k} {v.get('value', v.get('search'))} ({v['source']})" for k, v in values.items()
+            )
+            lines.append(f"- `{family}`, every model: {same}")
     return lines
-
-
-def _interesting(family: str) -> tuple[str, ...]:
-    """The hyperparameters a Table-5-like row shows per family."""
-    return {
-        "ridge": ("alpha",),
-        "ridge_kin": ("alpha",),
-        "knn": ("n_neighbors", "p"),
-        "rf": ("n_estimators",),
-        "gbm": ("learning_rate", "n_estimators", "max_depth", "max_iter"),
-    }.get(family, ("lr", "batch_size", "max_epochs", "pca_variance"))
 
 
 def explanation_lines(cells: pd.DataFrame, trees: pd.DataFrame, split_summary: dict | None) -> list[str]:

@@ -273,6 +273,29 @@ def tree_curve(curve: pd.DataFrame, path: str | Path) -> Path:
     return _save(fig, path)
 
 
+def train_test_trees(curve: pd.DataFrame, path: str | Path) -> Path:
+    """Stage explain: train (dashed) and test (solid) MAE against the number of trees of one boosting fit, one
+    panel per unit (translations in mm, angles in deg), one colour per FK component."""
+    curve = curve.assign(unit=["mm" if c.startswith("t") else "deg" for c in curve["component"]])
+    panels = list(curve.groupby("unit", sort=False))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.8 * len(panels), 3.4), squeeze=False)
+    for ax, (unit, part) in zip(axes[0], panels):
+        for n, (component, lines) in enumerate(part.groupby("component", sort=False)):
+            for subset, style in (("test", "-"), ("train", "--")):
+                line = lines[lines["subset"] == subset]
+                label = component if subset == "test" else None
+                ax.plot(line["trees"], line["mae"], style, color=f"C{n}", marker="o", ms=3, label=label)
+        ax.set_title(f"FK, MAE ({unit}); dashed: train", fontsize=9)
+        ax.set_xlabel("trees", fontsize=8)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    fig.suptitle(
+        f"{curve['family'].iloc[0]}, {int(curve['dof'].iloc[0])}-DoF: one fit, error of its first k trees"
+    )
+    return _save(fig, path)
+
+
 def plan_figure(table: pd.DataFrame, dof: int, path: str | Path) -> Path:
     """Stage plan: per set of waypoints, the share of segments whose direct interpolation touches the table,
     and how the segments were reached (direct, planned, failed); planning time per segment by status."""

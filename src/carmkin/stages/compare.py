@@ -1,4 +1,5 @@
-"""Stage ``compare``: ``reports/results.md`` from ``reports/results.csv`` and the registry summary."""
+"""Stage ``compare``: ``reports/results.md``: the paper's claims checked one by one, then the cells beside
+carmkin's, from ``reports/results.csv`` and the explain, headline, interpret and baseline stages' outputs."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from carmkin.files import write_atomic
 from carmkin.learning.settings import families
 from carmkin.paths import PATHS
 from carmkin.provenance import git_commit
+from carmkin.reporting.claims import Evidence
 from carmkin.reporting.comparison import comparison_markdown
 
 
@@ -22,11 +24,30 @@ class CompareStage:
 
     headline_dof: int
     labels: dict[str, str]
+    dofs: tuple[int, ...]
+    interpret_dofs: tuple[int, ...]
 
 
 def configure(params: settings.Params) -> CompareStage:
     labels = {name: family.label for name, family in families(params).items()}
-    return CompareStage(params.integer("headline.dof"), labels)
+    pipeline = settings.dofs(params)
+    return CompareStage(
+        params.integer("headline.dof"), labels, tuple(pipeline), settings.interpret_dofs(params, pipeline)
+    )
+
+
+def evidence(stage: CompareStage, results: pd.DataFrame) -> Evidence:
+    """The tables the claims are checked against."""
+    metrics = {d: json.loads(PATHS.metrics("generate", d).read_text()) for d in stage.dofs}
+    return Evidence(
+        results,
+        units=pd.read_csv(PATHS.explain("units")),
+        trees=pd.read_csv(PATHS.explain("trees")),
+        pca=pd.read_csv(PATHS.explain("pca")),
+        interpret=pd.concat([pd.read_csv(PATHS.table("interpret", d)) for d in stage.interpret_dofs]),
+        baseline={d: json.loads(PATHS.metrics("baseline", d).read_text()) for d in stage.dofs},
+        sizes={d: int(m["counts"]["free"]) for d, m in metrics.items()},
+    )
 
 
 def run(stage: CompareStage) -> str:
@@ -46,6 +67,8 @@ def run(stage: CompareStage) -> str:
         git_commit(),
         headline,
         {**split_summary, "dof": stage.headline_dof},
+        evidence(stage, results),
+        pd.read_csv(PATHS.explain("implied_sd")),
     )
     write_atomic(PATHS.results_markdown, lambda tmp: tmp.write_text(text))
     return text

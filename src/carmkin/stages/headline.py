@@ -178,7 +178,7 @@ def epoch_cap_cells(stage: HeadlineStage, networks: list[str], bar) -> list[pd.D
 def run(stage: HeadlineStage) -> pd.DataFrame:
     h = stage.headline
     torch.set_num_threads(stage.train.torch_threads)
-    networks = [name for name, family in stage.families.items() if family.network]
+    networks = [name for name, family in stage.families.items() if family.network and family.epoch_cap]
     fits = len(stage.train.directions) * (len(h.families) * (len(h.seeds) + 2) + 2 * len(networks))
     bar = tqdm(total=fits, desc="headline", unit="fit")
     with stage_run(stage.tracking, "headline", h.dof):

@@ -90,11 +90,13 @@ def choose(
     else:  # the paper (or the config) gives every value: no study
         best, best_mse, n_trials = dict(spec.model_config["fixed"]), None, 0
         counts = {"complete": 0, "pruned": 0}
-    if family.network:
+    sources = dict(spec.sources)
+    if family.network and family.epoch_cap:
         best["max_epochs"] = learning.refit_cap(stage.tuning, dof)
+        sources["max_epochs"] = {"value": best["max_epochs"], "source": epoch_source(best["max_epochs"], dof)}
     return {
         "hyperparameters": best,
-        "from_paper": dict(spec.from_paper),
+        "sources": sources,
         "cv_mse": best_mse,
         "n_trials": n_trials,
         "trials_complete": counts["complete"],
@@ -133,7 +135,18 @@ def train_family(
     return details
 
 
-OPTIMA_COLUMNS = ("source", "trials_complete", "trials_pruned", "cv_mse", "from_paper", "hyperparameters")
+#: The paper's epoch budget of the MLP recipe (sections 3.5.5 and 3.6: up to 300 epochs, early stopping).
+PAPER_EPOCHS = 300
+
+
+def epoch_source(epochs: int, dof: int) -> str:
+    """Where a network's refit epoch cap comes from: the paper's recipe, or carmkin's cap for the budget."""
+    if epochs == PAPER_EPOCHS:
+        return "paper: sections 3.5.5 and 3.6: up to 300 epochs, early stopping"
+    return f"carmkin: tuning.mlp_max_epochs.refit.dof{dof} caps the paper's 300 epochs (the run's budget)"
+
+
+OPTIMA_COLUMNS = ("source", "trials_complete", "trials_pruned", "cv_mse", "sources", "hyperparameters")
 TRAINING_COLUMNS = ("n_train", "fit_s", "epochs", "best_epoch", "final_lr", "ensemble")
 
 
@@ -157,7 +170,7 @@ def record_tables(profile: str, dof: int, studies: dict) -> dict[str, pd.DataFra
                 {
                     **ids,
                     **{c: d[c] for c in OPTIMA_COLUMNS[:-2]},
-                    "from_paper": json.dumps(d["from_paper"], sort_keys=True),
+                    "sources": json.dumps(d["sources"], sort_keys=True),
                     "hyperparameters": json.dumps(d["hyperparameters"], sort_keys=True),
                 }
             )

@@ -1,0 +1,211 @@
+"""Stage ``explain``: the hypotheses behind the gap between the paper's headline cells and carmkin's,
+each measured (results.md reports what held and what did not):
+
+- ``units``: every test cell in standardized units, MAE / SD of the test target (the evaluate stage's test
+  rows and units: the variance R2 divides by), beside the paper's numbers in case they were standardized;
+- ``implied_sd``: the test target SD that the paper's own RMSE and R2 of one cell imply, beside carmkin's;
+- ``pca``: how many components PCA keeps at ``explain.pca_variance`` on the standardized training inputs,
+  and on inputs whose joints lie on a regular lattice (``explain.lattice_levels`` values per joint);
+- ``trees``: the boosting family's FK models at ``explain.dof`` refit once with the most trees of
+  ``explain.trees`` (their chosen hyperparameters otherwise): train and test MAE of the first k trees.
+
+Writes ``reports/explain/{units,implied_sd,pca,trees}.csv``, ``reports/metrics/explain.json`` and
+``reports/figures/explain_trees_dof<N>.png``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mlflow
+import numpy as np
+import pandas as pd
+from sklearn.decomposition import PCA
+from sklearn.preprocessing import StandardScaler
+
+from carmkin import settings
+from carmkin.choices import POSE_COMPONENTS
+from carmkin.data.samples import learning_data, learning_frames, subsample
+from carmkin.files import write_csv, write_json
+from carmkin.kinematics.robot import CarmTable
+from carmkin.learning import settings as learning
+from carmkin.learning.encoding import Task
+from carmkin.learning.families import make_estimator
+from carmkin.learning.models import fit_estimator, load_model, staged_predictions
+from carmkin.paths import PATHS
+from carmkin.reporting import plots
+from carmkin.reporting.paper import PAPER_SPREADS
+from carmkin.tracking.runs import stage_run
+
+
+@dataclass(frozen=True)
+class ExplainStage:
+    tracking: settings.TrackingSettings
+    explain: learning.ExplainSettings
+    train: learning.TrainSettings
+    family: learning.FamilySettings
+    dofs: tuple[int, ...]
+    max_rows: int  # of the evaluate stage's subsample of each split
+
+
+def configure(params: settings.Params) -> ExplainStage:
+    families = learning.families(params)
+    chosen = learning.explain(params, families)
+    return ExplainStage(
+        settings.tracking(params),
+        chosen,
+        learning.training(params),
+        families[chosen.family],
+        tuple(settings.dofs(params)),
+        params.integer("evaluate.max_rows"),
+    )
+
+
+def target_sd(stage: ExplainStage) -> pd.DataFrame:
+    """Per DoF, direction and component: the SD of the evaluate stage's test targets, in its units (mm for
+    translations and prismatic joints, degrees)."""
+    rows = []
+    for dof in stage.dofs:
+        robot = CarmTable(dof, pose_convention=stage.train.pose_convention)
+        samples, index = learning_data(PATHS, dof)
+        for direction in stage.train.directions:
+            task = Task(robot, direction, stage.train.encoding)
+            _, outputs = subsample(
+                learning_frames(samples, index, direction, "test"), stage.max_rows, stage.train.seed
+            )
+            for c in task.components:
+                scale = 1.0 if c.is_angle else 1000.0
+                sd = float(np.std(outputs[c.name].to_numpy(dtype=float) * scale))
+                rows.append({"dof": dof, "direction": direction, "component": c.name, "sd": sd})
+    return pd.DataFrame(rows)
+
+
+def standardized(results: pd.DataFrame, sd: pd.DataFrame) -> pd.DataFrame:
+    """Per test cell of a component: MAE, RMSE, R2, the test target's SD and MAE / SD."""
+    test = results[(results["split"] == "test") & results["metric"].isin(["mae", "rmse", "r2"])]
+    keys = ["profile", "dof", "direction", "family", "component"]
+    wide = test.pivot_table(index=keys, columns="metric", values="value").reset_index()
+    wide = wide.merge(sd, on=["dof", "direction", "component"])  # the components only
+    wide["mae_per_sd"] = wide["mae"] / wide["sd"]
+    return wide[[*keys, "mae", "rmse", "r2", "sd", "mae_per_sd"]]
+
+
+def implied_sd(units: pd.DataFrame) -> pd.DataFrame:
+    """Each cell where the paper gives RMSE and R2: the target SD they imply, beside carmkin's (the same
+    components' SD on carmkin's test split; the family does not change it)."""
+    rows = []
+    for cell in PAPER_SPREADS:
+        ours = units[(units["dof"] == cell.dof) & (units["direction"] == cell.direction)]
+        ours = ours[ours["component"].isin(cell.components)].groupby("component")["sd"].first()
+        low, high = cell.implied_sd()
+        rows.append(
+            {
+                "cell": cell.what,
+                "unit": cell.unit,
+                "paper_where": cell.where,
+                "paper_sd_low": low,
+                "paper_sd_high": high,
+                "carmkin_sd_low": float(ours.min()) if len(ours) else np.nan,
+                "carmkin_sd_high": float(ours.max()) if len(ours) else np.nan,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def kept_components(x: np.ndarray, variance: float) -> int:
+    """Components PCA keeps for ``variance`` of the standardized ``x``."""
+    return int(
+        PCA(n_components=variance, svd_solver="full").fit(StandardScaler().fit_transform(x)).n_components_
+    )
+
+
+def lattice(robot: CarmTable, levels: int, rows: int, seed: int) -> np.ndarray:
+    """``rows`` configurations drawn (seeded) from the regular lattice of ``levels`` values per joint,
+    spanning each joint's limits."""
+    rng = np.random.default_rng([seed, robot.dof, levels])
+    steps = rng.integers(0, levels, size=(rows, robot.nq))
+    return robot.lower + (robot.upper - robot.lower) * steps / (levels - 1)
+
+
+def pca_counts(stage: ExplainStage) -> pd.DataFrame:
+    """Per DoF and direction: input width and components kept on the training inputs and on lattice inputs."""
+    chosen, rows = stage.explain, []
+    for dof in stage.dofs:
+        robot = CarmTable(dof, pose_convention=stage.train.pose_convention)
+        samples, index = learning_data(PATHS, dof)
+        q = lattice(robot, chosen.lattice_levels, chosen.lattice_rows, chosen.seed)
+        on_lattice = {
+            "fk": pd.DataFrame(robot.from_si(q), columns=list(robot.codes)),
+            "ik": pd.DataFrame(robot.fk(q).as_components(), columns=list(POSE_COMPONENTS)),
+        }
+        for direction in stage.train.directions:
+            task = Task(robot, direction, stage.train.encoding)
+            uniform = task.features(learning_frames(samples, index, direction, "train")[0])
+            rows.append(
+                {
+                    "dof": dof,
+                    "direction": direction,
+                    "inputs": uniform.shape[1],
+                    "kept_uniform": kept_components(uniform, chosen.pca_variance),
+                    "kept_lattice": kept_components(
+                        task.features(on_lattice[direction]), chosen.pca_variance
+                    ),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def tree_curve(stage: ExplainStage) -> pd.DataFrame:
+    """Train and test MAE per FK component of the first k trees of one refit with the most trees."""
+    dof, family, counts = stage.explain.dof, stage.family, list(stage.explain.trees)
+    model = load_model(PATHS.model(dof, "fk", family.name))
+    samples, index = learning_data(PATHS, dof)
+    frames = {s: learning_frames(samples, index, "fk", s) for s in ("train", "test")}
+    task, x = model.task, {s: model.task.features(f[0]) for s, f in frames.items()}
+    rows = []
+    for component in task.components:
+        hp = {**model.details[component.name]["hyperparameters"], family.staged: max(counts)}
+        y = task.targets(component, frames["train"][1])
+        estimator = make_estimator(family, hp, y.shape[1], stage.train.seed)
+        fit_estimator(estimator, x["train"], y)
+        for subset, (_, outputs) in frames.items():
+            true = outputs[component.name].to_numpy(dtype=float)
+            for k, predicted in staged_predictions(estimator, x[subset], counts).items():
+                error = task.error(component, task.decode(component, predicted), true)
+                rows.append(
+                    {
+                        "component": component.name,
+                        "subset": subset,
+                        "trees": k,
+                        "mae": float(np.mean(np.abs(error))),
+                    }
+                )
+    return pd.DataFrame(rows).assign(dof=dof, family=family.name)
+
+
+def run(stage: ExplainStage) -> dict:
+    with stage_run(stage.tracking, "explain", stage.explain.dof):
+        units = standardized(pd.read_csv(PATHS.results), target_sd(stage))
+        tables = {
+            "units": units,
+            "implied_sd": implied_sd(units),
+            "pca": pca_counts(stage),
+            "trees": tree_curve(stage),
+        }
+        for name, table in tables.items():
+            write_csv(PATHS.explain(name), table)
+            mlflow.log_artifact(str(PATHS.explain(name)))
+        trees = tables["trees"]
+        plots.train_test_trees(trees, PATHS.figure("explain_trees", stage.explain.dof))
+        last = trees[trees["trees"] == trees["trees"].max()].pivot_table(
+            index="component", columns="subset", values="mae"
+        )
+        summary = {
+            "dof": stage.explain.dof,
+            "family": stage.family.name,
+            "trees": int(trees["trees"].max()),
+            "mae_at_most_trees": {c: {s: float(v) for s, v in row.items()} for c, row in last.iterrows()},
+            "pca_kept_uniform_min": int(tables["pca"]["kept_uniform"].min()),
+        }
+        write_json(PATHS.explain_summary, summary)
+    return summary
