@@ -170,7 +170,8 @@ def test_results_table_is_complete_and_finite(smoke_project):
     assert results["value"].notna().all() and (results["value"].abs() < float("inf")).all()
     assert set(results["profile"]) == {"smoke"}
     families = set(smoke_params()["model"])
-    assert families == {"ridge", "knn", "rf", "gbm", "mlp_small", "mlp", "mlp_pca"}  # the paper's protocol
+    paper = {"ridge", "knn", "rf", "gbm", "mlp_small", "mlp", "mlp_pca"}  # the paper's protocol, and its
+    assert families == paper | {f"{f}_multi" for f in ("mlp_small", "mlp", "mlp_pca")}  # multi-output reading
     for dof in DOFS:
         for direction in ("fk", "ik"):
             part = results[(results["dof"] == dof) & (results["direction"] == direction)]
@@ -225,7 +226,7 @@ def test_mlflow_holds_studies_trials_and_registered_models(smoke_project):
     assert signature == ["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"]
     evaluated = client.search_runs([experiment.experiment_id], "tags.stage = 'evaluate'", max_results=50000)
     per_model = [r for r in evaluated if r.data.tags.get("family")]
-    assert len(per_model) == 2 * 7 * len(DOFS)
+    assert len(per_model) == 2 * len(smoke_params()["model"]) * len(DOFS)
     for run in per_model:  # the chosen hyperparameters are the evaluate run's params (the UI compares them)
         assert run.data.params["family"] == run.data.tags["family"] and "hp.source" in run.data.params
         assert any(key.startswith("hp.") and key != "hp.source" for key in run.data.params)
@@ -419,7 +420,9 @@ def test_interpretability_tables_and_trees(smoke_project):
     joints = ["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"]
     permutation = table[table["kind"] == "permutation"]
     assert set(permutation["family"]) == set(smoke_params()["model"])
-    assert len(permutation) == 7 * 6 * 9 and set(permutation["joint"]) == set(joints)
+    assert len(permutation) == len(smoke_params()["model"]) * 6 * 9 and set(permutation["joint"]) == set(
+        joints
+    )
     impurity = table[table["kind"] == "impurity"]
     # through public API only: RF publishes feature_importances_ and its trees, LightGBM its split gains
     assert set(impurity["family"]) == {"rf", "gbm"}
@@ -709,6 +712,9 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
                 ]
             )
             for estimator in model.estimators.values():
+                estimator = getattr(
+                    estimator, "estimator", estimator
+                )  # a multi-output family's shared network
                 scaler = (
                     estimator.scaler_
                     if hasattr(estimator, "scaler_")
@@ -718,8 +724,9 @@ def test_scalers_and_pca_saw_only_the_training_rows(smoke_project, monkeypatch):
                 assert np.allclose(scaler.mean_, seen.mean(axis=0), rtol=0, atol=1e-12), (direction, family)
                 if family != "ridge_kin":
                     assert not np.allclose(scaler.mean_, every.mean(axis=0), rtol=0, atol=1e-9)
-                assert (getattr(estimator, "pca_", None) is not None) == (family == "mlp_pca"), family
-                if family == "mlp_pca":
+                with_pca = family.startswith("mlp_pca")  # mlp_pca and mlp_pca_multi
+                assert (getattr(estimator, "pca_", None) is not None) == with_pca, family
+                if with_pca:
                     assert np.allclose(estimator.pca_.mean_, scaler.transform(train).mean(axis=0), atol=1e-9)
 
 

@@ -175,7 +175,8 @@ def noise_rows(e: Evidence) -> list[Row]:
                 value_range(ours),
                 REPRODUCED if agrees else NOT,
                 "rule: above the bound, or within 0.05 of 'about'; Gaussian noise of 0.10 training SDs on "
-                "every encoded feature, mean of the draws (stage robustness)",
+                "every encoded feature, mean of the draws, on a seeded subsample of the test rows "
+                "(robustness.max_rows; stage robustness)",
             )
         )
     return rows

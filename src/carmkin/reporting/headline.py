@@ -39,8 +39,9 @@ def headline_lines(cells: pd.DataFrame) -> list[str]:
     seeds = sorted(cells.loc[cells["variant"] == "seed", "seed"].unique())
     lines = [
         f"Test split; carmkin with the paper's protocol over {len(seeds)} split and model seeds "
-        f"({', '.join(map(str, seeds))}): mean +- std of the lowest and highest component; carmkin's own "
-        "encodings (sin/cos joints, rotation matrices) on the first seed's data, split and hyperparameters.",
+        f"({', '.join(map(str, seeds))}): the mean +- std over seeds of each seed's lowest and of its "
+        "highest component; carmkin's own encodings (sin/cos joints, rotation matrices) on the first seed's "
+        "data, split and hyperparameters.",
         "",
         "| cell | metric | paper | carmkin, paper protocol | carmkin, own encodings |",
         "|---|---|---|---|---|",
