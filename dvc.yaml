@@ -581,16 +581,24 @@ stages:
     - src/carmkin/data/__init__.py
     - src/carmkin/data/carm_table.shapes.yaml
     - src/carmkin/data/carm_table.urdf
+    - src/carmkin/data/generation.py
     - src/carmkin/data/samples.py
+    - src/carmkin/data/splits.py
     - src/carmkin/errors.py
     - src/carmkin/files.py
     - src/carmkin/kinematics/__init__.py
+    - src/carmkin/kinematics/analytic.py
+    - src/carmkin/kinematics/collision.py
+    - src/carmkin/kinematics/redundancy.py
     - src/carmkin/kinematics/robot.py
+    - src/carmkin/kinematics/search.py
     - src/carmkin/learning/__init__.py
     - src/carmkin/learning/encoding.py
     - src/carmkin/learning/families.py
+    - src/carmkin/learning/metrics.py
     - src/carmkin/learning/mlp.py
     - src/carmkin/learning/models.py
+    - src/carmkin/learning/refit.py
     - src/carmkin/learning/settings.py
     - src/carmkin/paths.py
     - src/carmkin/planning/__init__.py
@@ -613,6 +621,17 @@ stages:
     - model
     - train
     - evaluate.max_rows
+    - generate.seed
+    - generate.batch_size
+    - generate.n_free.dof${explain.dof}
+    - robot.near_margin_mm
+    - robot.ik
+    - ik_solver.search_candidates
+    - ik_solver.seed
+    - ik_solver.search_evaluations
+    - ik_solver.tol_mm
+    - ik_solver.tol_deg
+    - split
     - robot.pose_convention
     - profile.name
     outs:
@@ -653,6 +672,7 @@ stages:
     - src/carmkin/reporting/claims.py
     - src/carmkin/reporting/comparison.py
     - src/carmkin/reporting/headline.py
+    - src/carmkin/reporting/hypotheses.py
     - src/carmkin/reporting/markdown.py
     - src/carmkin/reporting/paper.py
     - src/carmkin/settings.py
@@ -768,6 +788,7 @@ stages:
     - src/carmkin/reporting/claims.py
     - src/carmkin/reporting/comparison.py
     - src/carmkin/reporting/headline.py
+    - src/carmkin/reporting/hypotheses.py
     - src/carmkin/reporting/markdown.py
     - src/carmkin/reporting/paper.py
     - src/carmkin/reporting/plots.py
@@ -784,6 +805,7 @@ stages:
     - train.seed
     - robustness.sigmas
     - robustness.repeats
+    - robustness.max_rows
     - domain.max_train_rows
     - interpret.dofs
     - profile.name

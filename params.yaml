@@ -107,7 +107,10 @@ explain:
   - 500
   - 1000
   - 2000
-  lattice_levels: 4
+  lattice_levels: 5
+  lattice_families:
+  - gbm
+  - rf
   lattice_rows: 20000
   pca_variance: 0.99
   seed: 2026

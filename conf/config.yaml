@@ -98,8 +98,9 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   dof: 9                       # the DoF of the tree curve
   family: gbm                  # its boosting family, refit once with the most trees below
   trees: [100, 200, 300, 500, 1000, 2000]   # test and train MAE of the first k trees of that one fit
-  lattice_levels: 4            # PCA's kept components on joints on a regular lattice: values per joint ...
-  lattice_rows: 20000          # ... and configurations drawn from it (beside the uniform training inputs)
+  lattice_levels: 5            # a regular lattice of this many values per joint (5^9 = 1,953,125 points at 9-DoF):
+  lattice_families: [gbm, rf]  # a lattice dataset of the profile's size, same split, these families refit on it
+  lattice_rows: 20000          # and PCA's kept components on this many lattice configurations (all DoFs)
   pca_variance: 0.99           # the variance share PCA keeps (the paper protocol's mlp_pca)
   seed: 2026
 

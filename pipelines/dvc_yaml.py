@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import re
 import sys
 from pathlib import Path
 
@@ -78,6 +79,21 @@ def entry_script(cmd: str) -> Path:
     if words[:1] != ["python"] or len(words) < 2 or not words[1].startswith("pipelines/"):
         raise ValueError(f"stage command {cmd!r}: expected `python pipelines/NAME.py ...`")
     return ROOT / words[1]
+
+
+def interpolated(text: str, params: dict, item: object = None) -> str:
+    """``text`` with DVC's ``${item}`` and ``${dotted.key}`` (from the composed params) filled in."""
+
+    def value(match: re.Match) -> str:
+        key = match.group(1)
+        if key == "item":
+            return str(item)
+        node = params
+        for part in key.split("."):
+            node = node[part]
+        return str(node)
+
+    return re.sub(r"\$\{([^}]+)\}", value, text)
 
 
 def families(params_file: Path) -> list[str]:

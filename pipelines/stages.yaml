@@ -254,6 +254,17 @@ stages:
     - model
     - train
     - evaluate.max_rows
+    - generate.seed             # the lattice dataset: generated, labelled and split as the pipeline's
+    - generate.batch_size
+    - generate.n_free.dof${explain.dof}
+    - robot.near_margin_mm
+    - robot.ik
+    - ik_solver.search_candidates
+    - ik_solver.seed
+    - ik_solver.search_evaluations
+    - ik_solver.tol_mm
+    - ik_solver.tol_deg
+    - split
     - robot.pose_convention
     - profile.name
     outs:
@@ -333,6 +344,7 @@ stages:
     - train.seed
     - robustness.sigmas
     - robustness.repeats
+    - robustness.max_rows
     - domain.max_train_rows
     - interpret.dofs
     - profile.name

@@ -8,7 +8,7 @@ import importlib
 
 import pytest
 import yaml
-from pipelines.dvc_yaml import closure, entry_script, generated
+from pipelines.dvc_yaml import closure, entry_script, generated, interpolated
 
 from carmkin.config import compose
 from carmkin.settings import OUTPUT_NEUTRAL_KEYS, Params
@@ -64,7 +64,7 @@ def test_stage_params_are_exactly_the_keys_its_settings_read(name, profile):
         module.configure(params, dof) if per_dof else module.configure(params)
         read = set().union(*(leaves(raw, k) for k in params.read)) if params.read else set()
         read -= set().union(*(leaves(raw, k) for k in OUTPUT_NEUTRAL_KEYS))
-        entries = [p.replace("${item}", str(dof)) for p in stage.get("params", [])]
+        entries = [interpolated(p, raw, dof) for p in stage.get("params", [])]
         listed = set().union(*(leaves(raw, k) for k in entries)) if entries else set()
         assert sorted(read - listed) == [], f"{name}: settings read keys that dvc.yaml does not list"
         assert sorted(listed - read) == [], f"{name}: dvc.yaml lists keys its settings never read"

@@ -6,6 +6,7 @@ import copy
 
 import pytest
 import yaml
+from pipelines.dvc_yaml import interpolated
 
 from carmkin.cli.params import check_params
 from carmkin.config import check_sections, compose, load_params, validate
@@ -44,7 +45,7 @@ def test_every_param_key_in_dvc_yaml_exists(composed):
     for name, stage in stages.items():
         for dof in composed["dofs"]:
             for key in stage.get("do", stage).get("params", []):
-                Params(composed).get(key.replace("${item}", str(dof)))  # raises ConfigError if absent
+                Params(composed).get(interpolated(key, composed, dof))  # raises ConfigError if absent
 
 
 def _broken(composed, key, value):

@@ -10,10 +10,11 @@ import pytest
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.data.generation import generate, summarise
 from carmkin.data.samples import IK_LABELLED, ik_column, read_samples, sample_columns
-from carmkin.errors import InputDataError
+from carmkin.errors import CarmkinError, InputDataError
 from carmkin.files import sha256_file, write_parquet
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
+from carmkin.kinematics.robot import CarmTable
 from carmkin.settings import GenerationSettings
 from tests.conftest import IK_PREFERRED, IK_WEIGHTS, rule_from_configurations, solver_settings
 
@@ -35,6 +36,7 @@ def settings(dof=9, n_free=250, seed=1, workers=1, batch_size=128):
         tol_deg=conf.tol_deg,
         pose_convention="zyx",
         workers=workers,
+        lattice_levels=None,
     )
 
 
@@ -141,3 +143,22 @@ def test_read_samples_refuses_broken_files(tmp_path, nine_dof):
         read_samples(write_parquet(tmp_path / "nan.parquet", nan_frame), 9)
     with pytest.raises(InputDataError, match="file not found"):
         read_samples(tmp_path / "absent.parquet", 9)
+
+
+def test_a_lattice_dataset_draws_each_lattice_point_at_most_once_and_the_same_every_time():
+    """The explain stage's lattice dataset: every joint on one of its ``levels`` values spanning the limits,
+    no configuration twice, the same bytes from the same seed whatever the worker count; a lattice too small
+    for the target is refused with its size."""
+    chosen = dataclasses.replace(settings(dof=5, n_free=120, batch_size=64), lattice_levels=5)
+    frame = generate(chosen, progress=False).frame
+    codes = ["CV", "CW", "CH", "CT", "CO"]
+    robot = CarmTable(5)
+    low, high = robot.from_si(np.array([robot.lower, robot.upper]))
+    steps = (frame[codes].to_numpy() - low) / (high - low) * 4
+    assert np.allclose(steps, np.round(steps), atol=1e-9) and steps.min() > -1e-9 and steps.max() < 4 + 1e-9
+    assert not frame.duplicated(codes).any() and (frame["label"] == "free").sum() == 120
+    again = generate(dataclasses.replace(chosen, workers=2), progress=False).frame
+    assert frame.equals(again)
+    tiny = dataclasses.replace(chosen, lattice_levels=2, n_free=40)  # 2^5 = 32 points
+    with pytest.raises(CarmkinError, match="32 points"):
+        generate(tiny, progress=False)

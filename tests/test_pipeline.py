@@ -326,7 +326,11 @@ def test_results_open_with_every_claim_checked_against_a_measurement(smoke_proje
     claims = [line.split("|")[1].strip() for line in rows]
     for expected in ("FK, GBM, translations: test MAE", "GBM: impurity importance (MDI) of the joints"):
         assert expected in claims
-    assert "## What the paper's own numbers imply" in text
+    assert "## The headline gap's hypotheses, measured" in text
+    hypotheses = text.split("## The headline gap's hypotheses, measured")[1].split("\n## ")[0]
+    table = hypotheses.strip().split("\n\n")[0].splitlines()[2:]  # the first table's rows
+    outcomes = [line.split("|")[3].strip() for line in table]
+    assert len(outcomes) == 5 and all(o.startswith(("held", "failed", "cannot show here")) for o in outcomes)
 
 
 def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project):
@@ -356,6 +360,18 @@ def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project)
     pca = pd.read_csv(smoke_project / "reports/explain/pca.csv")
     assert ((pca["kept_uniform"] >= 1) & (pca["kept_uniform"] <= pca["inputs"])).all()
     assert len(pca) == len(DOFS) * 2
+    lattice = pd.read_csv(smoke_project / "reports/explain/lattice.csv")
+    expected = {
+        (sampling, direction, family)
+        for sampling in ("lattice", "uniform")
+        for direction in ("fk", "ik")
+        for family in explain["lattice_families"]
+    }
+    assert set(map(tuple, lattice[["sampling", "direction", "family"]].to_numpy())) == expected
+    assert len(lattice) == 2 * len(explain["lattice_families"]) * (6 + 9) and (lattice["mae"] > 0).all()
+    summary = json.loads((smoke_project / "reports/metrics/explain.json").read_text())["lattice"]
+    assert summary["lattice_free"] == smoke_params()["generate"]["n_free"]["dof9"]
+    assert summary["nearest_train_test"]["lattice"]["duplicates"] == 0  # each lattice point drawn once
 
 
 def cell(results: pd.DataFrame, **keys) -> float:

@@ -161,6 +161,9 @@ class GenerationSettings:
     tol_deg: float
     pose_convention: str  # of the pose columns rx ry rz
     workers: int
+    lattice_levels: (
+        int | None
+    )  # None: uniform sampling (the pipeline's); else a regular lattice (stage explain)
 
 
 def ik_rule(params: Params) -> IkRule:
@@ -224,6 +227,7 @@ def generation(params: Params, dof: int) -> GenerationSettings:
         tol_deg=params.number("ik_solver.tol_deg"),
         pose_convention=pose_convention(params),
         workers=params.integer("generate.workers"),
+        lattice_levels=None,  # the pipeline's datasets are uniform; the explain stage draws a lattice
     )
 
 

@@ -16,7 +16,9 @@ free; ``ik_status`` ``searched``); the sample loses its IK label only when the s
 
 Batch ``b`` of DoF ``d`` draws from ``numpy.random.default_rng([seed, d, b])``, and batches
 are consumed in order until the target count of ``free`` samples is reached (the last
-batch is cut at that sample). The bytes therefore depend on the seed, the batch size and
+batch is cut at that sample). With ``lattice_levels`` (the explain stage's lattice dataset) batch ``b`` is
+instead the ``b``-th slice of one seeded permutation of the regular lattice's points (each point at most
+once). The bytes therefore depend on the seed, the batch size and
 the target, never on the number of worker processes.
 """
 
@@ -33,6 +35,7 @@ from tqdm import tqdm
 
 from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS
 from carmkin.data.samples import IK_LABELLED, IK_STATUSES, LABELS, ik_column
+from carmkin.errors import CarmkinError
 from carmkin.kinematics.analytic import AnalyticIk, Tolerance, search_table
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
@@ -46,6 +49,7 @@ class Labeller:
 
     def __init__(self, settings: GenerationSettings):
         self.settings = settings
+        self._lattice: np.ndarray | None = None  # the lattice's permuted point indices, once drawn
         self.robot = CarmTable(settings.dof, pose_convention=settings.pose_convention)
         self.checker = CollisionChecker(self.robot)
         self.ik = AnalyticIk(
@@ -100,11 +104,25 @@ class Labeller:
         q_ik[~np.isin(status, IK_LABELLED)] = np.nan
         return q_ik, status
 
-    def batch(self, index: int) -> pd.DataFrame:
+    def configurations(self, index: int) -> np.ndarray:
+        """Batch ``index``'s configurations (SI): uniform draws, or a slice of the lattice's permutation."""
         s = self.settings
-        rng = np.random.default_rng([s.seed, s.dof, index])
+        if s.lattice_levels is None:
+            return self.robot.sample_uniform(np.random.default_rng([s.seed, s.dof, index]), s.batch_size)
+        if self._lattice is None:
+            total = s.lattice_levels**self.robot.nq
+            self._lattice = np.random.default_rng([s.seed, s.dof, s.lattice_levels]).permutation(total)
+        chosen = self._lattice[index * s.batch_size : (index + 1) * s.batch_size]
+        if not len(chosen):
+            raise CarmkinError(
+                f"the {s.dof}-DoF lattice of {s.lattice_levels} values per joint ({len(self._lattice):,} "
+                f"points) holds fewer than {s.n_free:,} free samples: raise the lattice's levels"
+            )
+        return self.robot.lattice_points(chosen, s.lattice_levels)
+
+    def batch(self, index: int) -> pd.DataFrame:
         self.checker.reset()  # a batch's results must not depend on the batch before it
-        q = self.robot.sample_uniform(rng, s.batch_size)
+        q = self.configurations(index)
         labels, clearance_mm, pair = self.label(q)
         poses = self.robot.fk(q).as_components()
 

@@ -434,15 +434,17 @@ def headline(params: Params, trained: tuple[str, ...]) -> HeadlineSettings:
 @dataclass(frozen=True)
 class ExplainSettings:
     """``explain``: the DoF and boosting family of the tree curve (test and train MAE of the first k trees
-    of one fit, for each k of ``trees``), the lattice (``lattice_levels`` values per joint, ``lattice_rows``
-    drawn configurations) on which PCA's kept components are counted, the variance share PCA keeps, and the
-    seed of the lattice draw and the refit."""
+    of one fit, for each k of ``trees``); the regular lattice (``lattice_levels`` values per joint) of the
+    lattice dataset at that DoF (the profile's size, the same split, ``lattice_families`` refit on it) and
+    of the ``lattice_rows`` configurations on which PCA's kept components are counted; the variance share
+    PCA keeps, and the seed of the lattice draw and the refits."""
 
     dof: int
     family: str
     trees: tuple[int, ...]
     lattice_levels: int
     lattice_rows: int
+    lattice_families: tuple[str, ...]
     pca_variance: float
     seed: int
 
@@ -464,12 +466,17 @@ def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSet
         or sorted(set(trees)) != trees
     ):
         raise ConfigError("explain.trees", trees, "an increasing list of integers >= 1")
+    on_lattice = params.get("explain.lattice_families")
+    if not isinstance(on_lattice, list) or not on_lattice or any(f not in trained for f in on_lattice):
+        allowed = f"a non-empty list drawn from {list(trained)}"
+        raise ConfigError("explain.lattice_families", on_lattice, allowed)
     return ExplainSettings(
         int(dof),
         str(family_),
         tuple(trees),
         params.integer("explain.lattice_levels", minimum=2),
         params.integer("explain.lattice_rows"),
+        tuple(on_lattice),
         params.fraction("explain.pca_variance"),
         params.integer("explain.seed", minimum=0),
     )

@@ -8,6 +8,7 @@ import pandas as pd
 from carmkin.choices import PAPER_FAMILIES
 from carmkin.reporting.claims import Evidence, claims_lines, implied_sd_lines
 from carmkin.reporting.headline import explanation_lines, headline_lines, optima_lines
+from carmkin.reporting.hypotheses import hypothesis_lines
 from carmkin.reporting.markdown import cell_values, table_rows, value_range, worst
 from carmkin.reporting.paper import PAPER_CELLS, PRISMATIC_9DOF, REVOLUTE_9DOF, ROTATIONS, TRANSLATIONS
 
@@ -97,7 +98,8 @@ def comparison_markdown(
     headline: dict[str, pd.DataFrame] | None = None,
     split_summary: dict | None = None,
     evidence: Evidence | None = None,
-    implied: pd.DataFrame | None = None,
+    explained: dict[str, pd.DataFrame] | None = None,
+    explain_summary: dict | None = None,
 ) -> str:
     """The comparison report as Markdown text; with ``headline`` (``cells``, ``gbm_trees`` and ``optima``
     tables) the headline cells three ways, the chosen hyperparameters and the measured explanations."""
@@ -116,15 +118,17 @@ def comparison_markdown(
         ),
         *(
             [
-                "## What the paper's own numbers imply",
+                "## The headline gap's hypotheses, measured",
+                "",
+                *hypothesis_lines(explained, explain_summary or {}),
                 "",
                 "Where the paper gives a cell's test RMSE and R2, the two fix its test target's standard "
                 "deviation (R2 = 1 - MSE / Var, stage explain):",
                 "",
-                *implied_sd_lines(implied),
+                *implied_sd_lines(explained["implied_sd"]),
                 "",
             ]
-            if implied is not None
+            if explained is not None
             else []
         ),
         "## The paper's cells",

@@ -201,6 +201,7 @@ class StudyScope:
     directions: tuple[str, ...]
     sigmas: tuple[float, ...]
     noise_repeats: int
+    noise_rows: int  # robustness.max_rows: its seeded subsample of the test rows
     domain_train_rows: int
     interpret_dofs: tuple[int, ...]
 
@@ -275,7 +276,9 @@ def study_markdown(
         "## Noise robustness (test, overall MAE, mean +- std over repeats)",
         "",
         f"Gaussian noise of std sigma (in training standard deviations of each encoded feature), "
-        f"{scope.noise_repeats} repeats per sigma.",
+        f"{scope.noise_repeats} repeats per sigma, on a seeded subsample of at most {scope.noise_rows:,} "
+        "test rows (robustness.max_rows): at sigma 0 the values differ from the evaluate stage's, scored on "
+        "its own subsample (evaluate.max_rows).",
         "",
         *_noise_lines(results, sigmas),
         "",

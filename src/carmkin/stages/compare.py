@@ -36,6 +36,10 @@ def configure(params: settings.Params) -> CompareStage:
     )
 
 
+#: The explain stage's tables results.md reports.
+EXPLAIN_TABLES = ("units", "implied_sd", "lattice", "pca", "trees")
+
+
 def evidence(stage: CompareStage, results: pd.DataFrame) -> Evidence:
     """The tables the claims are checked against."""
     metrics = {d: json.loads(PATHS.metrics("generate", d).read_text()) for d in stage.dofs}
@@ -68,7 +72,8 @@ def run(stage: CompareStage) -> str:
         headline,
         {**split_summary, "dof": stage.headline_dof},
         evidence(stage, results),
-        pd.read_csv(PATHS.explain("implied_sd")),
+        {name: pd.read_csv(PATHS.explain(name)) for name in EXPLAIN_TABLES},
+        json.loads(PATHS.explain_summary.read_text()),
     )
     write_atomic(PATHS.results_markdown, lambda tmp: tmp.write_text(text))
     return text

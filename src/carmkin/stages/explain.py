@@ -7,14 +7,19 @@ each measured (results.md reports what held and what did not):
 - ``pca``: how many components PCA keeps at ``explain.pca_variance`` on the standardized training inputs,
   and on inputs whose joints lie on a regular lattice (``explain.lattice_levels`` values per joint);
 - ``trees``: the boosting family's FK models at ``explain.dof`` refit once with the most trees of
-  ``explain.trees`` (their chosen hyperparameters otherwise): train and test MAE of the first k trees.
+  ``explain.trees`` (their chosen hyperparameters otherwise): train and test MAE of the first k trees;
+- ``lattice``: a dataset of the profile's size at ``explain.dof`` whose joints lie on a regular lattice
+  (each point at most once, the same generation, labels and stratified split), the families of
+  ``explain.lattice_families`` refit on it with their chosen hyperparameters: test MAE per component on the
+  lattice beside the uniform data's, and the nearest training row of each test row on both.
 
-Writes ``reports/explain/{units,implied_sd,pca,trees}.csv``, ``reports/metrics/explain.json`` and
+Writes ``reports/explain/{units,implied_sd,pca,trees,lattice}.csv``, ``reports/metrics/explain.json`` and
 ``reports/figures/explain_trees_dof<N>.png``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import mlflow
@@ -24,14 +29,19 @@ from sklearn.decomposition import PCA
 from sklearn.preprocessing import StandardScaler
 
 from carmkin import settings
-from carmkin.choices import POSE_COMPONENTS
+from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS, TRANSLATION_COMPONENTS
+from carmkin.data import splits
+from carmkin.data.generation import generate
 from carmkin.data.samples import learning_data, learning_frames, subsample
+from carmkin.data.splits import stratified_split
 from carmkin.files import write_csv, write_json
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning import settings as learning
 from carmkin.learning.encoding import Task
 from carmkin.learning.families import make_estimator
+from carmkin.learning.metrics import evaluate_split
 from carmkin.learning.models import fit_estimator, load_model, staged_predictions
+from carmkin.learning.refit import refit_bundle
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.reporting.paper import PAPER_SPREADS
@@ -46,6 +56,9 @@ class ExplainStage:
     family: learning.FamilySettings
     dofs: tuple[int, ...]
     max_rows: int  # of the evaluate stage's subsample of each split
+    generation: settings.GenerationSettings  # of explain.dof: the lattice dataset's, but for its sampling
+    split: settings.SplitSettings
+    families: dict[str, learning.FamilySettings]
 
 
 def configure(params: settings.Params) -> ExplainStage:
@@ -58,6 +71,9 @@ def configure(params: settings.Params) -> ExplainStage:
         families[chosen.family],
         tuple(settings.dofs(params)),
         params.integer("evaluate.max_rows"),
+        settings.generation(params, chosen.dof),
+        settings.split(params),
+        families,
     )
 
 
@@ -183,6 +199,46 @@ def tree_curve(stage: ExplainStage) -> pd.DataFrame:
     return pd.DataFrame(rows).assign(dof=dof, family=family.name)
 
 
+def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
+    """The lattice dataset's refits against the uniform models, per family, direction and component (test
+    MAE), and the nearest-training-row distances of both datasets' test rows (FK inputs)."""
+    dof, seed = stage.explain.dof, stage.train.seed
+    chosen = dataclasses.replace(stage.generation, lattice_levels=stage.explain.lattice_levels)
+    lattice = generate(chosen, progress=True).frame
+    free = lattice[lattice["label"] == "free"].reset_index(drop=True)
+    split = stage.split
+    _, subset = stratified_split(
+        free[list(TRANSLATION_COMPONENTS)].to_numpy(), dict(split.fractions), split.n_strata, split.seed
+    )
+    datasets = {
+        "lattice": (
+            lattice,
+            pd.DataFrame({"sample": free["sample"].to_numpy(), "split": subset.astype(str)}),
+        ),
+        "uniform": learning_data(PATHS, dof),
+    }
+    rows, nearest = [], {}
+    for sampling, (samples, index) in datasets.items():
+        joints = samples.set_index("sample").loc[index["sample"], list(DOF_CONFIGURATIONS[dof])].to_numpy()
+        nearest[sampling] = splits.nearest_train_distances(joints, index["split"].to_numpy())["test"]
+        for direction in stage.train.directions:
+            frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
+            frames["test"] = subsample(frames["test"], stage.max_rows, seed)
+            for name in stage.explain.lattice_families:
+                tuned = load_model(PATHS.model(dof, direction, name))
+                family = stage.families[name]
+                model = tuned
+                if sampling == "lattice":
+                    model = refit_bundle(tuned, family, tuned.task, frames["train"], frames["val"], seed)
+                metrics = evaluate_split(model.task, model.predict, *frames["test"])
+                keys = {"sampling": sampling, "direction": direction, "family": name}
+                rows += [
+                    {**keys, "component": c.name, "mae": metrics[c.name]["mae"]}
+                    for c in model.task.components
+                ]
+    return pd.DataFrame(rows).assign(dof=dof), {"nearest_train_test": nearest, "lattice_free": len(free)}
+
+
 def run(stage: ExplainStage) -> dict:
     with stage_run(stage.tracking, "explain", stage.explain.dof):
         units = standardized(pd.read_csv(PATHS.results), target_sd(stage))
@@ -192,6 +248,7 @@ def run(stage: ExplainStage) -> dict:
             "pca": pca_counts(stage),
             "trees": tree_curve(stage),
         }
+        tables["lattice"], on_lattice = lattice_cells(stage)
         for name, table in tables.items():
             write_csv(PATHS.explain(name), table)
             mlflow.log_artifact(str(PATHS.explain(name)))
@@ -206,6 +263,7 @@ def run(stage: ExplainStage) -> dict:
             "trees": int(trees["trees"].max()),
             "mae_at_most_trees": {c: {s: float(v) for s, v in row.items()} for c, row in last.iterrows()},
             "pca_kept_uniform_min": int(tables["pca"]["kept_uniform"].min()),
+            "lattice": on_lattice,
         }
         write_json(PATHS.explain_summary, summary)
     return summary

@@ -40,6 +40,7 @@ def configure(params: settings.Params) -> ReportStage:
         learning.directions(params),
         settings.sigmas(params),
         params.integer("robustness.repeats"),
+        params.integer("robustness.max_rows"),
         params.integer("domain.max_train_rows"),
         settings.interpret_dofs(params, pipeline_dofs),
     )
