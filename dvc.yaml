@@ -141,6 +141,7 @@ stages:
       - model
       - train
       - tuning.max_trials
+      - tuning.max_grid_points
       - tuning.mlp_max_epochs
       - tuning.timeout_s
       - robot.pose_convention
@@ -556,6 +557,7 @@ stages:
     - split.domain
     - tuning.timeout_s
     - tuning.max_trials
+    - tuning.max_grid_points
     - tuning.mlp_max_epochs
     - evaluate.max_rows
     - profile.name

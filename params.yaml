@@ -38,6 +38,7 @@ tuning:
     retries: 3
   timeout_s: 300
   max_trials: null
+  max_grid_points: null
   mlp_max_epochs:
     cv: 10
     refit:

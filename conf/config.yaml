@@ -42,6 +42,7 @@ tuning:
   # Each family's trial budget is in its conf/model file (n_trials), sized so that the carmkin protocol's whole
   # study fits about an hour on 2 CPU cores; a profile may cap them all (null: no cap).
   max_trials: null
+  max_grid_points: null          # a grid study's points (null: every point; a profile may cap it)
   mlp_max_epochs: {cv: 15, refit: 40}
 
 evaluate:

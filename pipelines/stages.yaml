@@ -56,6 +56,7 @@ stages:
       - model
       - train
       - tuning.max_trials
+      - tuning.max_grid_points
       - tuning.mlp_max_epochs
       - tuning.timeout_s
       - robot.pose_convention
@@ -229,6 +230,7 @@ stages:
     - split.domain
     - tuning.timeout_s
     - tuning.max_trials
+    - tuning.max_grid_points
     - tuning.mlp_max_epochs
     - evaluate.max_rows
     - profile.name

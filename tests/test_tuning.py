@@ -199,7 +199,7 @@ def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
             declared_families()["knn"], fixed={}, search=space, sampler="grid", n_trials=50
         )
     }
-    tuning = TuningSettings("", HEARTBEAT, None, None, 1, {5: 1})
+    tuning = TuningSettings("", HEARTBEAT, None, None, None, 1, {5: 1})
     train = TrainSettings(("fk",), 0, Encoding("sincos", "matrix"), 3, 100, 1, "zyx")
     spec = study_spec("t", 5, "fk", "knn", "tx", families, tuning, train)
     assert spec.n_trials == 6

@@ -18,7 +18,8 @@ train:
   torch_threads: 1       # CI runs two test workers on two cores
 tuning:
   timeout_s: 60
-  max_trials: 1          # every TPE study one trial (a grid is still its own budget)
+  max_trials: 1          # every TPE study one trial
+  max_grid_points: 4     # every grid study its first 4 points (GridSampler's seeded order; the paper profile: all)
   mlp_max_epochs: {cv: 3, refit: 6}
 evaluate:
   latency_samples: 10
@@ -33,6 +34,7 @@ interpret:
   repeats: 1
 explain:
   trees: [50, 100, 200]
+  lattice_families: [gbm]
   lattice_rows: 500
 baseline:
   max_poses: 100

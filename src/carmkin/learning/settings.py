@@ -330,13 +330,14 @@ class Heartbeat:
 
 @dataclass(frozen=True)
 class TuningSettings:
-    """``tuning``: where studies live, a profile's cap on every family's trial budget (None: none), the
-    study timeout and the MLP epoch caps in CV and in the refit (per DoF)."""
+    """``tuning``: where studies live, a profile's caps on every family's TPE budget and on every grid's
+    points (None: none), the study timeout and the MLP epoch caps in CV and in the refit (per DoF)."""
 
     storage: str
     heartbeat: Heartbeat
     timeout_s: float | None
     max_trials: int | None
+    max_grid_points: int | None
     cv_epochs: int
     refit_epochs: Mapping[int, int]
 
@@ -345,9 +346,9 @@ def tuning(params: Params) -> TuningSettings:
     timeout = params.get("tuning.timeout_s")
     if timeout is not None:
         timeout = params.number("tuning.timeout_s")
-    cap = params.get("tuning.max_trials")
-    if cap is not None:
-        cap = params.integer("tuning.max_trials")
+    caps = {}
+    for key in ("tuning.max_trials", "tuning.max_grid_points"):
+        caps[key] = None if params.get(key) is None else params.integer(key)
     interval = params.integer("tuning.heartbeat.interval_s")
     grace = params.integer("tuning.heartbeat.grace_period_s")
     if grace <= interval:
@@ -358,7 +359,8 @@ def tuning(params: Params) -> TuningSettings:
         params.text("tuning.storage"),
         Heartbeat(interval, grace, params.integer("tuning.heartbeat.retries", minimum=0)),
         timeout,
-        cap,
+        caps["tuning.max_trials"],
+        caps["tuning.max_grid_points"],
         params.integer("tuning.mlp_max_epochs.cv"),
         refit_epochs(params),
     )

@@ -181,9 +181,10 @@ def study_spec(
     config: dict = {"fixed": fixed, "search": search}
     budget = chosen.n_trials if tuning.max_trials is None else min(chosen.n_trials, tuning.max_trials)
     n_trials = budget if search else 0
-    if chosen.sampler == "grid" and search:  # the budget is the grid
+    if chosen.sampler == "grid" and search:  # the budget is the grid (a profile may cap it: its first points)
         config["sampler"] = "grid"
         n_trials = int(np.prod([len(v) for v in grid_values(search).values()]))
+        n_trials = n_trials if tuning.max_grid_points is None else min(n_trials, tuning.max_grid_points)
     from_paper = any(s["source"].startswith("paper: ") for s in sources.values())
     source = "tuned" if search else ("paper" if from_paper else "fixed")
     return StudySpec(
