@@ -66,22 +66,27 @@ def implied_row(implied: pd.DataFrame) -> list[str] | None:
 
 
 def lattice_row(lattice: pd.DataFrame, summary: dict) -> list[str] | None:
-    """On lattice joints boosting represents the mapping exactly where bagging cannot."""
+    """On lattice joints boosting represents the mapping exactly where bagging (and the other refit families)
+    cannot."""
     fk = lattice[lattice["direction"] == "fk"] if len(lattice) else lattice
-    if fk.empty or not {"gbm", "rf"} <= set(fk["family"]):
+    if fk.empty or "gbm" not in set(fk["family"]):
         return None
     ratio = {}
-    for family in ("gbm", "rf"):
-        part = fk[fk["family"] == family].pivot_table(index="component", columns="sampling", values="mae")
+    for family, rows in fk.groupby("family", sort=False):
+        part = rows.pivot_table(index="component", columns="sampling", values="mae")
         ratio[family] = part["lattice"] / part["uniform"]
+    others = [f for f in ratio if f != "gbm"]
+    held = bool((ratio["gbm"] < 0.1).all() and all((ratio[f] > 0.1).all() for f in others))
     nearest = summary.get("nearest_train_test", {})
     distances = ", ".join(
         f"{k} median {v['median']:.3g} ({v['duplicates']} duplicates)" for k, v in nearest.items()
     )
-    held = bool((ratio["gbm"] < 0.1).all() and (ratio["rf"] > 0.1).all())
-    measured = f"FK test MAE, lattice / uniform: gbm {value_range(ratio['gbm'], 2)}, "
-    measured += f"rf {value_range(ratio['rf'], 2)}; nearest training row of a test row (joints): {distances}"
-    rule = "rule: gbm's error at least 10x lower on the lattice in every component, rf's not"
+    measured = "FK test MAE, lattice / uniform: " + ", ".join(
+        f"{f} {value_range(r, 2)}" for f, r in ratio.items()
+    )
+    measured += f"; nearest training row of a test row (joints): {distances}"
+    rule = "rule: gbm's error at least 10x lower on the lattice in every component"
+    rule += ", the other refit families' not" if others else ""
     return [
         "joints on a regular lattice: boosting's axis-aligned splits fit the mapping exactly, bagging's not",
         measured,
