@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from carmkin.choices import DOF_CONFIGURATIONS
 from carmkin.config import compose
@@ -97,6 +98,9 @@ def test_metrics_are_visible_to_dvc_and_a_second_repro_does_nothing(smoke_projec
     shown = json.loads(run_tool(["dvc", "metrics", "show", "--json"], cwd=smoke_project).stdout)
     files = next(iter(shown.values()))["data"]
     assert "reports/metrics/generate/dof9.json" in files and "reports/metrics/split/dof5.json" in files
+    # the sandbox left out the project's own lock (another profile's run): it records this run's stages only
+    locked = yaml.safe_load((smoke_project / "dvc.lock").read_text())["stages"]
+    assert {name.partition("@")[2] for name in locked if "@" in name} == {str(dof) for dof in DOFS}
     before = sha256_file(smoke_project / "dvc.lock")
     again = run_tool(["dvc", "repro"], cwd=smoke_project)
     assert "Running stage" not in again.stdout

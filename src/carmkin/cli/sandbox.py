@@ -4,7 +4,8 @@ copy.
 ``make smoke`` and the end-to-end tests use it: the project's files (tracked, plus
 untracked files git does not ignore) are copied to a fresh folder, made a git repository
 of their own (DVC needs one), and ``params.yaml`` there is composed with the overrides.
-The copy has its own ``mlflow.db``, DVC cache and outputs.
+The copy has its own ``mlflow.db``, DVC cache and outputs, and no ``dvc.lock``: the project's records
+another profile's run, and DVC re-reads and rewrites the whole lock file after every stage.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from pathlib import Path
 from carmkin.cli.params import check_params
 from carmkin.config import compose, dump, project_root
 
+#: DVC's record of the project's last run (its profile's params and hashes), left out of a sandbox.
+LOCK_FILE = Path("dvc.lock")
 GIT_IDENTITY = ["-c", "user.name=carmkin", "-c", "user.email=carmkin@localhost", "-c", "commit.gpgsign=false"]
 
 
@@ -37,8 +40,8 @@ def make_sandbox(
     root: Path | None = None,
     files: Mapping[str, str] | None = None,
 ) -> Path:
-    """Copy the project to ``dest`` (replaced if present), add ``files`` (path in the project -> text, e.g. a
-    new ``conf/model/NAME.yaml``), compose params.yaml with ``overrides``, commit."""
+    """Copy the project but its dvc.lock to ``dest`` (replaced if present), add ``files`` (path in the
+    project -> text, e.g. a new ``conf/model/NAME.yaml``), compose params.yaml with ``overrides``, commit."""
     root = (root or project_root()).resolve()
     dest = Path(dest).resolve()
     if dest == root or root in dest.parents and not dest.is_relative_to(root / "build"):
@@ -46,6 +49,8 @@ def make_sandbox(
     if dest.exists():
         shutil.rmtree(dest)
     for rel in project_files(root):
+        if rel == LOCK_FILE:
+            continue
         target = dest / rel
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(root / rel, target)

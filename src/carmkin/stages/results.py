@@ -82,12 +82,13 @@ def register_best(client: MlflowClient, dof: int, direction: str, test: pd.DataF
     best = min(scores, key=scores.get)
     uri = json.loads(PATHS.metrics("evaluate", dof).read_text())["model_uri"][f"{direction}/{best}"]
     name = f"carmkin-{direction}-{dof}dof"
-    version = mlflow.register_model(uri, name)
     cells = test[test["family"] == best].set_index(["component", "metric"])["value"]
-    for (component, metric), value in cells.items():
-        if component in HEADLINE_COMPONENTS:
-            client.set_model_version_tag(name, version.version, f"test.{component}.{metric}", f"{value:.6g}")
-    client.set_model_version_tag(name, version.version, "family", best)
+    tags = {
+        f"test.{component}.{metric}": f"{value:.6g}"
+        for (component, metric), value in cells.items()
+        if component in HEADLINE_COMPONENTS
+    }
+    version = mlflow.register_model(uri, name, tags={**tags, "family": best})
     client.set_registered_model_alias(name, "best", version.version)
     mlflow.log_metric(f"best_score.{direction}.{dof}dof", scores[best])
     return {"family": best, "score": scores[best], "scores": scores}
