@@ -29,7 +29,8 @@ train:
     rotation: euler
   cv_folds: 5
   cv_rows: 10000
-  torch_threads: 2
+  torch_threads: 1
+  network_workers: 2
 tuning:
   storage: sqlite:///optuna.db
   heartbeat:

@@ -30,7 +30,10 @@ train:
     rotation: matrix     # FK rotation targets / IK inputs: matrix | sincos | euler (paper)
   cv_folds: 5
   cv_rows: 3000          # training rows (seeded subsample) used for cross-validation in tuning
-  torch_threads: 2
+  torch_threads: 1        # per process: a second thread does not speed up one network (python -m carmkin.bench.mlp)
+  # processes that refit the torch families (torch_threads each) while the stage tunes and fits the others;
+  # 0: in the stage's own process. Every network's fit is seeded: the models do not depend on it (tested).
+  network_workers: 2
 
 tuning:
   storage: sqlite:///optuna.db   # any SQLAlchemy URL, or journal:PATH; studies resume from it

@@ -10,6 +10,7 @@ import pickle
 import numpy as np
 import pandas as pd
 import pytest
+import torch
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.config import compose
@@ -149,6 +150,84 @@ def test_an_ensemble_member_trains_as_the_same_network_alone(fk_data):
             x_val,
             [y[600:800, 0]] * 2,
         )
+
+
+def test_the_written_out_backpropagation_is_autograds_gradient():
+    """The trainer's gradient (:func:`_gradient`, dropout masks included) is what torch's autograd computes
+    for the same forward pass and loss: each member's mean squared error, summed."""
+    from carmkin.learning.mlp import _forward, _gradient, _Members
+
+    rng = torch.Generator().manual_seed(0)
+    k, batch, sizes = 3, 32, [7, 16, 8, 5]
+    weights = [torch.randn(k, a, b, generator=rng) for a, b in zip(sizes[:-1], sizes[1:])]
+    members = _Members(weights, [torch.randn(k, b, generator=rng) for b in sizes[1:]])
+    x = torch.randn(k, batch, sizes[0], generator=rng)
+    target = torch.randn(k, batch, sizes[-1], generator=rng)
+    masks = [(torch.rand(k, batch, 16, generator=rng) >= 0.3) / 0.7, None]
+    written = _gradient(members, x, _forward(members, x, masks), masks, target)
+    members.flat.requires_grad_()
+    loss = ((_forward(members, x, masks)[-1] - target) ** 2).mean(dim=(1, 2)).sum()
+    (autograd,) = torch.autograd.grad(loss, members.flat)
+    assert torch.allclose(written, autograd, rtol=1e-5, atol=1e-6)
+
+
+def test_the_trainer_is_torchs_adam_on_the_same_batches(fk_data):
+    """Without dropout, a network trained by :func:`fit_ensemble` ends as the same network trained by
+    torch.optim.Adam with autograd on the same mini-batches (the member's seeded order), keeping the
+    weights of its best validation epoch."""
+    task, joints, pose = fk_data
+    x, y = task.features(joints), task.targets(task.components[2], pose)[:, 0]
+    x_fit, y_fit, x_val, y_val = x[:640], y[:640], x[640:800], y[640:800]
+    shared = dict(hidden=(32, 16), dropout=(0.0,), lr=3e-3, batch_size=32, max_epochs=4, seed=5)
+    ours = TorchMLPRegressor(**shared, patience=100, lr_patience=100).fit(x_fit, y_fit, x_val, y_val)
+
+    net = ours.network(x.shape[1], 1)  # the same seeded initialisation
+    mean, std = y_fit.mean(), y_fit.std() + 1e-12
+    xt = torch.as_tensor(ours.scaler_.transform(x_fit), dtype=torch.float32)
+    xv = torch.as_tensor(ours.scaler_.transform(x_val), dtype=torch.float32)
+    yt = torch.as_tensor((y_fit - mean) / std, dtype=torch.float32).unsqueeze(1)
+    yv = torch.as_tensor((y_val - mean) / std, dtype=torch.float32).unsqueeze(1)
+    adam, order = torch.optim.Adam(net.parameters(), lr=3e-3), torch.Generator().manual_seed(5)
+    best, best_state, best_epoch = np.inf, None, 0
+    for epoch in range(4):
+        for rows in torch.randperm(len(xt), generator=order).split(32):
+            adam.zero_grad()
+            torch.nn.functional.mse_loss(net(xt[rows]), yt[rows]).backward()
+            adam.step()
+        with torch.no_grad():
+            loss = float(torch.nn.functional.mse_loss(net(xv), yv))
+        if loss < best - 1e-12:
+            best, best_epoch = loss, epoch + 1
+            best_state = {name: t.clone() for name, t in net.state_dict().items()}
+    net.load_state_dict(best_state)
+    with torch.no_grad():
+        reference = net(torch.as_tensor(ours.scaler_.transform(x[800:]), dtype=torch.float32)).numpy()[:, 0]
+    assert ours.best_epoch_ == best_epoch and ours.best_val_loss_ == pytest.approx(best, rel=1e-4)
+    assert np.allclose(ours.predict(x[800:]), reference * std + mean, rtol=0, atol=1e-4 * std)
+
+
+def test_a_network_refit_on_a_worker_process_is_the_same_model(fk_data):
+    """The train stage's worker processes (``train.network_workers``) refit a network family into exactly the
+    model the stage's own process fits (the same seeds and torch threads)."""
+    from carmkin.learning.refit import refit_job
+    from carmkin.learning.settings import TrainSettings
+    from carmkin.stages.train import network_workers
+
+    task, joints, pose = fk_data
+    x = task.features(joints)
+    chosen = {c.name: {**HYPER["mlp"], "max_epochs": 3} for c in task.components[:2]}
+    job = (9, "fk", ENCODING, task.robot.pose_convention, declared_families()["mlp"], chosen)
+    job += (x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], 7)
+    workers = network_workers(TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, task.robot.pose_convention))
+    try:
+        remote = workers.apply_async(refit_job, job).get(timeout=300)
+    finally:
+        workers.terminate()
+    here = refit_job(*job)
+    assert list(remote) == list(chosen)
+    for name, (estimator, fit) in here.items():
+        assert remote[name][1]["epochs"] == fit["epochs"] == 3
+        assert np.array_equal(remote[name][0].predict(x[2500:]), estimator.predict(x[2500:]))
 
 
 def test_the_mlp_benchmark_reports_steps_and_epochs(capsys):

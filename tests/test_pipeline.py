@@ -834,3 +834,16 @@ def test_the_booster_comparison_runs_on_the_projects_data(smoke_project):
         assert verdict["mean_difference"] == pytest.approx(difference)
         assert verdict["seed_std"] == pytest.approx(max(exact["test_mae_std"], fine["test_mae_std"]))
         assert verdict["within_spread"]  # ... and LightGBM on fine bins matches the exact one within seeds
+
+
+def test_trees_boosting_and_neighbours_predict_the_same_bits_under_another_cpus_kernels(smoke_project):
+    """`carmkin.bench.machines`: refit under the BLAS, MKL and torch kernels of CPUs without AVX-512 or AVX2,
+    the forest (predicting in tree order), LightGBM and KNN give the same bits."""
+    families = ["knn", "rf", "gbm"]
+    bench = [sys.executable, "-m", "carmkin.bench.machines", "--dof", "5", "--seeds", "1"]
+    out = run_tool([*bench, "--families", ",".join(families)], cwd=smoke_project).stdout
+    rows = {r["model"]: r for r in (json.loads(line) for line in out.splitlines() if line.startswith("{"))}
+    assert set(rows) == {f"{d}/{f}" for d in ("fk", "ik") for f in families}
+    for row in rows.values():
+        assert row["kernels"] == ["native", "avx2", "avx"], row
+        assert row["same_bits"] and row["kernel_rel"] == 0, row

@@ -200,7 +200,7 @@ def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
         )
     }
     tuning = TuningSettings("", HEARTBEAT, None, None, None, 1, {5: 1})
-    train = TrainSettings(("fk",), 0, Encoding("sincos", "matrix"), 3, 100, 1, "zyx")
+    train = TrainSettings(("fk",), 0, Encoding("sincos", "matrix"), 3, 100, 1, 0, "zyx")
     spec = study_spec("t", 5, "fk", "knn", "tx", families, tuning, train)
     assert spec.n_trials == 6
     storage = optuna_storage(f"sqlite:///{tmp_path / 'optuna.db'}", HEARTBEAT)

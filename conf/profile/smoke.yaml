@@ -15,7 +15,7 @@ split:
 train:
   cv_rows: 300
   cv_folds: 3            # the paper profile uses 5
-  torch_threads: 1       # CI runs two test workers on two cores
+  network_workers: 1     # CI runs two test workers on two cores
 tuning:
   timeout_s: 60
   max_trials: 1          # every TPE study one trial

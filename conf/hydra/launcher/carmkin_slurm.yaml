@@ -7,7 +7,7 @@
 defaults:
   - submitit_slurm
 partition: null         # the cluster's default partition
-cpus_per_task: 2        # train uses two threads (rf n_jobs, torch_threads)
+cpus_per_task: 2        # train uses two (rf and gbm n_jobs; train.network_workers processes)
 mem_gb: 8
 timeout_min: 240        # per job; 9-DoF jobs of the paper profile need the most
 array_parallelism: 16   # jobs of the array running at once

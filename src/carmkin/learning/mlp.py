@@ -8,7 +8,9 @@ and has its own Adam state, learning rate, plateau schedule and early stopping. 
 the members, so each follows exactly the trajectory it would alone (``fit`` of one estimator is
 the same trainer with K = 1; ``tests/test_models.py`` checks a member against a network trained
 alone to float tolerance). What is shared is the per-operation overhead that dominates small
-networks at batch 32 on a CPU: one step costs about as much for 6 members as for 2.
+networks at batch 32 on a CPU; to keep it small, all parameters of the members are one tensor (Adam is a
+few operations on it) and the backward pass is written out (``tests/test_models.py`` checks it against
+autograd, and a trained network against torch.optim.Adam).
 """
 
 from __future__ import annotations
@@ -128,42 +130,43 @@ def can_share_ensemble(estimators: Sequence[TorchMLPRegressor]) -> bool:
 
 
 class _Members:
-    """The active members' parameters, a (K, in, out) weight and (K, out) bias per layer, and their Adam
-    state; sliced when members stop."""
+    """The active members' parameters in one (K, P) tensor, each layer's (K, in, out) weight and (K, out)
+    bias a view of it, and their Adam state of the same shape; sliced when members stop. One tensor keeps
+    the per-step overhead (which dominates small networks at batch 32 on a CPU) to a few operations."""
 
     def __init__(self, weights: list[torch.Tensor], biases: list[torch.Tensor]):
-        self.parameters = [t.requires_grad_() for pair in zip(weights, biases) for t in pair]
-        self.first = [torch.zeros_like(p) for p in self.parameters]
-        self.second = [torch.zeros_like(p) for p in self.parameters]
+        self.shapes = [tuple(w.shape[1:]) for w in weights]
+        self.flat = torch.cat([t.reshape(len(t), -1) for pair in zip(weights, biases) for t in pair], 1)
+        self.first = torch.zeros_like(self.flat)
+        self.second = torch.zeros_like(self.flat)
 
-    def layers(self, parameters: list[torch.Tensor] | None = None) -> list[tuple[torch.Tensor, torch.Tensor]]:
-        """(weight (K, in, out), bias (K, out)) per layer (of ``parameters``, default: the members')."""
-        parameters = self.parameters if parameters is None else parameters
-        return list(zip(parameters[0::2], parameters[1::2]))
+    def layers(self, flat: torch.Tensor | None = None) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """(weight (K, in, out), bias (K, out)) views per layer (of ``flat``, default: the members')."""
+        flat = self.flat if flat is None else flat
+        out, offset = [], 0
+        for n_in, n_out in self.shapes:
+            w = flat[:, offset : offset + n_in * n_out].view(len(flat), n_in, n_out)
+            offset += n_in * n_out
+            out.append((w, flat[:, offset : offset + n_out]))
+            offset += n_out
+        return out
 
     def keep(self, rows: torch.Tensor) -> None:
-        self.parameters = [p.detach()[rows].clone().requires_grad_() for p in self.parameters]
-        self.first = [m[rows].clone() for m in self.first]
-        self.second = [v[rows].clone() for v in self.second]
+        self.flat, self.first, self.second = self.flat[rows], self.first[rows], self.second[rows]
 
-    def adam(self, grads: list[torch.Tensor], lr: torch.Tensor, step: int) -> None:
-        """One Adam step (torch's update rule) with a learning rate per member (multi-tensor kernels)."""
+    def adam(self, grad: torch.Tensor, lr: torch.Tensor, step: int) -> None:
+        """One Adam step (torch's update rule, no weight decay) with a learning rate per member."""
         b1, b2 = BETAS
-        with torch.no_grad():
-            torch._foreach_mul_(self.first, b1)
-            torch._foreach_add_(self.first, grads, alpha=1 - b1)
-            torch._foreach_mul_(self.second, b2)
-            torch._foreach_addcmul_(self.second, grads, grads, value=1 - b2)
-            denom = torch._foreach_sqrt(self.second)
-            torch._foreach_div_(denom, (1 - b2**step) ** 0.5)
-            torch._foreach_add_(denom, EPS)
-            scaled = [m * lr.view((-1,) + (1,) * (m.dim() - 1)) for m in self.first]
-            torch._foreach_addcdiv_(self.parameters, scaled, denom, value=-1.0 / (1 - b1**step))
+        self.first.mul_(b1).add_(grad, alpha=1 - b1)
+        self.second.mul_(b2).addcmul_(grad, grad, value=1 - b2)
+        denom = self.second.sqrt().div_((1 - b2**step) ** 0.5).add_(EPS)
+        self.flat.addcdiv_(self.first * lr.unsqueeze(1), denom, value=-1.0 / (1 - b1**step))
 
 
-def _forward(members: _Members, x: torch.Tensor, masks: list[torch.Tensor | None]) -> torch.Tensor:
-    """(K, B, n_out) outputs for (K, B, n_in) inputs; ``masks`` per hidden layer (scaled keep masks)."""
-    h = x
+def _forward(members: _Members, x: torch.Tensor, masks: list[torch.Tensor | None]) -> list[torch.Tensor]:
+    """Every layer's output for (K, B, n_in) inputs, the last one the (K, B, n_out) prediction: hidden layers
+    ReLU, then times their ``masks`` (scaled keep masks; None: no dropout)."""
+    h, outputs = x, []
     layers = members.layers()
     for layer, (w, b) in enumerate(layers):
         h = torch.baddbmm(b.unsqueeze(1), h, w)
@@ -171,7 +174,27 @@ def _forward(members: _Members, x: torch.Tensor, masks: list[torch.Tensor | None
             h = torch.relu(h)
             if masks[layer] is not None:
                 h = h * masks[layer]
-    return h
+        outputs.append(h)
+    return outputs
+
+
+def _gradient(
+    members: _Members, x: torch.Tensor, outputs: list[torch.Tensor], masks: list, target: torch.Tensor
+) -> torch.Tensor:
+    """(K, P) gradient of the sum over members of each member's mean squared error (no coupling), by
+    backpropagation through :func:`_forward`'s ``outputs`` written out (what autograd computes)."""
+    layers = members.layers()
+    inputs = [x, *outputs[:-1]]
+    g = (outputs[-1] - target) * (2.0 / (target.shape[1] * target.shape[2]))
+    parts: list[torch.Tensor] = []
+    for layer in range(len(layers) - 1, -1, -1):
+        parts += [g.sum(1), torch.bmm(inputs[layer].transpose(1, 2), g).flatten(1)]
+        if layer > 0:
+            g = torch.bmm(g, layers[layer][0].transpose(1, 2))
+            if masks[layer - 1] is not None:
+                g = g * masks[layer - 1]
+            g = g * (inputs[layer] > 0)  # the ReLU's gradient (a kept unit's output is positive)
+    return torch.cat(parts[::-1], 1)
 
 
 def _keep_masks(rate: float, rows: int, width: int, generators: list[torch.Generator]) -> torch.Tensor:
@@ -252,7 +275,7 @@ def fit_ensemble(
     rates = first.dropout_rates
     lr = torch.tensor([float(e.lr) for e in estimators], device=device)
     progress = [_Progress(e.patience, e.lr_patience) for e in estimators]
-    best_state: list[list[torch.Tensor] | None] = [None] * k_all
+    best_state: list[torch.Tensor | None] = [None] * k_all
     active = list(range(k_all))
     y_active, y_val_active = yt, yv
     step = 0
@@ -275,14 +298,13 @@ def fit_ensemble(
                     None if mask is None else mask[:, part] / (1 - rate)
                     for mask, rate in zip(chunk_masks, rates)
                 ]
-                out = _forward(members, xt[rows], masks)
+                inputs = xt[rows]
+                outputs = _forward(members, inputs, masks)
                 target = torch.gather(y_active, 1, rows.unsqueeze(2).expand(-1, -1, yt.shape[2]))
-                loss = ((out - target) ** 2).mean(dim=(1, 2)).sum()  # each member's own MSE: no coupling
-                grads = list(torch.autograd.grad(loss, members.parameters))
                 step += 1
-                members.adam(grads, lr[active], step)
+                members.adam(_gradient(members, inputs, outputs, masks, target), lr[active], step)
         with torch.no_grad():
-            val_out = _forward(members, xv.expand(len(active), -1, -1), [None] * len(rates))
+            val_out = _forward(members, xv.expand(len(active), -1, -1), [None] * len(rates))[-1]
             val_loss = ((val_out - y_val_active) ** 2).mean(dim=(1, 2)).cpu().numpy()
         stopped = []
         for slot, m in enumerate(active):
@@ -293,7 +315,7 @@ def fit_ensemble(
             if reduce:
                 lr[m] *= float(estimators[m].lr_factor)
             if improved:
-                best_state[m] = [p.detach()[slot : slot + 1].clone() for p in members.parameters]
+                best_state[m] = members.flat[slot : slot + 1].clone()
             if stop:
                 stopped.append(slot)
         if stopped:

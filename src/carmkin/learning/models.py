@@ -69,7 +69,18 @@ def fit_estimator(
     else:
         with _openmp().limit(limits=1, user_api="openmp"):
             estimator.fit(x, y)
+        for forest in _forests(estimator):
+            # a forest's threads add their trees' predictions in the order they finish: the sum's last bits
+            # then vary from run to run. Its fit does not depend on n_jobs; one job predicts in tree order.
+            forest.set_params(n_jobs=1)
     return time.perf_counter() - start
+
+
+def _forests(estimator: BaseEstimator) -> list[RandomForestRegressor]:
+    """The Random Forests in ``estimator`` (bare, the last step of a pipeline, or one per output)."""
+    last = getattr(estimator, "steps", [(None, estimator)])[-1][1]
+    models = getattr(last, "estimators_", []) if isinstance(last, MultiOutputRegressor) else [last]
+    return [model for model in models if isinstance(model, RandomForestRegressor)]
 
 
 def predict(estimator: BaseEstimator, x: np.ndarray) -> np.ndarray:

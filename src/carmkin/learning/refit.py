@@ -8,11 +8,12 @@ import time
 import numpy as np
 import pandas as pd
 
+from carmkin.kinematics.robot import CarmTable
 from carmkin.learning.encoding import Task
 from carmkin.learning.families import make_estimator
 from carmkin.learning.mlp import can_share_ensemble, fit_ensemble
 from carmkin.learning.models import KinematicsModel, OutputSlice, fit_estimator
-from carmkin.learning.settings import FamilySettings
+from carmkin.learning.settings import Encoding, FamilySettings
 
 
 def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val, val_out, seed: int) -> dict:
@@ -45,6 +46,25 @@ def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val,
             fit = {"fit_s": share, "epochs": e.epochs_, "best_epoch": e.best_epoch_, "final_lr": e.final_lr_}
             out[name] = (e, {**fit, "ensemble": len(group)})
     return {name: out[name] for name in chosen}
+
+
+def refit_job(
+    dof: int,
+    direction: str,
+    encoding: Encoding,
+    pose_convention: str,
+    family: FamilySettings,
+    chosen: dict,
+    x,
+    train_out,
+    x_val,
+    val_out,
+    seed: int,
+) -> dict:
+    """:func:`refit` from picklable arguments (the task is rebuilt from its DoF, direction, encoding and pose
+    convention), for a worker process."""
+    task = Task(CarmTable(dof, pose_convention=pose_convention), direction, encoding)
+    return refit(task, family, chosen, x, train_out, x_val, val_out, seed)
 
 
 def refit_multi(family: FamilySettings, chosen: dict, x, ys: dict, x_val, ys_val: dict, seed: int) -> dict:

@@ -71,8 +71,8 @@ def encoding(params: Params, key: str) -> Encoding:
 
 @dataclass(frozen=True)
 class TrainSettings:
-    """``train``: directions, seed, encoding, cross-validation and torch threads; the pose convention
-    of the data (``robot.pose_convention``)."""
+    """``train``: directions, seed, encoding, cross-validation, torch threads and the processes that refit the
+    networks; the pose convention of the data (``robot.pose_convention``)."""
 
     directions: tuple[str, ...]
     seed: int
@@ -80,6 +80,7 @@ class TrainSettings:
     cv_folds: int
     cv_rows: int
     torch_threads: int
+    network_workers: int
     pose_convention: str
 
 
@@ -106,6 +107,7 @@ def training(params: Params) -> TrainSettings:
         params.integer("train.cv_folds", minimum=2),
         params.integer("train.cv_rows", minimum=10),
         params.integer("train.torch_threads"),
+        params.integer("train.network_workers", minimum=0),
         str(convention),
     )
 

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import multiprocessing
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import joblib
@@ -21,7 +23,7 @@ from carmkin.learning import settings as learning
 from carmkin.learning.encoding import Component, Task
 from carmkin.learning.families import check_family
 from carmkin.learning.models import KinematicsModel
-from carmkin.learning.refit import refit
+from carmkin.learning.refit import refit_job
 from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_counts, study_spec
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import flatten, stage_run
@@ -107,32 +109,54 @@ def choose(
 
 
 def train_family(
-    stage: TrainStage, dof: int, rows: TaskRows, family: learning.FamilySettings, storage, bar
-) -> dict:
-    """Tune every component of one family, refit them on the training rows and write the bundle; return
-    the details per component."""
+    stage: TrainStage, dof: int, rows: TaskRows, family: learning.FamilySettings, storage, bar, workers
+) -> Callable[[], dict]:
+    """Tune every component of one family and start their refit on the training rows (a network family's on
+    one of the ``workers`` processes when there are any); return what completes it: waits for the refit,
+    writes the bundle and returns the details per component."""
     task, details = rows.task, {}
     for component in task.components:
         bar.set_postfix_str(f"{task.direction} {family.name} {component.name}")
         details[component.name] = choose(stage, dof, rows, family, component, storage)
         bar.update()
-    bar.set_postfix_str(f"{task.direction} {family.name} refit")
     chosen = {name: d["hyperparameters"] for name, d in details.items()}
-    fitted = refit(task, family, chosen, rows.x, rows.train_out, rows.x_val, rows.val_out, stage.train.seed)
-    for name, (_, fit) in fitted.items():
-        details[name].update(fit)
-    estimators = {name: estimator for name, (estimator, _) in fitted.items()}
-    bundle = KinematicsModel(
-        dof,
-        task.direction,
-        stage.train.encoding,
-        family.name,
-        estimators,
-        details,
-        stage.train.pose_convention,
-    )
-    write_atomic(PATHS.model(dof, task.direction, family.name), lambda tmp: joblib.dump(bundle, tmp))
-    return details
+    train = stage.train
+    job = (dof, task.direction, train.encoding, train.pose_convention, family, chosen)
+    job += (rows.x, rows.train_out, rows.x_val, rows.val_out, train.seed)
+    if family.network and workers is not None:
+        fitted_of = workers.apply_async(refit_job, job).get
+    else:
+        bar.set_postfix_str(f"{task.direction} {family.name} refit")
+        fitted = refit_job(*job)
+        fitted_of = lambda: fitted  # noqa: E731
+
+    def complete() -> dict:
+        fitted = fitted_of()
+        for name, (_, fit) in fitted.items():
+            details[name].update(fit)
+        estimators = {name: estimator for name, (estimator, _) in fitted.items()}
+        bundle = KinematicsModel(
+            dof, task.direction, train.encoding, family.name, estimators, details, train.pose_convention
+        )
+        write_atomic(PATHS.model(dof, task.direction, family.name), lambda tmp: joblib.dump(bundle, tmp))
+        return details
+
+    return complete
+
+
+def network_workers(train: learning.TrainSettings):
+    """``train.network_workers`` spawned processes with ``train.torch_threads`` torch threads each (None for
+    0: the networks refit in the stage's process)."""
+    if train.network_workers == 0:
+        return None
+    context = multiprocessing.get_context("spawn")  # not fork: the stage's process runs threads
+    return context.Pool(train.network_workers, torch.set_num_threads, (train.torch_threads,))
+
+
+def training_order(families: dict[str, learning.FamilySettings]) -> list[learning.FamilySettings]:
+    """The networks first, uncapped ones first among them, so that their refits (the longest) start while the
+    stage fits the other families; otherwise in the order of ``model``."""
+    return sorted(families.values(), key=lambda family: (not family.network, family.epoch_cap))
 
 
 #: The paper's epoch budget of the MLP recipe (sections 3.5.5 and 3.6: up to 300 epochs, early stopping).
@@ -195,12 +219,20 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
         )
         total = sum(len(t.components) for t in tasks) * len(stage.families)
         bar = tqdm(total=total, desc=f"train {dof}-DoF", unit="study", disable=not progress)
-        for task in tasks:
-            rows = task_rows(task, samples, index, train)
-            for family in stage.families.values():
-                summary["studies"][f"{task.direction}/{family.name}"] = train_family(
-                    stage, dof, rows, family, storage, bar
-                )
+        workers = network_workers(train)
+        try:
+            completions = {}
+            for task in tasks:
+                rows = task_rows(task, samples, index, train)
+                for family in training_order(stage.families):
+                    key = f"{task.direction}/{family.name}"
+                    completions[key] = train_family(stage, dof, rows, family, storage, bar, workers)
+            bar.set_postfix_str("network refits")
+            for key in (f"{t.direction}/{name}" for t in tasks for name in stage.families):
+                summary["studies"][key] = completions[key]()
+        finally:
+            if workers is not None:
+                workers.terminate()
         bar.close()
         summary["duration_s"] = time.perf_counter() - start
         mlflow.log_metric("duration_s", summary["duration_s"])
