@@ -595,6 +595,7 @@ stages:
     - src/carmkin/kinematics/robot.py
     - src/carmkin/kinematics/search.py
     - src/carmkin/learning/__init__.py
+    - src/carmkin/learning/boosters.py
     - src/carmkin/learning/encoding.py
     - src/carmkin/learning/families.py
     - src/carmkin/learning/metrics.py

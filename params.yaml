@@ -116,6 +116,8 @@ explain:
   lattice_rows: 20000
   pca_variance: 0.99
   seed: 2026
+  booster_rows: 10000
+  booster_seeds: 3
 baseline:
   max_poses: 2000
   fk_latency_samples: 1000

@@ -107,6 +107,11 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   lattice_rows: 20000          # and PCA's kept components on this many lattice configurations (all DoFs)
   pca_variance: 0.99           # the variance share PCA keeps (the paper protocol's mlp_pca)
   seed: 2026
+  # the family's FK and IK models at explain.dof refit with the paper's exact-split GradientBoostingRegressor
+  # and with its own booster (its chosen hyperparameters), each on this many training rows drawn with each
+  # seed: the same model within the seed spread? (the exact booster on every row: 71 min at 9-DoF)
+  booster_rows: 10000
+  booster_seeds: 3
 
 baseline:
   max_poses: 2000              # test poses per DoF solved by ml, numeric and hybrid

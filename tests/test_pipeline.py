@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from sklearn.preprocessing import StandardScaler
 
 from carmkin.choices import DOF_CONFIGURATIONS
 from carmkin.config import compose
@@ -334,7 +335,7 @@ def test_results_open_with_every_claim_checked_against_a_measurement(smoke_proje
     hypotheses = text.split("## The headline gap's hypotheses, measured")[1].split("\n## ")[0]
     table = hypotheses.strip().split("\n\n")[0].splitlines()[2:]  # the first table's rows
     outcomes = [line.split("|")[3].strip() for line in table]
-    assert len(outcomes) == 5 and all(o.startswith(("held", "failed", "cannot show here")) for o in outcomes)
+    assert len(outcomes) == 6 and all(o.startswith(("held", "failed", "cannot show here")) for o in outcomes)
 
 
 def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project):
@@ -376,6 +377,45 @@ def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project)
     summary = json.loads((smoke_project / "reports/metrics/explain.json").read_text())["lattice"]
     assert summary["lattice_free"] == smoke_params()["generate"]["n_free"]["dof9"]
     assert summary["nearest_train_test"]["lattice"]["duplicates"] == 0  # each lattice point drawn once
+    seeds = pd.read_csv(smoke_project / "reports/explain/booster_seeds.csv")
+    assert len(seeds) == 2 * explain["booster_seeds"] * (6 + 9) and set(seeds["booster"]) == {
+        "exact",
+        "lightgbm",
+    }
+    boosters = pd.read_csv(smoke_project / "reports/explain/boosters.csv").set_index(
+        ["direction", "component"]
+    )
+    stats = seeds.groupby(["direction", "component", "booster"])["test_mae"].agg(["mean", "std"]).unstack()
+    difference = (stats["mean"]["exact"] - stats["mean"]["lightgbm"]).abs()
+    assert np.allclose(boosters["mean_difference"], difference.loc[boosters.index])
+    spread = stats["std"].max(axis=1).loc[boosters.index]
+    assert (boosters["within_spread"] == (boosters["mean_difference"] <= spread)).all()
+    # one exact cell refit independently: scikit-learn's booster on the seeded training draw
+    from sklearn.ensemble import GradientBoostingRegressor
+
+    from carmkin.data.samples import subsample
+    from carmkin.learning.models import load_model
+
+    tuned = load_model(smoke_project / "models/dof9/fk-gbm.joblib")
+    samples, index = learning_data(Paths(smoke_project), 9)
+    seed = explain["seed"]
+    train_in, train_out = subsample(
+        learning_frames(samples, index, "fk", "train"), explain["booster_rows"], seed
+    )
+    test_in, test_out = learning_frames(samples, index, "fk", "test")
+    hp = tuned.details["ty"]["hyperparameters"]
+    scaler = StandardScaler().fit(tuned.task.features(train_in))
+    exact = GradientBoostingRegressor(
+        learning_rate=hp["learning_rate"],
+        n_estimators=hp["n_estimators"],
+        max_depth=hp["max_depth"],
+        random_state=seed,
+    ).fit(scaler.transform(tuned.task.features(train_in)), train_out["ty"].to_numpy())
+    error = 1000 * np.abs(
+        exact.predict(scaler.transform(tuned.task.features(test_in))) - test_out["ty"].to_numpy()
+    )
+    recorded = seeds.query("direction == 'fk' and component == 'ty' and booster == 'exact' and seed == @seed")
+    assert float(recorded["test_mae"].item()) == pytest.approx(float(error.mean()), rel=1e-9)
 
 
 def cell(results: pd.DataFrame, **keys) -> float:

@@ -36,6 +36,8 @@ explain:
   trees: [50, 100, 200]
   lattice_families: [gbm]
   lattice_rows: 500
+  booster_rows: 200
+  booster_seeds: 2
 baseline:
   max_poses: 100
   fk_latency_samples: 100

@@ -16,9 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
-
-import numpy as np
 
 from carmkin import settings
 from carmkin.config import load_params
@@ -26,9 +23,8 @@ from carmkin.data.samples import learning_data, learning_frames
 from carmkin.data.splits import stratified_split
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning import settings as learning_settings
+from carmkin.learning.boosters import booster_errors, within_seed_spread
 from carmkin.learning.encoding import Task
-from carmkin.learning.families import gbm
-from carmkin.learning.models import fit_estimator, predict
 from carmkin.paths import PATHS
 
 
@@ -46,77 +42,37 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     params = settings.Params(load_params(args.params))
     train, split = learning_settings.training(params), settings.split(params)
+    family = learning_settings.families(params)["gbm"]
     samples, _ = learning_data(PATHS, args.dof)
     task = Task(CarmTable(args.dof, pose_convention=train.pose_convention), "fk", train.encoding)
     free = samples[samples["label"] == "free"].reset_index(drop=True)
-    boosters = {
-        "exact": {"booster": "exact"},
-        "lightgbm": {"booster": "lightgbm", "max_bin": args.max_bin, "n_jobs": 2},
-    }
-    scores: dict[tuple[str, str], list[float]] = {}
-    seconds: dict[str, list[float]] = {b: [] for b in boosters}
-    for seed in range(split.seed, split.seed + args.seeds):
+
+    def frames_of(seed: int):
         _, subset = stratified_split(
             free[["tx", "ty", "tz"]].to_numpy(), dict(split.fractions), split.n_strata, seed
         )
         index = free[["sample"]].assign(split=subset.astype(str))
-        (train_in, train_out), (test_in, test_out) = (
-            learning_frames(samples, index, "fk", s) for s in ("train", "test")
-        )
-        x, x_test = task.features(train_in), task.features(test_in)
-        for component in task.components:
-            y = task.targets(component, train_out)
-            true = test_out[component.name].to_numpy(dtype=float)
-            for booster, extra in boosters.items():
-                estimator = gbm(
-                    **extra,
-                    learning_rate=args.learning_rate,
-                    n_estimators=args.trees,
-                    max_depth=args.depth,
-                    n_outputs=y.shape[1],
-                    seed=seed,
-                )
-                start = time.perf_counter()
-                fit_estimator(estimator, x, y)
-                seconds[booster].append((time.perf_counter() - start) / args.trees / y.shape[1])
-                error = task.error(component, task.decode(component, predict(estimator, x_test)), true)
-                scores.setdefault((component.name, booster), []).append(float(np.mean(np.abs(error))))
-    for component in task.components:
-        rows = {}
-        for booster in boosters:
-            values = np.array(scores[component.name, booster])
-            rows[booster] = {
-                "mean": float(values.mean()),
-                "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0,
-            }
-            print(
-                json.dumps(
-                    {
-                        "dof": args.dof,
-                        "component": component.name,
-                        "booster": booster,
-                        "test_mae_mean": rows[booster]["mean"],
-                        "test_mae_std": rows[booster]["std"],
-                        "unit": "deg" if component.is_angle else "mm",
-                        "s_per_tree": float(np.mean(seconds[booster])),
-                    }
-                ),
-                flush=True,
-            )
-        difference = abs(rows["exact"]["mean"] - rows["lightgbm"]["mean"])
-        spread = max(rows["exact"]["std"], rows["lightgbm"]["std"])
-        print(
-            json.dumps(
-                {
-                    "dof": args.dof,
-                    "component": component.name,
-                    "mean_difference": difference,
-                    "seed_std": spread,
-                    "within_spread": bool(difference <= spread),
-                }
-            ),
-            flush=True,
-        )
+        return tuple(learning_frames(samples, index, "fk", s) for s in ("train", "test"))
+
+    chosen = {"learning_rate": args.learning_rate, "n_estimators": args.trees, "max_depth": args.depth}
+    boosters = {
+        "exact": {"booster": "exact"},
+        "lightgbm": {"booster": "lightgbm", "max_bin": args.max_bin, "n_jobs": 2},
+    }
+    seeds = list(range(split.seed, split.seed + args.seeds))
+    hyperparameters = {c.name: chosen for c in task.components}
+    errors = booster_errors(task, family, hyperparameters, boosters, frames_of, seeds)
+    stats = errors.groupby(["component", "booster"], sort=False)
+    for (component, booster), group in stats:
+        line = {"dof": args.dof, "component": component, "booster": booster}
+        line |= {"test_mae_mean": float(group["test_mae"].mean())}
+        line |= {"test_mae_std": float(group["test_mae"].std(ddof=1)) if len(group) > 1 else 0.0}
+        line |= {"unit": "deg" if component.startswith("r") else "mm"}
+        line |= {"s_per_tree": float((group["fit_s"] / args.trees).mean())}
+        print(json.dumps(line), flush=True)
+    for row in within_seed_spread(errors).to_dict("records"):
+        verdict = {k: row[k] for k in ("component", "mean_difference", "seed_std", "within_spread")}
+        print(json.dumps({"dof": args.dof, **verdict}), flush=True)
 
 
 if __name__ == "__main__":

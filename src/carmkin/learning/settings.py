@@ -441,7 +441,8 @@ class ExplainSettings:
     of one fit, for each k of ``trees``); the regular lattice (``lattice_levels`` values per joint) of the
     lattice dataset at that DoF (the profile's size, the same split, ``lattice_families`` refit on it) and
     of the ``lattice_rows`` configurations on which PCA's kept components are counted; the variance share
-    PCA keeps, and the seed of the lattice draw and the refits."""
+    PCA keeps, and the seed of the lattice draw and the refits; the boosting family's models against the
+    paper's exact-split booster on ``booster_rows`` training rows with ``booster_seeds`` seeds."""
 
     dof: int
     family: str
@@ -451,6 +452,8 @@ class ExplainSettings:
     lattice_families: tuple[str, ...]
     pca_variance: float
     seed: int
+    booster_rows: int
+    booster_seeds: int
 
 
 def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSettings:
@@ -459,9 +462,10 @@ def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSet
     if dof not in pipeline:
         raise ConfigError("explain.dof", dof, f"one of the pipeline's dofs {pipeline}")
     family_ = params.get("explain.family")
-    staged = [name for name, f in trained.items() if f.staged is not None]
+    staged = [name for name, f in trained.items() if f.staged is not None and "booster" in f.fixed]
     if family_ not in staged:
-        raise ConfigError("explain.family", family_, f"a trained family with a staged tree count: {staged}")
+        allowed = f"a trained boosting family (a staged tree count and a fixed booster): {staged}"
+        raise ConfigError("explain.family", family_, allowed)
     trees = params.get("explain.trees")
     if (
         not isinstance(trees, list)
@@ -483,4 +487,6 @@ def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSet
         tuple(on_lattice),
         params.fraction("explain.pca_variance"),
         params.integer("explain.seed", minimum=0),
+        params.integer("explain.booster_rows", minimum=10),
+        params.integer("explain.booster_seeds", minimum=2),
     )

@@ -119,6 +119,21 @@ def trees_row(trees: pd.DataFrame) -> list[str] | None:
     ]
 
 
+def boosters_row(boosters: pd.DataFrame, summary: dict) -> list[str] | None:
+    """carmkin's booster is the paper's exact-split GradientBoostingRegressor, within the seed spread."""
+    if boosters.empty:
+        return None
+    within = int(boosters["within_spread"].sum())
+    own = next(c[: -len("_mean")] for c in boosters.columns if c.endswith("_mean") and c != "exact_mean")
+    relative = (boosters["mean_difference"] / boosters["exact_mean"]).max()
+    measured = f"{own} against the exact booster, FK and IK, every component: the mean test MAEs differ by"
+    measured += f" at most the seed std on {within} of {len(boosters)} (largest difference {relative:.1%} of"
+    measured += f" the exact booster's MAE; {summary['booster_rows']} training rows,"
+    measured += f" {summary['booster_seeds']} seeds)"
+    outcome = HELD if within == len(boosters) else FAILED
+    return [f"{own} stands in for the paper's booster", measured, f"{outcome} (rule: every component within)"]
+
+
 def hypothesis_lines(tables: dict[str, pd.DataFrame], summary: dict) -> list[str]:
     rows = [
         units_row(tables["units"]),
@@ -126,6 +141,7 @@ def hypothesis_lines(tables: dict[str, pd.DataFrame], summary: dict) -> list[str
         lattice_row(tables["lattice"], summary.get("lattice", {})),
         pca_row(tables["pca"]),
         trees_row(tables["trees"]),
+        boosters_row(tables["boosters"], summary),
     ]
     return [
         "| hypothesis | measured (stage explain) | outcome |",

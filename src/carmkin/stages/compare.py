@@ -37,7 +37,7 @@ def configure(params: settings.Params) -> CompareStage:
 
 
 #: The explain stage's tables results.md reports.
-EXPLAIN_TABLES = ("units", "implied_sd", "lattice", "pca", "trees")
+EXPLAIN_TABLES = ("units", "implied_sd", "lattice", "pca", "trees", "boosters")
 
 
 def evidence(stage: CompareStage, results: pd.DataFrame) -> Evidence:

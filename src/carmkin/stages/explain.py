@@ -13,8 +13,13 @@ each measured (results.md reports what held and what did not):
   ``explain.lattice_families`` refit on it with their chosen hyperparameters: test MAE per component on the
   lattice beside the uniform data's, and the nearest training row of each test row on both.
 
-Writes ``reports/explain/{units,implied_sd,pca,trees,lattice}.csv``, ``reports/metrics/explain.json`` and
-``reports/figures/explain_trees_dof<N>.png``.
+- ``boosters``: the boosting family's FK and IK models at ``explain.dof`` refit with the paper's exact-split
+  GradientBoostingRegressor and with their own booster, on ``explain.booster_rows`` training rows drawn with
+  each of ``explain.booster_seeds`` seeds: per component, the difference of the mean test MAE against the
+  seed spread (``booster_seeds``: every seed's test MAE).
+
+Writes ``reports/explain/{units,implied_sd,pca,trees,lattice,boosters,booster_seeds}.csv``,
+``reports/metrics/explain.json`` and ``reports/figures/explain_trees_dof<N>.png``.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from carmkin.data.splits import stratified_split
 from carmkin.files import write_csv, write_json
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning import settings as learning
+from carmkin.learning.boosters import booster_errors, within_seed_spread
 from carmkin.learning.encoding import Task
 from carmkin.learning.families import make_estimator
 from carmkin.learning.metrics import evaluate_split
@@ -239,6 +245,27 @@ def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
     return pd.DataFrame(rows).assign(dof=dof), {"nearest_train_test": nearest, "lattice_free": len(free)}
 
 
+def booster_comparison(stage: ExplainStage) -> pd.DataFrame:
+    """The boosting family's FK and IK models at ``explain.dof``, each component with its chosen
+    hyperparameters, refit with scikit-learn's exact-split GradientBoostingRegressor (the paper's booster) and
+    with the family's own, on ``explain.booster_rows`` training rows drawn with each of
+    ``explain.booster_seeds`` seeds (the models' seed too): test MAE per booster and seed on the evaluate
+    stage's test rows."""
+    dof, family, explain = stage.explain.dof, stage.family, stage.explain
+    samples, index = learning_data(PATHS, dof)
+    seeds = [explain.seed + k for k in range(explain.booster_seeds)]
+    boosters = {"exact": {"booster": "exact"}, str(family.fixed["booster"]): {}}
+    tables = []
+    for direction in stage.train.directions:
+        tuned = load_model(PATHS.model(dof, direction, family.name))
+        train, test = (learning_frames(samples, index, direction, s) for s in ("train", "test"))
+        test = subsample(test, stage.max_rows, stage.train.seed)
+        chosen = {name: d["hyperparameters"] for name, d in tuned.details.items()}
+        frames_of = lambda seed: (subsample(train, explain.booster_rows, seed), test)  # noqa: B023, E731
+        tables.append(booster_errors(tuned.task, family, chosen, boosters, frames_of, seeds))
+    return pd.concat(tables, ignore_index=True).assign(dof=dof, family=family.name)
+
+
 def run(stage: ExplainStage) -> dict:
     with stage_run(stage.tracking, "explain", stage.explain.dof):
         units = standardized(pd.read_csv(PATHS.results), target_sd(stage))
@@ -249,6 +276,8 @@ def run(stage: ExplainStage) -> dict:
             "trees": tree_curve(stage),
         }
         tables["lattice"], on_lattice = lattice_cells(stage)
+        tables["booster_seeds"] = booster_comparison(stage)
+        tables["boosters"] = within_seed_spread(tables["booster_seeds"])
         for name, table in tables.items():
             write_csv(PATHS.explain(name), table)
             mlflow.log_artifact(str(PATHS.explain(name)))
@@ -264,6 +293,10 @@ def run(stage: ExplainStage) -> dict:
             "mae_at_most_trees": {c: {s: float(v) for s, v in row.items()} for c, row in last.iterrows()},
             "pca_kept_uniform_min": int(tables["pca"]["kept_uniform"].min()),
             "lattice": on_lattice,
+            "boosters_within_seed_spread": int(tables["boosters"]["within_spread"].sum()),
+            "booster_components": len(tables["boosters"]),
+            "booster_rows": stage.explain.booster_rows,
+            "booster_seeds": stage.explain.booster_seeds,
         }
         write_json(PATHS.explain_summary, summary)
     return summary
