@@ -649,7 +649,6 @@ stages:
     cmd: python pipelines/compare.py
     deps:
     - reports/results.csv
-    - reports/metrics/results.json
     - reports/headline
     - reports/tuning/optima.csv
     - reports/metrics/split/dof${headline.dof}.json
@@ -674,10 +673,12 @@ stages:
     - src/carmkin/reporting/__init__.py
     - src/carmkin/reporting/claims.py
     - src/carmkin/reporting/comparison.py
+    - src/carmkin/reporting/deviations.py
     - src/carmkin/reporting/headline.py
     - src/carmkin/reporting/hypotheses.py
     - src/carmkin/reporting/markdown.py
     - src/carmkin/reporting/paper.py
+    - src/carmkin/reporting/plots.py
     - src/carmkin/settings.py
     - src/carmkin/stages/__init__.py
     - src/carmkin/stages/compare.py
@@ -689,6 +690,8 @@ stages:
     - interpret.dofs
     outs:
     - reports/results.md:
+        cache: false
+    - reports/figures/results_mae_dof.png:
         cache: false
   baseline:
     foreach: ${dofs}
@@ -790,6 +793,7 @@ stages:
     - src/carmkin/reporting/__init__.py
     - src/carmkin/reporting/claims.py
     - src/carmkin/reporting/comparison.py
+    - src/carmkin/reporting/deviations.py
     - src/carmkin/reporting/headline.py
     - src/carmkin/reporting/hypotheses.py
     - src/carmkin/reporting/markdown.py

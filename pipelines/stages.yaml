@@ -282,7 +282,6 @@ stages:
     cmd: python pipelines/compare.py
     deps:
     - reports/results.csv
-    - reports/metrics/results.json
     - reports/headline
     - reports/tuning/optima.csv
     - reports/metrics/split/dof${headline.dof}.json
@@ -297,6 +296,8 @@ stages:
     - interpret.dofs
     outs:
     - reports/results.md:
+        cache: false
+    - reports/figures/results_mae_dof.png:
         cache: false
 
   baseline:

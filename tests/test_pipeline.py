@@ -303,16 +303,26 @@ def test_headline_cells_cover_the_seeds_the_own_encodings_and_the_epoch_cap(smok
 
 
 def test_comparison_report_lists_every_paper_cell(smoke_project):
+    """results.md: deviations with their costs, the headline cells, the MAE-against-DoF figure, Table 5 with a
+    column per DoF; report.md: every paper cell, the registered models and IK in task space per family."""
     from carmkin.reporting.paper import PAPER_CELLS
 
-    text = (smoke_project / "reports/results.md").read_text()
+    report = (smoke_project / "reports/report.md").read_text()
     for cell in PAPER_CELLS:
-        row = next(line for line in text.splitlines() if line.startswith(f"| {cell.dof}-DoF {cell.what} |"))
+        row = next(line for line in report.splitlines() if line.startswith(f"| {cell.dof}-DoF {cell.what} |"))
         assert "n/a" not in row and row.count("|") == 6
     for dof in DOFS:
-        assert f"| carmkin-ik-{dof}dof@best |" in text and f"| {dof} | mlp_small |" in text
+        assert f"| carmkin-ik-{dof}dof |" in report and f"| {dof} | mlp_small |" in report
+    text = (smoke_project / "reports/results.md").read_text()
     assert "## The headline cells three ways" in text and "**Leakage check**" in text
-    assert "**The MLP epoch cap**" in text and "| gbm | fk | rotations | 9 |" in text
+    assert "**The MLP epoch cap**" in text
+    assert "| family | direction | components | " + " | ".join(f"{d} DoF" for d in DOFS) + " |" in text
+    assert any(line.startswith("| gbm | fk | rotations | ") for line in text.splitlines())
+    deviations = text.split("## Where carmkin deviates from the paper")[1].split("\n## ")[0]
+    booster = next(line for line in deviations.splitlines() if line.startswith("| booster |"))
+    assert "within the seed spread on" in booster and "(stage explain)" in booster
+    assert "![test MAE against DoF](figures/results_mae_dof.png)" in text
+    assert (smoke_project / "reports/figures/results_mae_dof.png").stat().st_size > 5_000
 
 
 def test_results_open_with_every_claim_checked_against_a_measurement(smoke_project):

@@ -7,6 +7,7 @@ import pandas as pd
 
 from carmkin.choices import PAPER_FAMILIES
 from carmkin.reporting.claims import Evidence, claims_lines, implied_sd_lines
+from carmkin.reporting.deviations import deviation_lines
 from carmkin.reporting.headline import explanation_lines, headline_lines, optima_lines
 from carmkin.reporting.hypotheses import hypothesis_lines
 from carmkin.reporting.markdown import cell_values, table_rows, value_range, worst
@@ -68,6 +69,27 @@ def _targets(results: pd.DataFrame) -> list[str]:
     ]
 
 
+#: The figure's panels: (title with unit, direction, components).
+MAE_PANELS = (
+    ("FK translations (mm)", "fk", TRANSLATIONS),
+    ("FK rotations (deg)", "fk", ROTATIONS),
+    ("IK prismatic joints (mm)", "ik", PRISMATIC_9DOF),
+    ("IK revolute joints (deg)", "ik", REVOLUTE_9DOF),
+)
+
+
+def mae_by_dof(results: pd.DataFrame) -> pd.DataFrame:
+    """Test MAE per panel of :data:`MAE_PANELS`, family and DoF: the mean over the panel's components the DoF
+    has (columns panel, family, dof, mae)."""
+    test = results[(results["split"] == "test") & (results["metric"] == "mae")]
+    tables = []
+    for panel, direction, components in MAE_PANELS:
+        part = test[(test["direction"] == direction) & test["component"].isin(components)]
+        means = part.groupby(["family", "dof"], sort=False)["value"].mean().reset_index(name="mae")
+        tables.append(means.assign(panel=panel))
+    return pd.concat(tables, ignore_index=True)[["panel", "family", "dof", "mae"]]
+
+
 def paper_cell_lines(results: pd.DataFrame) -> list[str]:
     """Markdown table: each of the paper's cells beside carmkin's same family and best family."""
     lines = [
@@ -89,62 +111,91 @@ def paper_cell_lines(results: pd.DataFrame) -> list[str]:
     return lines
 
 
+def task_space_lines(results: pd.DataFrame) -> list[str]:
+    """IK in task space per DoF and family (test): FK of the predicted joints against the requested pose."""
+    test = results[(results["split"] == "test") & (results["direction"] == "ik")]
+    return [
+        "FK of the predicted joints, clipped to the limits, against the requested pose (test split).",
+        "",
+        "| DoF | family | position median (mm) | position p95 (mm) | rotation median (deg) | within "
+        "1 mm and 1 deg | raw prediction within limits |",
+        "|---|---|---|---|---|---|---|",
+        *table_rows(
+            test,
+            ["dof", "family"],
+            lambda v: [
+                f"{v['task_position', 'median_mm']:.3g}",
+                f"{v['task_position', 'p95_mm']:.3g}",
+                f"{v['task_rotation', 'median_deg']:.3g}",
+                f"{100 * v['task', 'within_1mm_1deg']:.1f}%",
+                f"{100 * v['task', 'within_limits']:.1f}%",
+            ],
+        ),
+    ]
+
+
 def comparison_markdown(
     results: pd.DataFrame,
-    registered: dict,
     labels: dict[str, str],
     command: str,
     commit: str,
+    figure: str,
     headline: dict[str, pd.DataFrame] | None = None,
     split_summary: dict | None = None,
     evidence: Evidence | None = None,
     explained: dict[str, pd.DataFrame] | None = None,
     explain_summary: dict | None = None,
 ) -> str:
-    """The comparison report as Markdown text; with ``headline`` (``cells``, ``gbm_trees`` and ``optima``
-    tables) the headline cells three ways, the chosen hyperparameters and the measured explanations."""
+    """The comparison report as Markdown text: the claims checked, the deviations from the paper with their
+    measured costs, the hypotheses, and with ``headline`` (``cells``, ``gbm_trees`` and ``optima`` tables) the
+    headline cells three ways, the test MAE against DoF (``figure``, relative to reports/), Table 5 compact
+    and the measured explanations; the per-model tables are in report.md."""
     profile = ", ".join(sorted(set(results["profile"])))
     lines = [
         "# carmkin results beside Jaheen et al. 2026",
         "",
         f"Profile `{profile}`, commit `{commit}`, produced by `{command}` (stage `compare`, from "
         "`reports/results.csv`). Test split; mm for translations and prismatic joints, degrees for angles "
-        "(angle errors wrapped).",
+        "(angle errors wrapped). Every family, DoF, split and component, IK in task space, runtimes and the "
+        "registered models: [report.md](report.md).",
         "",
-        *(
-            ["## The paper's claims, checked", "", *claims_lines(evidence), ""]
-            if evidence is not None
-            else []
-        ),
-        *(
-            [
-                "## The headline gap's hypotheses, measured",
+    ]
+    if evidence is not None:
+        lines += ["## The paper's claims, checked", "", *claims_lines(evidence), ""]
+        if headline is not None and explained is not None:
+            lines += [
+                "## Where carmkin deviates from the paper, and what it costs",
                 "",
-                *hypothesis_lines(explained, explain_summary or {}),
-                "",
-                "Where the paper gives a cell's test RMSE and R2, the two fix its test target's standard "
-                "deviation (R2 = 1 - MSE / Var, stage explain):",
-                "",
-                *implied_sd_lines(explained["implied_sd"]),
+                *deviation_lines(headline["optima"], headline["cells"], explained),
                 "",
             ]
-            if explained is not None
-            else []
-        ),
-        "## The paper's cells",
-        "",
-        *paper_cell_lines(results),
-    ]
+    if explained is not None:
+        lines += [
+            "## The headline gap's hypotheses, measured",
+            "",
+            *hypothesis_lines(explained, explain_summary or {}),
+            "",
+            "Where the paper gives a cell's test RMSE and R2, the two fix its test target's standard "
+            "deviation (R2 = 1 - MSE / Var, stage explain):",
+            "",
+            *implied_sd_lines(explained["implied_sd"]),
+            "",
+        ]
     if headline is not None:
         lines += [
-            "",
             "## The headline cells three ways: the paper, carmkin with its protocol, carmkin's encodings",
             "",
             *headline_lines(headline["cells"]),
             "",
-            "## Why the cells differ: measured",
-            "",
-            *explanation_lines(headline["cells"], headline["gbm_trees"], split_summary),
+        ]
+    lines += [
+        "## Test MAE against DoF, every family",
+        "",
+        f"![test MAE against DoF]({figure})",
+        "",
+    ]
+    if headline is not None:
+        lines += [
             "## Hyperparameters: chosen by the grid, or reported by the paper (Table 5)",
             "",
             "`reports/tuning/optima.csv` has every model's values, CV score and trials, and where each value "
@@ -152,6 +203,10 @@ def comparison_markdown(
             "5-fold CV, over what the paper leaves open) or `carmkin` (with the reason).",
             "",
             *optima_lines(headline["optima"]),
+            "",
+            "## Why the cells differ: measured",
+            "",
+            *explanation_lines(headline["cells"], headline["gbm_trees"], split_summary),
         ]
     lines += _targets(results)
     lines += [
@@ -161,66 +216,7 @@ def comparison_markdown(
         "the minimal weighted displacement rule (docs/pipeline.md), so joint-space errors measure different "
         "targets.",
         "",
-        "## Inverse kinematics in task space (not reported by the paper)",
+        "Families: " + "; ".join(f"`{k}` {v}" for k, v in labels.items()) + ".",
         "",
-        "FK of the predicted joints, clipped to the limits, against the requested pose.",
-        "",
-        "| DoF | family | position median (mm) | position p95 (mm) | rotation median (deg) | within "
-        "1 mm and 1 deg | raw prediction within limits |",
-        "|---|---|---|---|---|---|---|",
     ]
-    test = results[results["split"] == "test"]
-    lines += table_rows(
-        test[test["direction"] == "ik"],
-        ["dof", "family"],
-        lambda v: [
-            f"{v['task_position', 'median_mm']:.3g}",
-            f"{v['task_position', 'p95_mm']:.3g}",
-            f"{v['task_rotation', 'median_deg']:.3g}",
-            f"{100 * v['task', 'within_1mm_1deg']:.1f}%",
-            f"{100 * v['task', 'within_limits']:.1f}%",
-        ],
-    )
-    lines += [
-        "",
-        "## Forward kinematics: every family (test MAE, max over components)",
-        "",
-        "| DoF | family | translation MAE (mm) | rotation MAE (deg) | geodesic median (deg) |",
-        "|---|---|---|---|---|",
-    ]
-    lines += table_rows(
-        test[test["direction"] == "fk"],
-        ["dof", "family"],
-        lambda v: [
-            f"{max(v[c, 'mae'] for c in TRANSLATIONS):.3g}",
-            f"{max(v[c, 'mae'] for c in ROTATIONS):.3g}",
-            f"{v['rotation_geodesic', 'median_deg']:.3g}",
-        ],
-    )
-    lines += [
-        "",
-        "## Runtime (test split; fit time summed over the component models)",
-        "",
-        "| DoF | direction | family | fit (s) | latency p50 (ms) | latency p99 (ms) | batch "
-        "throughput (/s) |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    lines += table_rows(
-        test[test["component"] == "runtime"],
-        ["dof", "direction", "family"],
-        lambda v: [
-            f"{v['runtime', m]:.3g}"
-            for m in ("fit_s", "latency_p50_ms", "latency_p99_ms", "throughput_per_s")
-        ],
-    )
-    lines += [
-        "",
-        "## Registered models (best family per DoF and direction)",
-        "",
-        "| MLflow model (alias `best`) | family | score |",
-        "|---|---|---|",
-    ]
-    for name, entry in sorted(registered.items()):
-        lines.append(f"| {name}@best | {entry['family']} | {entry['score']:.4g} |")
-    lines += ["", "Families: " + "; ".join(f"`{k}` {v}" for k, v in labels.items()) + ".", ""]
     return "\n".join(lines)

@@ -67,19 +67,20 @@ def _group(direction: str, component: str) -> str:
 
 
 def optima_lines(optima: pd.DataFrame) -> list[str]:
-    """Table-5-like: per family, direction, component group and DoF the values that differ between the
-    family's models (each with how many components chose it, and the kinds of their sources: ``paper``,
-    ``tuned``, ``carmkin``); then, per family, the values every one of its models shares, with their
-    sources."""
-    lines = [
-        "| family | direction | components | DoF | chosen (components) | source | paper (section 3.6) |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    """Table 5, compact: one row per family, direction and component group, one column per DoF, each cell the
+    values that differ between the family's models (with how many components chose each, and the kinds of
+    their sources: ``paper``, ``tuned``, ``carmkin``); then, per family, the values every one of its models
+    shares (with their sources) and the paper's reported optima."""
     optima = optima.assign(
         group=[_group(d, c) for d, c in zip(optima["direction"], optima["component"])],
         chosen=optima["hyperparameters"].map(json.loads),
         given=optima["sources"].map(json.loads),
     )
+    dofs = sorted(optima["dof"].unique())
+    lines = [
+        "| family | direction | components | " + " | ".join(f"{d} DoF" for d in dofs) + " |",
+        "|---|---|---|" + "---|" * len(dofs),
+    ]
     shared = {}
     for family, models in optima.groupby("family", sort=False):
         values = {
@@ -88,23 +89,31 @@ def optima_lines(optima: pd.DataFrame) -> list[str]:
         }
         varying = {k for k, seen in values.items() if len(seen) > 1 or len(models) == 1}
         shared[family] = {k: models["given"].iloc[0][k] for k in sorted(set(values) - varying)}
-        for (direction, group, dof), part in models.groupby(["direction", "group", "dof"], sort=False):
-            shown: dict[str, int] = {}
-            kinds = set()
-            for chosen, given in zip(part["chosen"], part["given"]):
-                key = ", ".join(f"{k} {chosen[k]}" for k in sorted(chosen) if k in varying)
-                shown[key] = shown.get(key, 0) + 1
-                kinds |= {given[k]["source"].split(":")[0] for k in chosen if k in varying}
-            paper = PAPER_OPTIMA.get("mlp" if family.startswith("mlp") else family, "")
-            chosen, kinds_text = "; ".join(f"{k} ({n})" for k, n in shown.items()), ", ".join(sorted(kinds))
-            lines.append(f"| {family} | {direction} | {group} | {dof} | {chosen} | {kinds_text} | {paper} |")
+        if not varying:
+            continue
+        for (direction, group), rows in models.groupby(["direction", "group"], sort=False):
+            cells = []
+            for dof in dofs:
+                part = rows[rows["dof"] == dof]
+                shown: dict[str, int] = {}
+                kinds = set()
+                for chosen, given in zip(part["chosen"], part["given"]):
+                    key = ", ".join(f"{k} {chosen[k]}" for k in sorted(chosen) if k in varying)
+                    shown[key] = shown.get(key, 0) + 1
+                    kinds |= {given[k]["source"].split(":")[0] for k in chosen if k in varying}
+                text = "; ".join(f"{key} (x{n})" for key, n in shown.items())
+                cells.append(f"{text} [{', '.join(sorted(kinds))}]" if shown else "")
+            lines.append(f"| {family} | {direction} | {group} | " + " | ".join(cells) + " |")
     lines.append("")
     for family, values in shared.items():
-        if values:
-            same = "; ".join(
-                f"{k} {v.get('value', v.get('search'))} ({v['source']})" for k, v in values.items()
-            )
-            lines.append(f"- `{family}`, every model: {same}")
+        by_source: dict[str, list[str]] = {}
+        for k, v in values.items():
+            by_source.setdefault(v["source"], []).append(f"{k} {v.get('value', v.get('search'))}")
+        same = "; ".join(f"{', '.join(keys)} ({source})" for source, keys in by_source.items())
+        paper = PAPER_OPTIMA.get("mlp" if family.startswith("mlp") else family)
+        parts = [f"every model: {same}" if same else "", f"the paper (section 3.6): {paper}" if paper else ""]
+        if any(parts):
+            lines.append(f"- `{family}`: " + "; ".join(p for p in parts if p))
     return lines
 
 

@@ -296,6 +296,24 @@ def train_test_trees(curve: pd.DataFrame, path: str | Path) -> Path:
     return _save(fig, path)
 
 
+def mae_against_dof(table: pd.DataFrame, path: str | Path) -> Path:
+    """Stage compare: test MAE against DoF (columns ``panel``, ``family``, ``dof``, ``mae``), one panel per
+    ``panel`` (in order of appearance; its unit in parentheses), one line per family, log scale."""
+    panels = list(table.groupby("panel", sort=False))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.6), squeeze=False)
+    for ax, (panel, part) in zip(axes[0], panels):
+        for n, (family, line) in enumerate(part.groupby("family", sort=False)):
+            style = "--" if n >= 10 else "-"
+            ax.plot(line["dof"], line["mae"], style, color=f"C{n % 10}", marker="o", ms=3, label=family)
+        ax.set_title(panel, fontsize=9)
+        ax.set_xlabel("DoF", fontsize=8)
+        ax.set_xticks(sorted(part["dof"].unique()))
+        ax.set_yscale("log")
+    axes[0][-1].legend(fontsize=6, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    fig.suptitle("test MAE against DoF (mean over the panel's components)")
+    return _save(fig, path)
+
+
 def plan_figure(table: pd.DataFrame, dof: int, path: str | Path) -> Path:
     """Stage plan: per set of waypoints, the share of segments whose direct interpolation touches the table,
     and how the segments were reached (direct, planned, failed); planning time per segment by status."""

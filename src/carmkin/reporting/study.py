@@ -11,7 +11,7 @@ import pandas as pd
 
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
-from carmkin.reporting.comparison import paper_cell_lines
+from carmkin.reporting.comparison import paper_cell_lines, task_space_lines
 from carmkin.reporting.markdown import image, table_rows
 
 REPORT_FIGURES = PATHS.stage_figures("report")
@@ -309,6 +309,7 @@ def study_markdown(
             *[image(p, p.stem) for p in sorted(figures.glob("*.png"))],
             "",
         ]
+    lines += ["## Inverse kinematics in task space", "", *task_space_lines(results), ""]
     lines += [
         "## Runtime (test split; fit time summed over the component models)",
         "",

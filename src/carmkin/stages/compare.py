@@ -1,5 +1,7 @@
-"""Stage ``compare``: ``reports/results.md``: the paper's claims checked one by one, then the cells beside
-carmkin's, from ``reports/results.csv`` and the explain, headline, interpret and baseline stages' outputs."""
+"""Stage ``compare``: ``reports/results.md``: the paper's claims checked one by one, carmkin's deviations
+and what they cost, the hypotheses, the headline cells, test MAE against DoF
+(``reports/figures/results_mae_dof.png``) and Table 5, from ``reports/results.csv`` and the explain,
+headline, interpret and baseline stages' outputs."""
 
 from __future__ import annotations
 
@@ -13,8 +15,9 @@ from carmkin.files import write_atomic
 from carmkin.learning.settings import families
 from carmkin.paths import PATHS
 from carmkin.provenance import git_commit
+from carmkin.reporting import plots
 from carmkin.reporting.claims import Evidence
-from carmkin.reporting.comparison import comparison_markdown
+from carmkin.reporting.comparison import comparison_markdown, mae_by_dof
 
 
 @dataclass(frozen=True)
@@ -36,6 +39,8 @@ def configure(params: settings.Params) -> CompareStage:
     )
 
 
+#: results.md's figure of test MAE against DoF (reports/figures/).
+MAE_FIGURE = "results_mae_dof.png"
 #: The explain stage's tables results.md reports.
 EXPLAIN_TABLES = ("units", "implied_sd", "lattice", "pca", "trees", "boosters")
 
@@ -56,19 +61,19 @@ def evidence(stage: CompareStage, results: pd.DataFrame) -> Evidence:
 
 def run(stage: CompareStage) -> str:
     results = pd.read_csv(PATHS.results)
-    registered = json.loads(PATHS.registry_summary.read_text())["registered"]
     headline = {
         "cells": pd.read_csv(PATHS.headline("cells")),
         "gbm_trees": pd.read_csv(PATHS.headline("gbm_trees")),
         "optima": pd.read_csv(PATHS.tuning_table("optima")),
     }
     split_summary = json.loads(PATHS.metrics("split", stage.headline_dof).read_text())
+    plots.mae_against_dof(mae_by_dof(results), PATHS.figures / MAE_FIGURE)
     text = comparison_markdown(
         results,
-        registered,
         stage.labels,
         "make repro",
         git_commit(),
+        f"figures/{MAE_FIGURE}",
         headline,
         {**split_summary, "dof": stage.headline_dof},
         evidence(stage, results),
