@@ -112,11 +112,11 @@ explain:
   lattice_levels: 5
   lattice_families:
   - gbm
-  - rf
+  - knn
   lattice_rows: 20000
   pca_variance: 0.99
   seed: 2026
-  booster_rows: 10000
+  booster_rows: 5000
   booster_seeds: 3
 baseline:
   max_poses: 2000

@@ -103,14 +103,16 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   family: gbm                  # its boosting family, refit once with the most trees below
   trees: [100, 200, 300, 500, 1000, 2000]   # test and train MAE of the first k trees of that one fit
   lattice_levels: 5            # a regular lattice of this many values per joint (5^9 = 1,953,125 points at 9-DoF):
-  lattice_families: [gbm, rf]  # a lattice dataset of the profile's size, same split, these families refit on it
+  lattice_families: [gbm, knn] # a lattice dataset of the profile's size, same split, these families refit on it
+  #   (boosting against neighbours, the cheapest contrast: the forest would cost 8 more minutes at 9-DoF)
   lattice_rows: 20000          # and PCA's kept components on this many lattice configurations (all DoFs)
   pca_variance: 0.99           # the variance share PCA keeps (the paper protocol's mlp_pca)
   seed: 2026
   # the family's FK and IK models at explain.dof refit with the paper's exact-split GradientBoostingRegressor
   # and with its own booster (its chosen hyperparameters), each on this many training rows drawn with each
-  # seed: the same model within the seed spread? (the exact booster on every row: 71 min at 9-DoF)
-  booster_rows: 10000
+  # seed: the same model within the seed spread? (the exact booster on every row: 71 min at 9-DoF; on 5,000
+  # rows about 4 min, to fit the run's budget)
+  booster_rows: 5000
   booster_seeds: 3
 
 baseline:

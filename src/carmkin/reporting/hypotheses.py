@@ -66,8 +66,8 @@ def implied_row(implied: pd.DataFrame) -> list[str] | None:
 
 
 def lattice_row(lattice: pd.DataFrame, summary: dict) -> list[str] | None:
-    """On lattice joints boosting represents the mapping exactly where bagging (and the other refit families)
-    cannot."""
+    """On lattice joints boosting represents the mapping exactly where the other refit families (neighbours,
+    bagging) cannot."""
     fk = lattice[lattice["direction"] == "fk"] if len(lattice) else lattice
     if fk.empty or "gbm" not in set(fk["family"]):
         return None
@@ -88,7 +88,7 @@ def lattice_row(lattice: pd.DataFrame, summary: dict) -> list[str] | None:
     rule = "rule: gbm's error at least 10x lower on the lattice in every component"
     rule += ", the other refit families' not" if others else ""
     return [
-        "joints on a regular lattice: boosting's axis-aligned splits fit the mapping exactly, bagging's not",
+        "joints on a regular lattice: boosting's axis-aligned splits fit the mapping exactly, others' not",
         measured,
         f"{HELD if held else FAILED} ({rule})",
     ]

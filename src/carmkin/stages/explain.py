@@ -142,11 +142,10 @@ def kept_components(x: np.ndarray, variance: float) -> int:
 
 
 def lattice(robot: CarmTable, levels: int, rows: int, seed: int) -> np.ndarray:
-    """``rows`` configurations drawn (seeded) from the regular lattice of ``levels`` values per joint,
-    spanning each joint's limits."""
+    """``rows`` configurations drawn (seeded, with replacement) from the regular lattice of ``levels`` values
+    per joint (:meth:`CarmTable.lattice_points`)."""
     rng = np.random.default_rng([seed, robot.dof, levels])
-    steps = rng.integers(0, levels, size=(rows, robot.nq))
-    return robot.lower + (robot.upper - robot.lower) * steps / (levels - 1)
+    return robot.lattice_points(rng.integers(0, levels**robot.nq, size=rows), levels)
 
 
 def pca_counts(stage: ExplainStage) -> pd.DataFrame:
