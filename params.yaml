@@ -94,7 +94,6 @@ headline:
   - mlp_pca
   seeds:
   - 2027
-  - 2028
   own_encoding:
     revolute: sincos
     rotation: matrix

@@ -94,7 +94,8 @@ ik_solver:                     # carmkin ik and the baseline stage
 headline:                      # stage headline: the headline cells beyond one run (results.md)
   dof: 9
   families: [gbm, mlp_pca]
-  seeds: [2027, 2028]          # more split and model seeds besides train.seed
+  seeds: [2027]                # more split and model seeds besides train.seed (one: the run's budget;
+                               #   each more costs about 7 minutes at 9-DoF)
   own_encoding: {revolute: sincos, rotation: matrix}   # carmkin's encodings, same data, split, hyperparameters
   epoch_cap_dof: 5             # its MLPs refit with the epoch cap of `dof`, beside the uncapped ones
 

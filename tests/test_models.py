@@ -152,6 +152,25 @@ def test_an_ensemble_member_trains_as_the_same_network_alone(fk_data):
         )
 
 
+def test_networks_with_and_without_pca_train_in_one_ensemble_as_alone(fk_data):
+    """Members whose PCAs differ (here: none, and one keeping every component) each read their own inputs and
+    end as when trained alone; PCAs keeping different widths cannot share an ensemble."""
+    task, joints, pose = fk_data
+    x, y = task.features(joints), task.targets(task.components[0], pose)[:, 0]
+    shared = dict(hidden=(16,), dropout=(0.2,), batch_size=32, max_epochs=3, seed=4)
+    members = [TorchMLPRegressor(**shared), TorchMLPRegressor(**shared, pca_variance=0.9999999)]
+    fit_ensemble(members, x[:600], [y[:600]] * 2, x[600:800], [y[600:800]] * 2)
+    assert members[1].pca_.n_components_ == x.shape[1] and members[0].pca_ is None
+    for member in members:
+        alone = TorchMLPRegressor(**shared, pca_variance=member.pca_variance).fit(
+            x[:600], y[:600], x[600:800], y[600:800]
+        )
+        assert np.allclose(alone.predict(x[800:]), member.predict(x[800:]), rtol=0, atol=1e-5)
+    narrow = [TorchMLPRegressor(**shared), TorchMLPRegressor(**shared, pca_variance=0.5)]
+    with pytest.raises(ValueError, match="one width"):
+        fit_ensemble(narrow, x[:600], [y[:600]] * 2, x[600:800], [y[600:800]] * 2)
+
+
 def test_the_written_out_backpropagation_is_autograds_gradient():
     """The trainer's gradient (:func:`_gradient`, dropout masks included) is what torch's autograd computes
     for the same forward pass and loss: each member's mean squared error, summed."""
@@ -207,27 +226,41 @@ def test_the_trainer_is_torchs_adam_on_the_same_batches(fk_data):
 
 
 def test_a_network_refit_on_a_worker_process_is_the_same_model(fk_data):
-    """The train stage's worker processes (``train.network_workers``) refit a network family into exactly the
-    model the stage's own process fits (the same seeds and torch threads)."""
-    from carmkin.learning.refit import refit_job
+    """The train stage's worker processes (``train.network_workers``) refit networks into exactly the models
+    the stage's own process fits (the same seeds and torch threads); two multi-output families of one
+    architecture, refit together as one ensemble, end as each refit alone."""
+    from carmkin.learning.refit import refit_groups, refit_job
     from carmkin.learning.settings import TrainSettings
     from carmkin.stages.train import network_workers
 
     task, joints, pose = fk_data
-    x = task.features(joints)
-    chosen = {c.name: {**HYPER["mlp"], "max_epochs": 3} for c in task.components[:2]}
-    job = (9, "fk", ENCODING, task.robot.pose_convention, declared_families()["mlp"], chosen)
-    job += (x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], 7)
-    workers = network_workers(TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, task.robot.pose_convention))
+    x, convention = task.features(joints), task.robot.pose_convention
+    paper = declared_families("paper")
+    group = [paper["mlp_multi"], paper["mlp_pca_multi"]]
+    values = {"mlp_multi": {}, "mlp_pca_multi": {"pca_variance": 0.9999999}}
+    chosen = {
+        f.name: {c.name: {**HYPER["mlp"], "max_epochs": 3, **values[f.name]} for c in task.components}
+        for f in group
+    }
+    assert refit_groups([paper["mlp"], *group], chosen | {"mlp": chosen["mlp_multi"]}) == [
+        [paper["mlp"]],
+        group,
+    ]
+    rows = (x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], 7)
+    job = (9, "fk", ENCODING, convention, group, chosen, *rows)
+    workers = network_workers(TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, convention))
     try:
         remote = workers.apply_async(refit_job, job).get(timeout=300)
     finally:
         workers.terminate()
     here = refit_job(*job)
-    assert list(remote) == list(chosen)
-    for name, (estimator, fit) in here.items():
-        assert remote[name][1]["epochs"] == fit["epochs"] == 3
-        assert np.array_equal(remote[name][0].predict(x[2500:]), estimator.predict(x[2500:]))
+    for f in group:
+        alone = refit_job(9, "fk", ENCODING, convention, [f], {f.name: chosen[f.name]}, *rows)[f.name]
+        assert list(remote[f.name]) == [c.name for c in task.components]
+        for name, (estimator, fit) in here[f.name].items():
+            assert remote[f.name][name][1]["epochs"] == fit["epochs"] == 3 and fit["ensemble"] == 2
+            assert np.array_equal(remote[f.name][name][0].predict(x[2500:]), estimator.predict(x[2500:]))
+            assert np.allclose(alone[name][0].predict(x[2500:]), estimator.predict(x[2500:]), atol=1e-5)
 
 
 def test_the_mlp_benchmark_reports_steps_and_epochs(capsys):

@@ -322,6 +322,7 @@ def test_comparison_report_lists_every_paper_cell(smoke_project):
     booster = next(line for line in deviations.splitlines() if line.startswith("| booster |"))
     assert "within the seed spread on" in booster and "(stage explain)" in booster
     assert "![test MAE against DoF](figures/results_mae_dof.png)" in text
+    assert "](figures/explain_trees_dof9.png)" in text
     assert (smoke_project / "reports/figures/results_mae_dof.png").stat().st_size > 5_000
 
 

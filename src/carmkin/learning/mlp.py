@@ -29,8 +29,9 @@ BETAS, EPS = (0.9, 0.999), 1e-8
 PLATEAU_THRESHOLD = 1e-4
 #: Dropout masks are drawn for this many steps' rows at a time (per member and layer).
 MASK_CHUNK_STEPS = 64
-#: Hyperparameters that must be equal for networks to train in one ensemble (the rest may differ).
-SHARED = ("hidden", "dropout", "batch_size", "max_epochs", "pca_variance")
+#: Hyperparameters that must be equal for networks to train in one ensemble (the rest may differ; members with
+#: different ``pca_variance`` each read their own inputs, which must then be as wide).
+SHARED = ("hidden", "dropout", "batch_size", "max_epochs")
 
 
 def torch_device() -> torch.device:
@@ -246,24 +247,33 @@ def fit_ensemble(
     x, x_val = np.asarray(x, dtype=float), np.asarray(x_val, dtype=float)
     device = torch_device()
     scaler = StandardScaler().fit(x)
-    pca = (
-        PCA(n_components=first.pca_variance, svd_solver="full").fit(scaler.transform(x))
-        if first.pca_variance < 1.0
-        else None
-    )
+    pcas = {
+        share: PCA(n_components=share, svd_solver="full").fit(scaler.transform(x)) if share < 1.0 else None
+        for share in dict.fromkeys(float(e.pca_variance) for e in estimators)
+    }
     targets, val_targets = [], []
     for estimator, y, y_val in zip(estimators, ys, ys_val):
         y = np.asarray(y, dtype=float).reshape(len(x), -1)
-        estimator.scaler_, estimator.pca_, estimator.device_ = scaler, pca, device
+        estimator.scaler_, estimator.pca_ = scaler, pcas[float(estimator.pca_variance)]
+        estimator.device_ = device
         estimator.y_mean_, estimator.y_std_ = y.mean(axis=0), y.std(axis=0) + 1e-12
         targets.append((y - estimator.y_mean_) / estimator.y_std_)
         val_targets.append(
             (np.asarray(y_val, dtype=float).reshape(len(x_val), -1) - estimator.y_mean_) / estimator.y_std_
         )
-    xt, xv = first._prepare(x), first._prepare(x_val)
+    # one (N, in) input for every member, or (K, N, in) when their PCAs differ
+    own = {share: next(e for e in estimators if float(e.pca_variance) == share) for share in pcas}
+    prepared = {share: (e._prepare(x), e._prepare(x_val)) for share, e in own.items()}
+    if len({inputs.shape[1] for inputs, _ in prepared.values()}) > 1:
+        raise ValueError(f"networks of one ensemble must read inputs of one width; PCA keeps {prepared}")
+    if len(prepared) == 1:
+        xt, xv = next(iter(prepared.values()))
+    else:
+        xt = torch.stack([prepared[float(e.pca_variance)][0] for e in estimators])
+        xv = torch.stack([prepared[float(e.pca_variance)][1] for e in estimators])
     yt = torch.as_tensor(np.stack(targets), dtype=torch.float32, device=device)  # (K, N, n_out)
     yv = torch.as_tensor(np.stack(val_targets), dtype=torch.float32, device=device)
-    nets = [e.network(xt.shape[1], yt.shape[2]).to(device) for e in estimators]
+    nets = [e.network(xt.shape[-1], yt.shape[2]).to(device) for e in estimators]
     linear = [[m for m in net if isinstance(m, torch.nn.Linear)] for net in nets]
     members = _Members(
         [torch.stack([layers[i].weight.detach().T for layers in linear]) for i in range(len(linear[0]))],
@@ -278,12 +288,14 @@ def fit_ensemble(
     best_state: list[torch.Tensor | None] = [None] * k_all
     active = list(range(k_all))
     y_active, y_val_active = yt, yv
+    x_active, x_val_active = xt, (xv if xv.dim() == 3 else None)
     step = 0
     batch = int(first.batch_size)
     for epoch in range(int(first.max_epochs)):
-        orders = torch.stack([torch.randperm(len(xt), generator=order_rng[m]) for m in active]).to(device)
-        for chunk in range(0, len(xt), MASK_CHUNK_STEPS * batch):
-            chunk_rows = min(MASK_CHUNK_STEPS * batch, len(xt) - chunk)
+        n_rows = yt.shape[1]
+        orders = torch.stack([torch.randperm(n_rows, generator=order_rng[m]) for m in active]).to(device)
+        for chunk in range(0, n_rows, MASK_CHUNK_STEPS * batch):
+            chunk_rows = min(MASK_CHUNK_STEPS * batch, n_rows - chunk)
             # dropout keep-masks for the chunk's rows, one draw per member and layer
             chunk_masks = [
                 None
@@ -298,13 +310,18 @@ def fit_ensemble(
                     None if mask is None else mask[:, part] / (1 - rate)
                     for mask, rate in zip(chunk_masks, rates)
                 ]
-                inputs = xt[rows]
+                inputs = (
+                    xt[rows]
+                    if x_active.dim() == 2
+                    else torch.gather(x_active, 1, rows.unsqueeze(2).expand(-1, -1, x_active.shape[2]))
+                )
                 outputs = _forward(members, inputs, masks)
                 target = torch.gather(y_active, 1, rows.unsqueeze(2).expand(-1, -1, yt.shape[2]))
                 step += 1
                 members.adam(_gradient(members, inputs, outputs, masks, target), lr[active], step)
         with torch.no_grad():
-            val_out = _forward(members, xv.expand(len(active), -1, -1), [None] * len(rates))[-1]
+            val_inputs = xv.expand(len(active), -1, -1) if x_val_active is None else x_val_active
+            val_out = _forward(members, val_inputs, [None] * len(rates))[-1]
             val_loss = ((val_out - y_val_active) ** 2).mean(dim=(1, 2)).cpu().numpy()
         stopped = []
         for slot, m in enumerate(active):
@@ -326,6 +343,8 @@ def fit_ensemble(
             kept = torch.tensor(keep, device=device)
             members.keep(kept)
             y_active, y_val_active = y_active[kept], y_val_active[kept]
+            if x_active.dim() == 3:
+                x_active, x_val_active = x_active[kept], x_val_active[kept]
     for m, estimator in enumerate(estimators):
         if best_state[m] is not None:
             with torch.no_grad():

@@ -7,6 +7,8 @@ import time
 
 import numpy as np
 import pandas as pd
+from sklearn.decomposition import PCA
+from sklearn.preprocessing import StandardScaler
 
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning.encoding import Task
@@ -21,11 +23,13 @@ def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val,
     {component: (estimator, {fit_s, and for networks epochs, best_epoch, final_lr, ensemble})}. The network
     components that share an architecture train as one vectorised ensemble
     (:func:`carmkin.learning.mlp.fit_ensemble`; fit_s is then the ensemble's time over its members)."""
+    if family.outputs == "multi":
+        return refit_together(task, [family], {family.name: chosen}, x, train_out, x_val, val_out, seed)[
+            family.name
+        ]
     components = {c.name: c for c in task.components}
     ys = {name: task.targets(components[name], train_out) for name in chosen}
     ys_val = {name: task.targets(components[name], val_out) for name in chosen}
-    if family.outputs == "multi":
-        return refit_multi(family, chosen, x, ys, x_val, ys_val, seed)
     estimators = {
         name: make_estimator(family, best, ys[name].shape[1], seed) for name, best in chosen.items()
     }
@@ -42,10 +46,17 @@ def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val,
         )
         share = (time.perf_counter() - start) / len(group)
         for name in group:
-            e = estimators[name]
-            fit = {"fit_s": share, "epochs": e.epochs_, "best_epoch": e.best_epoch_, "final_lr": e.final_lr_}
-            out[name] = (e, {**fit, "ensemble": len(group)})
+            out[name] = (estimators[name], {"fit_s": share, **_network_fit(estimators[name], len(group))})
     return {name: out[name] for name in chosen}
+
+
+def _network_fit(estimator, ensemble: int) -> dict:
+    return {
+        "epochs": estimator.epochs_,
+        "best_epoch": estimator.best_epoch_,
+        "final_lr": estimator.final_lr_,
+        "ensemble": ensemble,
+    }
 
 
 def refit_job(
@@ -53,49 +64,116 @@ def refit_job(
     direction: str,
     encoding: Encoding,
     pose_convention: str,
-    family: FamilySettings,
-    chosen: dict,
+    families: list[FamilySettings],
+    chosen: dict[str, dict],
     x,
     train_out,
     x_val,
     val_out,
     seed: int,
-) -> dict:
-    """:func:`refit` from picklable arguments (the task is rebuilt from its DoF, direction, encoding and pose
-    convention), for a worker process."""
+) -> dict[str, dict]:
+    """{family: :func:`refit`} of one family, or of several ``outputs: multi`` networks trained together
+    (:func:`refit_together`), from picklable arguments (the task is rebuilt from its DoF, direction, encoding
+    and pose convention), for a worker process; ``chosen``: family -> component -> hyperparameters."""
     task = Task(CarmTable(dof, pose_convention=pose_convention), direction, encoding)
-    return refit(task, family, chosen, x, train_out, x_val, val_out, seed)
-
-
-def refit_multi(family: FamilySettings, chosen: dict, x, ys: dict, x_val, ys_val: dict, seed: int) -> dict:
-    """One estimator fit on every component's targets side by side (``outputs: multi``; the components share
-    one set of hyperparameters), each component answered by its columns (:class:`OutputSlice`); fit_s and the
-    network's epochs are the one fit's (fit_s shared out over the components)."""
-    names = list(chosen)
-    if any(chosen[n] != chosen[names[0]] for n in names):
-        raise ValueError(
-            f"{family.name}: outputs: multi needs one set of hyperparameters for every component"
+    if len(families) > 1:
+        return refit_together(task, families, chosen, x, train_out, x_val, val_out, seed)
+    return {
+        families[0].name: refit(
+            task, families[0], chosen[families[0].name], x, train_out, x_val, val_out, seed
         )
-    widths = [ys[n].shape[1] for n in names]
-    estimator = make_estimator(family, chosen[names[0]], sum(widths), seed)
-    y, y_val = np.hstack([ys[n] for n in names]), np.hstack([ys_val[n] for n in names])
-    if family.network:
+    }
+
+
+def refit_together(
+    task: Task,
+    families: list[FamilySettings],
+    chosen: dict[str, dict],
+    x,
+    train_out,
+    x_val,
+    val_out,
+    seed: int,
+) -> dict[str, dict]:
+    """Per family (``outputs: multi``; its components share one set of hyperparameters) one estimator fit on
+    every component's targets side by side, each component answered by its columns (:class:`OutputSlice`);
+    networks that can share an ensemble (an architecture, inputs of one width) train as one. fit_s and the
+    epochs are the family's one fit's (fit_s shared out over the components and the ensemble's members)."""
+    names = list(chosen[families[0].name])
+    components = {c.name: c for c in task.components}
+    ys = [task.targets(components[n], train_out) for n in names]
+    widths = [y.shape[1] for y in ys]
+    y, y_val = np.hstack(ys), np.hstack([task.targets(components[n], val_out) for n in names])
+    estimators = {}
+    for family in families:
+        hyperparameters = [chosen[family.name][n] for n in names]
+        if any(h != hyperparameters[0] for h in hyperparameters):
+            raise ValueError(
+                f"{family.name}: outputs: multi needs one set of hyperparameters for every component"
+            )
+        estimators[family.name] = make_estimator(family, hyperparameters[0], sum(widths), seed)
+    fits = {}
+    for family in families:
+        if not family.network:
+            seconds = fit_estimator(estimators[family.name], x, y, x_val, y_val)
+            fits[family.name] = {"fit_s": seconds / len(names)}
+    networks = [f.name for f in families if f.network]
+    for group in same_inputs(networks, estimators, x):
         start = time.perf_counter()
-        fit_ensemble([estimator], x, [y], x_val, [y_val])
-        seconds = time.perf_counter() - start
-        fit = {
-            "epochs": estimator.epochs_,
-            "best_epoch": estimator.best_epoch_,
-            "final_lr": estimator.final_lr_,
-        }
-        fit |= {"ensemble": 1}
-    else:
-        seconds, fit = fit_estimator(estimator, x, y, x_val, y_val), {}
+        fit_ensemble([estimators[n] for n in group], x, [y] * len(group), x_val, [y_val] * len(group))
+        seconds = (time.perf_counter() - start) / len(group)
+        for name in group:
+            fits[name] = {"fit_s": seconds / len(names), **_network_fit(estimators[name], len(group))}
     edges = np.concatenate([[0], np.cumsum(widths)])
     return {
-        n: (OutputSlice(estimator, int(edges[i]), int(edges[i + 1])), {"fit_s": seconds / len(names), **fit})
-        for i, n in enumerate(names)
+        family.name: {
+            n: (OutputSlice(estimators[family.name], int(edges[i]), int(edges[i + 1])), fits[family.name])
+            for i, n in enumerate(names)
+        }
+        for family in families
     }
+
+
+def same_inputs(names: list[str], estimators: dict, x) -> list[list[str]]:
+    """The networks ``names`` grouped (first come, first grouped) so that each group can train as one
+    ensemble: one architecture (:func:`can_share_ensemble`) and, after their PCAs, inputs of one width."""
+    scaled = StandardScaler().fit_transform(x)
+    width = {}
+    for name in names:
+        share = float(estimators[name].pca_variance)
+        width[name] = PCA(share, svd_solver="full").fit(scaled).n_components_ if share < 1.0 else x.shape[1]
+    groups: list[list[str]] = []
+    for name in names:
+        for group in groups:
+            lead = group[0]
+            if width[lead] == width[name] and can_share_ensemble([estimators[lead], estimators[name]]):
+                group.append(name)
+                break
+        else:
+            groups.append([name])
+    return groups
+
+
+def refit_groups(families: list[FamilySettings], chosen: dict[str, dict]) -> list[list[FamilySettings]]:
+    """``families`` in order, the ``outputs: multi`` networks whose architectures agree (their first
+    component's hyperparameters, :func:`can_share_ensemble`) grouped: each group is one refit job."""
+    groups: list[list[FamilySettings]] = []
+    for family in families:
+        for group in groups:
+            lead = group[0]
+            if all(f.network and f.outputs == "multi" for f in (lead, family)) and can_share_ensemble(
+                [_first(lead, chosen), _first(family, chosen)]
+            ):
+                group.append(family)
+                break
+        else:
+            groups.append([family])
+    return groups
+
+
+def _first(family: FamilySettings, chosen: dict[str, dict]):
+    """An estimator of ``family`` with its first component's chosen hyperparameters."""
+    return make_estimator(family, next(iter(chosen[family.name].values())), 1, 0)
 
 
 def refit_bundle(

@@ -175,6 +175,15 @@ def comparison_markdown(
             "",
             *hypothesis_lines(explained, explain_summary or {}),
             "",
+            *(
+                [
+                    f"![one boosting fit: train and test MAE of its first k trees](figures/explain_trees_dof"
+                    f"{explain_summary['dof']}.png)",
+                    "",
+                ]
+                if explain_summary
+                else []
+            ),
             "Where the paper gives a cell's test RMSE and R2, the two fix its test target's standard "
             "deviation (R2 = 1 - MSE / Var, stage explain):",
             "",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import multiprocessing
 import time
@@ -23,7 +24,7 @@ from carmkin.learning import settings as learning
 from carmkin.learning.encoding import Component, Task
 from carmkin.learning.families import check_family
 from carmkin.learning.models import KinematicsModel
-from carmkin.learning.refit import refit_job
+from carmkin.learning.refit import refit_groups, refit_job
 from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_counts, study_spec
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import flatten, stage_run
@@ -108,40 +109,63 @@ def choose(
     }
 
 
-def train_family(
-    stage: TrainStage, dof: int, rows: TaskRows, family: learning.FamilySettings, storage, bar, workers
-) -> Callable[[], dict]:
-    """Tune every component of one family and start their refit on the training rows (a network family's on
-    one of the ``workers`` processes when there are any); return what completes it: waits for the refit,
-    writes the bundle and returns the details per component."""
-    task, details = rows.task, {}
-    for component in task.components:
-        bar.set_postfix_str(f"{task.direction} {family.name} {component.name}")
+def choose_family(
+    stage: TrainStage, dof: int, rows: TaskRows, family: learning.FamilySettings, storage, bar
+) -> dict:
+    """Every component's hyperparameters of one family (its studies) and where they come from."""
+    details = {}
+    for component in rows.task.components:
+        bar.set_postfix_str(f"{rows.task.direction} {family.name} {component.name}")
         details[component.name] = choose(stage, dof, rows, family, component, storage)
         bar.update()
-    chosen = {name: d["hyperparameters"] for name, d in details.items()}
-    train = stage.train
-    job = (dof, task.direction, train.encoding, train.pose_convention, family, chosen)
+    return details
+
+
+def refit_families(
+    stage: TrainStage, dof: int, rows: TaskRows, group: list, details: dict, workers
+) -> dict[str, Callable[[], dict]]:
+    """Start the refit of ``group`` (one family, or ``outputs: multi`` networks trained together) on the
+    training rows, on one of the ``workers`` processes for networks when there are any; return per family what
+    completes it: waits for the refit, writes the bundle, returns the details per component."""
+    task, train = rows.task, stage.train
+    chosen = {f.name: {c: d["hyperparameters"] for c, d in details[f.name].items()} for f in group}
+    job = (dof, task.direction, train.encoding, train.pose_convention, group, chosen)
     job += (rows.x, rows.train_out, rows.x_val, rows.val_out, train.seed)
-    if family.network and workers is not None:
+    if group[0].network and workers is not None:
         fitted_of = workers.apply_async(refit_job, job).get
     else:
-        bar.set_postfix_str(f"{task.direction} {family.name} refit")
         fitted = refit_job(*job)
         fitted_of = lambda: fitted  # noqa: E731
 
-    def complete() -> dict:
-        fitted = fitted_of()
-        for name, (_, fit) in fitted.items():
-            details[name].update(fit)
-        estimators = {name: estimator for name, (estimator, _) in fitted.items()}
+    def complete(name: str) -> dict:
+        fitted = fitted_of()[name]
+        for component, (_, fit) in fitted.items():
+            details[name][component].update(fit)
+        estimators = {component: estimator for component, (estimator, _) in fitted.items()}
         bundle = KinematicsModel(
-            dof, task.direction, train.encoding, family.name, estimators, details, train.pose_convention
+            dof, task.direction, train.encoding, name, estimators, details[name], train.pose_convention
         )
-        write_atomic(PATHS.model(dof, task.direction, family.name), lambda tmp: joblib.dump(bundle, tmp))
-        return details
+        write_atomic(PATHS.model(dof, task.direction, name), lambda tmp: joblib.dump(bundle, tmp))
+        return details[name]
 
-    return complete
+    return {f.name: functools.partial(complete, f.name) for f in group}
+
+
+def train_direction(stage: TrainStage, dof: int, rows: TaskRows, storage, bar, workers) -> dict:
+    """Tune and refit every family of one direction, the networks first (their refits, the longest, start
+    on the workers while the stage fits the others); return per family what completes it."""
+    ordered = training_order(stage.families)
+    networks, others = [f for f in ordered if f.network], [f for f in ordered if not f.network]
+    details = {f.name: choose_family(stage, dof, rows, f, storage, bar) for f in networks}
+    chosen = {name: {c: d["hyperparameters"] for c, d in per.items()} for name, per in details.items()}
+    completions = {}
+    for group in refit_groups(networks, chosen):
+        completions |= refit_families(stage, dof, rows, group, details, workers)
+    for family in others:
+        details[family.name] = choose_family(stage, dof, rows, family, storage, bar)
+        bar.set_postfix_str(f"{rows.task.direction} {family.name} refit")
+        completions |= refit_families(stage, dof, rows, [family], details, workers)
+    return completions
 
 
 def network_workers(train: learning.TrainSettings):
@@ -224,9 +248,8 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
             completions = {}
             for task in tasks:
                 rows = task_rows(task, samples, index, train)
-                for family in training_order(stage.families):
-                    key = f"{task.direction}/{family.name}"
-                    completions[key] = train_family(stage, dof, rows, family, storage, bar, workers)
+                for name, complete in train_direction(stage, dof, rows, storage, bar, workers).items():
+                    completions[f"{task.direction}/{name}"] = complete
             bar.set_postfix_str("network refits")
             for key in (f"{t.direction}/{name}" for t in tasks for name in stage.families):
                 summary["studies"][key] = completions[key]()
