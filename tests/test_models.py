@@ -229,9 +229,8 @@ def test_a_network_refit_on_a_worker_process_is_the_same_model(fk_data):
     """The train stage's worker processes (``train.network_workers``) refit networks into exactly the models
     the stage's own process fits (the same seeds and torch threads); two multi-output families of one
     architecture, refit together as one ensemble, end as each refit alone."""
-    from carmkin.learning.refit import refit_groups, refit_job
+    from carmkin.learning.refit import network_pool, refit_groups, refit_job
     from carmkin.learning.settings import TrainSettings
-    from carmkin.stages.train import network_workers
 
     task, joints, pose = fk_data
     x, convention = task.features(joints), task.robot.pose_convention
@@ -248,7 +247,7 @@ def test_a_network_refit_on_a_worker_process_is_the_same_model(fk_data):
     ]
     rows = (x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], 7)
     job = (9, "fk", ENCODING, convention, group, chosen, *rows)
-    workers = network_workers(TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, convention))
+    workers = network_pool(TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, convention))
     try:
         remote = workers.apply_async(refit_job, job).get(timeout=300)
     finally:

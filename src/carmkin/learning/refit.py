@@ -3,6 +3,7 @@ torch networks of one family as vectorised ensembles, and a fitted bundle refit 
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 
 import numpy as np
@@ -15,7 +16,7 @@ from carmkin.learning.encoding import Task
 from carmkin.learning.families import make_estimator
 from carmkin.learning.mlp import can_share_ensemble, fit_ensemble
 from carmkin.learning.models import KinematicsModel, OutputSlice, fit_estimator
-from carmkin.learning.settings import Encoding, FamilySettings
+from carmkin.learning.settings import Encoding, FamilySettings, TrainSettings
 
 
 def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val, val_out, seed: int) -> dict:
@@ -174,6 +175,26 @@ def refit_groups(families: list[FamilySettings], chosen: dict[str, dict]) -> lis
 def _first(family: FamilySettings, chosen: dict[str, dict]):
     """An estimator of ``family`` with its first component's chosen hyperparameters."""
     return make_estimator(family, next(iter(chosen[family.name].values())), 1, 0)
+
+
+def network_pool(train: TrainSettings):
+    """``train.network_workers`` spawned processes with ``train.torch_threads`` torch threads each (None for
+    0: the networks refit in the stage's process), for :func:`refit_job` and :func:`refit_bundle_job`."""
+    if train.network_workers == 0:
+        return None
+    import torch
+
+    context = multiprocessing.get_context("spawn")  # not fork: the stage's process runs threads
+    return context.Pool(train.network_workers, torch.set_num_threads, (train.torch_threads,))
+
+
+def refit_bundle_job(
+    tuned: KinematicsModel, family: FamilySettings, encoding: Encoding, train, val, seed: int, max_epochs=None
+) -> KinematicsModel:
+    """:func:`refit_bundle` for ``tuned``'s DoF and direction with ``encoding``, from picklable arguments
+    (the task is rebuilt), for a worker process."""
+    task = Task(CarmTable(tuned.dof, pose_convention=tuned.pose_convention), tuned.direction, encoding)
+    return refit_bundle(tuned, family, task, train, val, seed, max_epochs)
 
 
 def refit_bundle(

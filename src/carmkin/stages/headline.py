@@ -30,10 +30,9 @@ from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.data.splits import stratified_split
 from carmkin.files import write_csv, write_json
 from carmkin.learning import settings as learning
-from carmkin.learning.encoding import Task
 from carmkin.learning.metrics import evaluate_split, tidy
 from carmkin.learning.models import KinematicsModel, load_model, staged_predictions
-from carmkin.learning.refit import refit_bundle
+from carmkin.learning.refit import network_pool, refit_bundle_job
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.tracking.runs import log_table, stage_run
@@ -108,15 +107,26 @@ def tree_curve(
     return rows
 
 
-def seed_cells(stage: HeadlineStage, bar) -> tuple[list[pd.DataFrame], list[dict]]:
-    """The ``seed`` and ``own_encoding`` rows of every headline family, and the tree curves of the trained
-    models of the families with a staged tree count."""
+def refitted(workers, tuned: KinematicsModel, family, encoding, frames, seed: int, max_epochs=None):
+    """What returns ``tuned`` refit on ``frames`` with ``encoding`` (and ``max_epochs`` for networks): a
+    network's refit runs on one of the ``workers`` processes when there are any, the rest here and now."""
+    job = (tuned, family, encoding, frames["train"], frames["val"], seed, max_epochs)
+    if family.network and workers is not None:
+        return workers.apply_async(refit_bundle_job, job).get
+    model = refit_bundle_job(*job)
+    return lambda: model
+
+
+def seed_cells(stage: HeadlineStage, workers, bar) -> tuple[list[tuple], list[dict]]:
+    """The ``seed`` and ``own_encoding`` models of every headline family (each as (variant, what returns
+    it, frames, seed, keys)), and the tree curves of the trained models of the families with a staged tree
+    count."""
     h, profile = stage.headline, stage.tracking.profile
     samples, main_index = learning_data(PATHS, h.dof)
     trained = {
         (d, f): load_model(PATHS.model(h.dof, d, f)) for d in stage.train.directions for f in h.families
     }
-    tables, trees = [], []
+    models, trees = [], []
     for seed in (stage.train.seed, *h.seeds):
         index = split_index(samples, main_index, stage.split, seed)
         for direction in stage.train.directions:
@@ -125,53 +135,47 @@ def seed_cells(stage: HeadlineStage, bar) -> tuple[list[pd.DataFrame], list[dict
             for name in h.families:
                 tuned, family = trained[direction, name], stage.families[name]
                 keys = {"profile": profile, "dof": h.dof, "direction": direction, "family": name}
+                bar.set_postfix_str(f"{seed} {direction} {name}")
                 if seed != stage.train.seed:
-                    variants = {
-                        "seed": refit_bundle(tuned, family, tuned.task, frames["train"], frames["val"], seed)
-                    }
+                    variants = {"seed": refitted(workers, tuned, family, tuned.encoding, frames, seed)}
                 else:
-                    own = Task(tuned.task.robot, direction, h.own_encoding)
-                    variants = {
-                        "seed": tuned,
-                        "own_encoding": refit_bundle(
-                            tuned, family, own, frames["train"], frames["val"], seed
-                        ),
-                    }
+                    own = refitted(workers, tuned, family, h.own_encoding, frames, seed)
+                    variants = {"seed": lambda tuned=tuned: tuned, "own_encoding": own}
                     if family.staged in next(iter(tuned.details.values()))["hyperparameters"]:
                         trees += [{**keys, **r} for r in tree_curve(tuned, family.staged, frames["test"])]
-                for variant, model in variants.items():
-                    bar.set_postfix_str(f"{variant} {seed} {direction} {name}")
-                    tables.append(test_rows(model, frames, variant, seed, **keys))
-                    bar.update()
-    return tables, trees
+                models += [(variant, model, frames, seed, keys) for variant, model in variants.items()]
+    return models, trees
 
 
-def epoch_cap_cells(stage: HeadlineStage, networks: list[str], bar) -> list[pd.DataFrame]:
+def epoch_cap_cells(stage: HeadlineStage, networks: list[str], workers) -> list[tuple]:
     """Each network family at ``headline.epoch_cap_dof``: its trained (uncapped) model and its refit with the
-    epoch cap of ``headline.dof``, with the most epochs any component ran."""
+    epoch cap of ``headline.dof`` (as (variant, what returns it, frames, seed, keys))."""
     h, seed = stage.headline, stage.train.seed
     capped_epochs = learning.refit_cap(stage.tuning, h.dof)
     samples, index = learning_data(PATHS, h.epoch_cap_dof)
-    tables = []
+    models = []
     for direction in stage.train.directions:
         frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
         frames["test"] = subsample(frames["test"], stage.max_rows, seed)
         for name in networks:
-            tuned = load_model(PATHS.model(h.epoch_cap_dof, direction, name))
-            capped = refit_bundle(
-                tuned, stage.families[name], tuned.task, frames["train"], frames["val"], seed, capped_epochs
-            )
-            keys = {
-                "profile": stage.tracking.profile,
-                "dof": h.epoch_cap_dof,
-                "direction": direction,
-                "family": name,
-            }
-            for variant, model in (("uncapped", tuned), (f"epochs{capped_epochs}", capped)):
-                rows = test_rows(model, frames, variant, seed, **keys)
-                epochs = [d.get("epochs") for d in model.details.values()]
-                tables.append(rows.assign(epochs_max=max(e for e in epochs if e is not None)))
-            bar.update(2)
+            tuned, family = load_model(PATHS.model(h.epoch_cap_dof, direction, name)), stage.families[name]
+            capped = refitted(workers, tuned, family, tuned.encoding, frames, seed, capped_epochs)
+            keys = {"profile": stage.tracking.profile, "dof": h.epoch_cap_dof, "direction": direction}
+            models.append(("uncapped", lambda tuned=tuned: tuned, frames, seed, {**keys, "family": name}))
+            models.append((f"epochs{capped_epochs}", capped, frames, seed, {**keys, "family": name}))
+    return models
+
+
+def cell_rows(models: list[tuple], bar) -> list[pd.DataFrame]:
+    """Every model's test rows (waiting for the refits on the workers); a network's with the most epochs any
+    of its components ran."""
+    tables = []
+    for variant, model_of, frames, seed, keys in models:
+        model = model_of()
+        rows = test_rows(model, frames, variant, seed, **keys)
+        epochs = [d.get("epochs") for d in model.details.values() if d.get("epochs") is not None]
+        tables.append(rows.assign(epochs_max=max(epochs)) if epochs else rows)
+        bar.update()
     return tables
 
 
@@ -180,10 +184,17 @@ def run(stage: HeadlineStage) -> pd.DataFrame:
     torch.set_num_threads(stage.train.torch_threads)
     networks = [name for name, family in stage.families.items() if family.network and family.epoch_cap]
     fits = len(stage.train.directions) * (len(h.families) * (len(h.seeds) + 2) + 2 * len(networks))
-    bar = tqdm(total=fits, desc="headline", unit="fit")
+    bar = tqdm(total=fits, desc="headline", unit="model")
     with stage_run(stage.tracking, "headline", h.dof):
-        tables, trees = seed_cells(stage, bar)
-        tables += epoch_cap_cells(stage, networks, bar)
+        workers = network_pool(stage.train)
+        try:
+            models, trees = seed_cells(stage, workers, bar)
+            models += epoch_cap_cells(stage, networks, workers)
+            bar.set_postfix_str("test rows")
+            tables = cell_rows(models, bar)
+        finally:
+            if workers is not None:
+                workers.terminate()
         bar.close()
         cells = pd.concat(tables, ignore_index=True)
         write_csv(PATHS.headline("cells"), cells)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import functools
 import json
-import multiprocessing
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -24,7 +23,7 @@ from carmkin.learning import settings as learning
 from carmkin.learning.encoding import Component, Task
 from carmkin.learning.families import check_family
 from carmkin.learning.models import KinematicsModel
-from carmkin.learning.refit import refit_groups, refit_job
+from carmkin.learning.refit import network_pool, refit_groups, refit_job
 from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_counts, study_spec
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import flatten, stage_run
@@ -168,15 +167,6 @@ def train_direction(stage: TrainStage, dof: int, rows: TaskRows, storage, bar, w
     return completions
 
 
-def network_workers(train: learning.TrainSettings):
-    """``train.network_workers`` spawned processes with ``train.torch_threads`` torch threads each (None for
-    0: the networks refit in the stage's process)."""
-    if train.network_workers == 0:
-        return None
-    context = multiprocessing.get_context("spawn")  # not fork: the stage's process runs threads
-    return context.Pool(train.network_workers, torch.set_num_threads, (train.torch_threads,))
-
-
 def training_order(families: dict[str, learning.FamilySettings]) -> list[learning.FamilySettings]:
     """The networks first, uncapped ones first among them, so that their refits (the longest) start while the
     stage fits the other families; otherwise in the order of ``model``."""
@@ -243,7 +233,7 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
         )
         total = sum(len(t.components) for t in tasks) * len(stage.families)
         bar = tqdm(total=total, desc=f"train {dof}-DoF", unit="study", disable=not progress)
-        workers = network_workers(train)
+        workers = network_pool(train)
         try:
             completions = {}
             for task in tasks:
