@@ -186,7 +186,8 @@ def run(stage: HeadlineStage) -> pd.DataFrame:
     fits = len(stage.train.directions) * (len(h.families) * (len(h.seeds) + 2) + 2 * len(networks))
     bar = tqdm(total=fits, desc="headline", unit="model")
     with stage_run(stage.tracking, "headline", h.dof):
-        workers = network_pool(stage.train)
+        refits_networks = networks or any(stage.families[name].network for name in h.families)
+        workers = network_pool(stage.train) if refits_networks else None
         try:
             models, trees = seed_cells(stage, workers, bar)
             models += epoch_cap_cells(stage, networks, workers)

@@ -233,7 +233,8 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
         )
         total = sum(len(t.components) for t in tasks) * len(stage.families)
         bar = tqdm(total=total, desc=f"train {dof}-DoF", unit="study", disable=not progress)
-        workers = network_pool(train)
+        networks = any(family.network for family in stage.families.values())
+        workers = network_pool(train) if networks else None
         try:
             completions = {}
             for task in tasks:
