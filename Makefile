@@ -5,6 +5,12 @@ BIN := $(CURDIR)/$(VENV)/bin
 STAMP := $(VENV)/.installed
 export PATH := $(BIN):$(PATH)
 export MPLBACKEND := Agg
+# Every target runs more busy threads than cores at times (the train and headline stages' worker processes
+# beside LightGBM's two OpenMP threads; the tests' two workers beside the stages they start). OpenMP threads
+# that spin while they wait then cost 2-40x: a 9-DoF IK boosting study beside two torch trainers 43.7 s ->
+# 29.4 s wall, user 38 -> 19 s (`carmkin tune ... --n-trials 2`).
+# Passive waiting changes scheduling only, never a result.
+export OMP_WAIT_POLICY := PASSIVE
 
 .PHONY: setup browser repro dvc.yaml lint test test-fast smoke bench ui screenshot clean-smoke
 
@@ -39,15 +45,11 @@ lint: setup  ## ruff (line length 110, import order, unused names) and the impor
 # pytest-xdist, one module per worker at a time: a module's shared sandbox fixture is built once
 # (`--dist loadgroup` is not used: with pytest 9.2 it no longer groups anything).
 TEST_WORKERS ?= 2
-# The tests keep more busy processes than cores (two workers, the background determinism run, the
-# stages they start); OpenMP threads that spin while they wait (LightGBM's, n_jobs 2) then cost 5-10x.
-# Passive waiting changes scheduling only, never a result.
-TEST_ENV := OMP_WAIT_POLICY=PASSIVE
 test: lint browser  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
-	$(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile
+	python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 test-fast: lint browser  ## lint, then every test but the end-to-end pipelines (marked e2e)
-	$(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
+	python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
 	carmkin sandbox build/smoke profile=smoke

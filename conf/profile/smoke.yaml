@@ -15,7 +15,7 @@ split:
 train:
   cv_rows: 300
   cv_folds: 3            # the paper profile uses 5
-  network_workers: 1     # CI runs two test workers on two cores
+  network_workers: 0     # CI runs two test workers on two cores (the pool: tests/test_models.py)
 tuning:
   timeout_s: 60
   max_trials: 1          # every TPE study one trial
