@@ -7,9 +7,9 @@ export PATH := $(BIN):$(PATH)
 export MPLBACKEND := Agg
 # Every target runs more busy threads than cores at times (the train and headline stages' worker processes
 # beside LightGBM's two OpenMP threads; the tests' two workers beside the stages they start). OpenMP threads
-# that spin while they wait then cost up to 300x: a 9-DoF IK boosting study beside two torch trainers 43.7 s ->
-# 29.4 s wall, user 38 -> 19 s (`carmkin tune ... --n-trials 2`); after a threaded random forest fit in the same
-# process 279 s against 0.8 s (`python -m carmkin.bench.openmp`). Stage processes set it themselves too (carmkin.stages).
+# that spin while they wait then cost 1.5x and more: a 9-DoF IK boosting study beside two torch trainers 43.7 s ->
+# 29.4 s wall, user 38 -> 19 s (`carmkin tune ... --n-trials 2`); `python -m carmkin.bench.openmp` once, with
+# other load on the machine, 279 s against 0.8 s. Stage processes set it themselves too (carmkin.stages).
 # Passive waiting changes scheduling only, never a result.
 export OMP_WAIT_POLICY := PASSIVE
 

@@ -3,8 +3,8 @@ runner.
 
 Importing this package makes OpenMP threads wait passively (``OMP_WAIT_POLICY=PASSIVE`` unless set), before
 any OpenMP library loads: the train and headline stages run network worker processes beside LightGBM's
-threads, and after a random forest's threaded fit a spinning LightGBM cross-validation ran 1.6 s -> 279 s
-beside two torch trainers (0.8 s passive). Scheduling only, never a result."""
+threads; a boosting study beside two torch trainers took 43.7 s spinning, 29.4 s passive
+(``python -m carmkin.bench.openmp``, docs/pipeline.md). Scheduling only, never a result."""
 
 import os
 
