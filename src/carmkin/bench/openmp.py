@@ -1,5 +1,6 @@
 """LightGBM's cross-validation beside busy processes, before and after a threaded random forest fit in the
-same process, with OpenMP threads spinning or waiting passively: the slowdown the train stage met.
+same process, with OpenMP threads spinning or waiting passively: a first hypothesis for the train stage's
+slow first boosting study, which did not repeat on a quiet machine (docs/pipeline.md).
 
     python -m carmkin.bench.openmp                               # OpenMP's default waiting
     OMP_WAIT_POLICY=PASSIVE python -m carmkin.bench.openmp       # what every stage process uses
