@@ -5,13 +5,12 @@ BIN := $(CURDIR)/$(VENV)/bin
 STAMP := $(VENV)/.installed
 export PATH := $(BIN):$(PATH)
 export MPLBACKEND := Agg
-# Every target runs more busy threads than cores at times (the train and headline stages' worker processes
-# beside LightGBM's two OpenMP threads; the tests' two workers beside the stages they start). OpenMP threads
-# that spin while they wait then cost 1.5x and more: a 9-DoF IK boosting study beside two torch trainers 43.7 s ->
-# 29.4 s wall, user 38 -> 19 s (`carmkin tune ... --n-trials 2`); `python -m carmkin.bench.openmp` once, with
-# other load on the machine, 279 s against 0.8 s. Stage processes set it themselves too (carmkin.stages).
-# Passive waiting changes scheduling only, never a result.
-export OMP_WAIT_POLICY := PASSIVE
+# The tests run more busy processes than cores (two pytest workers beside the stages they start): there OpenMP
+# threads that spin while they wait cost more than they save, so the test targets wait passively. `make repro`
+# keeps OpenMP's default: passive waiting made 5-fold LightGBM cross-validation with two threads 6.7x slower on a
+# quiet machine (15.0 s against 2.25 s) and torch with two threads 7x; the stages' boosters run one thread
+# (conf/model/paper_gbm.yaml). Scheduling only, never a result.
+TEST_ENV := OMP_WAIT_POLICY=PASSIVE
 
 .PHONY: setup browser repro dvc.yaml lint test test-fast smoke bench ui screenshot clean-smoke
 
@@ -47,10 +46,10 @@ lint: setup  ## ruff (line length 110, import order, unused names) and the impor
 # (`--dist loadgroup` is not used: with pytest 9.2 it no longer groups anything).
 TEST_WORKERS ?= 2
 test: lint browser  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
-	python -m pytest -n $(TEST_WORKERS) --dist loadfile
+	$(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 test-fast: lint browser  ## lint, then every test but the end-to-end pipelines (marked e2e)
-	python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
+	$(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
 	carmkin sandbox build/smoke profile=smoke

@@ -366,14 +366,14 @@ model:
     fixed:
       booster: lightgbm
       max_bin: 65535
-      n_jobs: 2
+      n_jobs: 1
     sources:
       booster: 'carmkin: LightGBM grown as the paper''s GradientBoostingRegressor
         (exact splits), 10x faster'
       max_bin: 'carmkin: 65,535 bins per feature, so that splits are as fine as exact
         ones'
-      n_jobs: 'carmkin: two threads (the machine''s two cores); the fit does not depend
-        on it'
+      n_jobs: 'carmkin: one thread, the same trees as two (tested); a 3,000-row cross-validation
+        beside the two network workers 4.5 s against 9.5-19 s on two (python -m carmkin.bench.openmp)'
     search:
       learning_rate:
         type: categorical

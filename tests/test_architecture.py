@@ -121,29 +121,3 @@ def test_no_import_cycle_between_any_two_modules():
         if graph.chain_exists(importer=imported, imported=module)
     ]
     assert cycles == []
-
-
-@pytest.mark.parametrize("preset, expected", [(None, "PASSIVE"), ("ACTIVE", "ACTIVE")])
-def test_a_stage_process_waits_passively_before_any_openmp_library_loads(preset, expected):
-    """Every entry point imports ``carmkin.stages`` first; it sets OMP_WAIT_POLICY (unless the user did) while
-    numpy, scikit-learn, LightGBM and torch are still unloaded (libgomp reads it once, when it loads)."""
-    import subprocess
-    import sys
-
-    from tests.conftest import tool_env
-
-    env = {k: v for k, v in tool_env().items() if k != "OMP_WAIT_POLICY"}
-    if preset:
-        env["OMP_WAIT_POLICY"] = preset
-    probe = (
-        "import os, sys; import carmkin.stages; heavy = {'numpy', 'sklearn', 'lightgbm', 'torch'}; "
-        "print(os.environ['OMP_WAIT_POLICY'], sorted(heavy & set(sys.modules)))"
-    )
-    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.split(maxsplit=1) == [expected, "[]\n"]
-    entries = [p for p in (ROOT / "pipelines").glob("*.py") if p.name not in ("dvc_yaml.py", "sweep.py")]
-    first_imports = {p.name: ast.parse(p.read_text()).body[1] for p in entries}
-    assert all(
-        isinstance(node, ast.ImportFrom) and node.module.startswith("carmkin.stages")
-        for node in first_imports.values()
-    ), first_imports

@@ -339,6 +339,20 @@ def test_the_first_k_trees_predict_as_a_model_fitted_with_k(fk_data, case):
     assert not np.allclose(staged[10], staged[30])
 
 
+def test_lightgbm_grows_the_same_trees_on_one_thread_as_on_two(fk_data):
+    """conf/model/paper_gbm.yaml runs LightGBM on one thread for speed: the model must not depend on it."""
+    task, joints, pose = fk_data
+    x = task.features(joints)
+    y = task.targets(task.components[2], pose)
+    hyper = {**STAGED_HYPER["gbm lightgbm"], "max_depth": 5, "n_estimators": 50}
+    predictions = []
+    for n_jobs in (1, 2):
+        model = make_estimator(declared_families()["gbm"], {**hyper, "n_jobs": n_jobs}, 1, seed=3)
+        fit_estimator(model, x[:2000], y[:2000])
+        predictions.append(predict(model, x[2000:]))
+    assert np.array_equal(predictions[0], predictions[1])
+
+
 def test_a_staged_study_scores_every_tree_count_as_separate_cross_validations(fk_data):
     from carmkin.learning.tuning import cv_mse, staged_cv_mse
 

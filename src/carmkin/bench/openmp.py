@@ -1,15 +1,13 @@
-"""LightGBM's cross-validation beside busy processes, before and after a threaded random forest fit in the
-same process, with OpenMP threads spinning or waiting passively: a first hypothesis for the train stage's
-slow first boosting study, which did not repeat on a quiet machine (docs/pipeline.md).
+"""LightGBM's 5-fold cross-validation on one and on two threads, on a quiet machine and beside two busy torch
+trainers (the train stage's network workers): why the stages' boosters run one thread
+(conf/model/paper_gbm.yaml) and why only the test targets wait passively (Makefile).
 
     python -m carmkin.bench.openmp                               # OpenMP's default waiting
-    OMP_WAIT_POLICY=PASSIVE python -m carmkin.bench.openmp       # what every stage process uses
+    OMP_WAIT_POLICY=PASSIVE python -m carmkin.bench.openmp       # what the test targets use
 
-Two background processes train a 256/128/64 torch network on one thread each (the network workers); this
-process times a 5-fold cross-validation of a 300-tree, depth-3 LightGBM (two threads, 65,535 bins) on 3,000
-of 92,000 uniform rows (one train study's trial 0), fits a 100-tree random forest with ``n_jobs=2`` on all
-rows, and times the cross-validation twice more. Prints one JSON line per timing. Run it without
-``carmkin.stages`` imported, from a shell where OMP_WAIT_POLICY is as you want it.
+Times carmkin's LightGBM booster (65,535 bins, 300 trees, learning rate 0.2, depth 3 and 5) fitted on the
+folds of 3,000 uniform 9-feature rows (one train study's trial), and checks that one and two threads predict
+the same. Prints one JSON line per timing. Run it from a shell where OMP_WAIT_POLICY is as you want it.
 """
 
 from __future__ import annotations
@@ -21,8 +19,9 @@ import sys
 import time
 
 import numpy as np
-from sklearn.ensemble import RandomForestRegressor
 from sklearn.model_selection import KFold
+
+from carmkin.learning.families import gradient_booster
 
 TRAINER = """
 import torch
@@ -36,43 +35,36 @@ while True:
 """
 
 
-def cross_validation_s(x: np.ndarray, y: np.ndarray) -> float:
-    """Seconds of one 5-fold LightGBM cross-validation (fits only) on (x, y)."""
-    from lightgbm import LGBMRegressor
-
-    start = time.perf_counter()
-    for fit_rows, _ in KFold(5, shuffle=True, random_state=0).split(x):
-        booster = LGBMRegressor(
-            n_estimators=300, max_depth=3, num_leaves=8, learning_rate=0.2, max_bin=65535, n_jobs=2,
-            verbose=-1,
-        )
-        booster.fit(x[fit_rows], y[fit_rows])
-    return time.perf_counter() - start
+def cross_validation(x: np.ndarray, y: np.ndarray, n_jobs: int, depth: int) -> tuple[float, np.ndarray]:
+    """Seconds of one 5-fold cross-validation (fits only) and its out-of-fold predictions."""
+    hyper = {"n_estimators": 300, "learning_rate": 0.2, "max_depth": depth, "max_bin": 65535}
+    hyper["n_jobs"] = n_jobs
+    start, predictions = time.perf_counter(), np.empty_like(y)
+    for fit_rows, held_out in KFold(5, shuffle=True, random_state=0).split(x):
+        booster = gradient_booster("lightgbm", hyper, 0).fit(x[fit_rows], y[fit_rows])
+        predictions[held_out] = booster.predict(x[held_out])
+    return time.perf_counter() - start, predictions
 
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    x = rng.uniform(size=(92_000, 6))
-    y = np.sin(x @ rng.normal(size=(6, 9)))
-    cv_rows = rng.choice(len(x), 3000, replace=False)
-    trainers = [subprocess.Popen([sys.executable, "-c", TRAINER]) for _ in range(2)]
-    try:
-        time.sleep(3)
-        policy = os.environ.get("OMP_WAIT_POLICY", "(default)")
-
-        def report(what: str, seconds: float) -> None:
-            line = {"omp_wait_policy": policy, "timing": what, "seconds": round(seconds, 2)}
-            print(json.dumps(line), flush=True)
-
-        report("cv before the forest", cross_validation_s(x[cv_rows], y[cv_rows, 0]))
-        start = time.perf_counter()
-        RandomForestRegressor(100, max_leaf_nodes=1024, max_samples=0.5, n_jobs=2, random_state=0).fit(x, y)
-        report("forest fit", time.perf_counter() - start)
-        for what in ("cv after the forest", "cv again"):
-            report(what, cross_validation_s(x[cv_rows], y[cv_rows, 0]))
-    finally:
-        for trainer in trainers:
-            trainer.kill()
+    x = rng.uniform(size=(3000, 9))
+    y = np.sin(x @ rng.normal(size=9))
+    policy = os.environ.get("OMP_WAIT_POLICY", "(default)")
+    for beside in ("quiet", "two torch trainers"):
+        busy = 0 if beside == "quiet" else 2
+        trainers = [subprocess.Popen([sys.executable, "-c", TRAINER]) for _ in range(busy)]
+        try:
+            time.sleep(3 if trainers else 0)
+            for depth in (3, 5):
+                (one_s, one), (two_s, two) = (cross_validation(x, y, n, depth) for n in (1, 2))
+                line = {"omp_wait_policy": policy, "beside": beside, "max_depth": depth}
+                line |= {"one_thread_s": round(one_s, 2), "two_threads_s": round(two_s, 2)}
+                line["same_predictions"] = bool(np.array_equal(one, two))
+                print(json.dumps(line), flush=True)
+        finally:
+            for trainer in trainers:
+                trainer.kill()
 
 
 if __name__ == "__main__":
