@@ -247,7 +247,7 @@ def test_a_network_refit_on_a_worker_process_is_the_same_model(fk_data):
     ]
     rows = (x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], 7)
     job = (9, "fk", ENCODING, convention, group, chosen, *rows)
-    workers = network_pool(TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, convention))
+    workers = network_pool(TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, 1, convention))
     try:
         remote = workers.apply_async(refit_job, job).get(timeout=300)
     finally:

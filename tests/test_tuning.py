@@ -200,7 +200,7 @@ def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
         )
     }
     tuning = TuningSettings("", HEARTBEAT, None, None, None, 1, {5: 1})
-    train = TrainSettings(("fk",), 0, Encoding("sincos", "matrix"), 3, 100, 1, 0, "zyx")
+    train = TrainSettings(("fk",), 0, Encoding("sincos", "matrix"), 3, 100, 2, 1, 0, "zyx")
     spec = study_spec("t", 5, "fk", "knn", "tx", families, tuning, train)
     assert spec.n_trials == 6
     storage = optuna_storage(f"sqlite:///{tmp_path / 'optuna.db'}", HEARTBEAT)
@@ -211,3 +211,21 @@ def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
     study = optuna.load_study(study_name=spec.study_name(x, y), storage=storage)
     points = sorted((t.params["n_neighbors"], t.params["p"]) for t in study.trials)
     assert points == [(k, p) for k in (2, 4, 6) for p in (1, 2)]
+
+
+@pytest.mark.parametrize("family", ["paper_gbm", "paper_rf", "paper_knn"])
+def test_cross_validation_does_not_depend_on_how_many_folds_run_at_once(family):
+    """train.cv_threads schedules folds only: the same MSE, bit for bit, serially and two folds at a time."""
+    from carmkin.learning.tuning import cv_mse, staged_cv_mse
+
+    chosen = declared_families("paper")[family.removeprefix("paper_")]
+    rng = np.random.default_rng(0)
+    x = rng.uniform(size=(600, 5))
+    y = np.sin(x @ rng.normal(size=(5, 1)))
+    hyper = {**chosen.fixed, **{"gbm": {"learning_rate": 0.2, "max_depth": 3}, "rf": {},
+                                "knn": {"n_neighbors": 5, "p": 2}}[chosen.name]}
+    if chosen.staged:
+        runs = [staged_cv_mse(chosen, hyper, chosen.staged, [10, 20], x, y, 3, 0, threads) for threads in (1, 2)]
+    else:
+        runs = [cv_mse(chosen, hyper, x, y, 3, 0, threads=threads) for threads in (1, 2)]
+    assert runs[0] == runs[1]

@@ -20,11 +20,13 @@ import socket
 import time
 import warnings
 from collections.abc import Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import optuna
 from sklearn.model_selection import KFold
+from threadpoolctl import threadpool_limits
 
 from carmkin.errors import CarmkinError, UnknownChoiceError
 from carmkin.learning.families import make_estimator
@@ -84,6 +86,22 @@ def study_space(family: FamilySettings, dof: int, direction: str, component: str
     return fixed, search, sources
 
 
+def fold_losses(fit_and_score, x: np.ndarray, folds: int, seed: int, threads: int) -> list:
+    """``fit_and_score(fit_rows, held_rows)`` for each KFold split, in fold order, ``threads`` folds at once
+    (threads: the fits release the GIL; each fold's OpenMP work, e.g. KNN's queries, on one thread). Fold k's
+    result does not depend on ``threads``."""
+    splits = list(KFold(folds, shuffle=True, random_state=seed).split(x))
+    if threads <= 1:
+        return [fit_and_score(*split) for split in splits]
+
+    def one_fold(split):
+        with threadpool_limits(limits=1, user_api="openmp"):  # OpenMP's thread count is per thread
+            return fit_and_score(*split)
+
+    with ThreadPoolExecutor(threads) as pool:
+        return list(pool.map(one_fold, splits))
+
+
 def cv_mse(
     family: FamilySettings,
     hyperparameters: Mapping,
@@ -92,19 +110,27 @@ def cv_mse(
     folds: int,
     seed: int,
     trial: optuna.Trial | None = None,
+    threads: int = 1,
 ) -> float:
-    """Mean over ``folds`` KFold splits of the validation MSE (encoded targets). MLP trials are pruned per
-    fold."""
-    losses = []
-    for k, (fit_rows, held_rows) in enumerate(KFold(folds, shuffle=True, random_state=seed).split(x)):
-        estimator = make_estimator(family, hyperparameters, y.shape[1], seed)
-        fit_estimator(estimator, x[fit_rows], y[fit_rows])
-        losses.append(float(np.mean((predict(estimator, x[held_rows]) - y[held_rows]) ** 2)))
-        if trial is not None and family.network:
-            trial.report(float(np.mean(losses)), k)
-            if trial.should_prune():
-                raise optuna.TrialPruned()
-    return float(np.mean(losses))
+    """Mean over ``folds`` KFold splits of the validation MSE (encoded targets), ``threads`` folds at once.
+    MLP trials are pruned per fold (one fold at a time)."""
+    if family.network:
+        losses = []
+        for k, (fit_rows, held_rows) in enumerate(KFold(folds, shuffle=True, random_state=seed).split(x)):
+            losses.append(_fold_mse(family, hyperparameters, x, y, seed, fit_rows, held_rows))
+            if trial is not None:
+                trial.report(float(np.mean(losses)), k)
+                if trial.should_prune():
+                    raise optuna.TrialPruned()
+        return float(np.mean(losses))
+    fold = functools.partial(_fold_mse, family, hyperparameters, x, y, seed)
+    return float(np.mean(fold_losses(fold, x, folds, seed, threads)))
+
+
+def _fold_mse(family, hyperparameters, x, y, seed, fit_rows, held_rows) -> float:
+    estimator = make_estimator(family, hyperparameters, y.shape[1], seed)
+    fit_estimator(estimator, x[fit_rows], y[fit_rows])
+    return float(np.mean((predict(estimator, x[held_rows]) - y[held_rows]) ** 2))
 
 
 def staged_cv_mse(
@@ -116,16 +142,19 @@ def staged_cv_mse(
     y: np.ndarray,
     folds: int,
     seed: int,
+    threads: int = 1,
 ) -> dict[int, float]:
     """{k: :func:`cv_mse` with ``name`` (a tree count) = k} for every k of ``counts``, from one fit per fold
-    with the largest count (:func:`carmkin.learning.models.staged_predictions`)."""
-    losses: dict[int, list[float]] = {k: [] for k in counts}
-    for fit_rows, held_rows in KFold(folds, shuffle=True, random_state=seed).split(x):
+    with the largest count (:func:`carmkin.learning.models.staged_predictions`), ``threads`` folds at once."""
+
+    def fold(fit_rows, held_rows) -> dict[int, float]:
         estimator = make_estimator(family, {**hyperparameters, name: max(counts)}, y.shape[1], seed)
         fit_estimator(estimator, x[fit_rows], y[fit_rows])
-        for k, p in staged_predictions(estimator, x[held_rows], counts).items():
-            losses[k].append(float(np.mean((p - y[held_rows]) ** 2)))
-    return {k: float(np.mean(v)) for k, v in losses.items()}
+        predicted = staged_predictions(estimator, x[held_rows], counts)
+        return {k: float(np.mean((p - y[held_rows]) ** 2)) for k, p in predicted.items()}
+
+    per_fold = fold_losses(fold, x, folds, seed, threads)
+    return {k: float(np.mean([losses[k] for losses in per_fold])) for k in counts}
 
 
 @dataclass
@@ -143,6 +172,7 @@ class StudySpec:
     seed: int
     sources: Mapping = dataclasses.field(default_factory=dict)
     source: str = "tuned"
+    threads: int = 1
 
     @property
     def tunes(self) -> bool:
@@ -197,6 +227,7 @@ def study_spec(
         train.seed,
         sources,
         source,
+        train.cv_threads,
     )
 
 
@@ -406,11 +437,11 @@ def run_study(
                     others = json.dumps({k: v for k, v in params.items() if k != staged}, sort_keys=True)
                     if others not in staged_cache:
                         staged_cache[others] = staged_cv_mse(
-                            spec.family, params, staged, counts, x, y, spec.folds, spec.seed
+                            spec.family, params, staged, counts, x, y, spec.folds, spec.seed, spec.threads
                         )
                     value = staged_cache[others][int(params[staged])]
                 else:
-                    value = cv_mse(spec.family, params, x, y, spec.folds, spec.seed, trial)
+                    value = cv_mse(spec.family, params, x, y, spec.folds, spec.seed, trial, spec.threads)
             except optuna.TrialPruned:
                 mlflow.set_tag("optuna_state", "PRUNED")
                 raise
