@@ -225,7 +225,7 @@ def test_cross_validation_does_not_depend_on_how_many_folds_run_at_once(family):
     hyper = {**chosen.fixed, **{"gbm": {"learning_rate": 0.2, "max_depth": 3}, "rf": {},
                                 "knn": {"n_neighbors": 5, "p": 2}}[chosen.name]}
     if chosen.staged:
-        runs = [staged_cv_mse(chosen, hyper, chosen.staged, [10, 20], x, y, 3, 0, threads) for threads in (1, 2)]
+        runs = [staged_cv_mse(chosen, hyper, chosen.staged, [10, 20], x, y, 3, 0, n) for n in (1, 2)]
     else:
-        runs = [cv_mse(chosen, hyper, x, y, 3, 0, threads=threads) for threads in (1, 2)]
+        runs = [cv_mse(chosen, hyper, x, y, 3, 0, threads=n) for n in (1, 2)]
     assert runs[0] == runs[1]
