@@ -29,7 +29,7 @@ train:
     rotation: euler
   cv_folds: 5
   cv_rows: 10000
-  cv_threads: 2
+  fit_threads: 2
   torch_threads: 1
   network_workers: 2
 tuning:

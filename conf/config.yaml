@@ -30,7 +30,8 @@ train:
     rotation: matrix     # FK rotation targets / IK inputs: matrix | sincos | euler (paper)
   cv_folds: 5
   cv_rows: 3000          # training rows (seeded subsample) used for cross-validation in tuning
-  cv_threads: 2          # folds of one cross-validation fitted at once (threads; networks: one); not in any result
+  fit_threads: 2         # independent fits at once, in threads: a study's CV folds, a forest's or booster's components
+                         # (networks: one at a time); no result depends on it (tests/test_tuning.py, test_models.py)
   torch_threads: 1        # per process: a second thread does not speed up one network (python -m carmkin.bench.mlp)
   # processes that refit the torch families (torch_threads each) while the stage tunes and fits the others;
   # 0: in the stage's own process. Every network's fit is seeded: the models do not depend on it (tested).

@@ -410,3 +410,18 @@ def test_a_multi_output_family_trains_one_network_that_every_component_reads(fk_
         assert np.array_equal(out[c.name].to_numpy(), task.decode(c, network[:, s.start : s.stop]))
     restored = pickle.loads(pickle.dumps(model))
     assert restored.estimators["tx"].estimator is restored.estimators["rz"].estimator
+
+
+@pytest.mark.parametrize("family", ["gbm lightgbm", "rf"])
+def test_a_refit_gives_the_same_models_however_many_components_fit_at_once(fk_data, family):
+    """train.fit_threads schedules a refit's components only: the same predictions serially, two at once."""
+    from carmkin.learning.refit import refit
+
+    task, joints, pose = fk_data
+    x = task.features(joints)
+    chosen = {c.name: {**STAGED_HYPER[family], "n_estimators": 20} for c in task.components}
+    settings = declared_families()[family.split()[0]]
+    rows = (x[:2000], pose[:2000], x[2000:], pose[2000:])
+    refits = [refit(task, settings, chosen, *rows, 3, n) for n in (1, 2)]
+    for name in chosen:
+        assert np.array_equal(predict(refits[0][name][0], x[2000:]), predict(refits[1][name][0], x[2000:]))

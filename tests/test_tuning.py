@@ -215,7 +215,7 @@ def test_a_grid_study_evaluates_every_point_exactly_once(tmp_path):
 
 @pytest.mark.parametrize("family", ["paper_gbm", "paper_rf", "paper_knn"])
 def test_cross_validation_does_not_depend_on_how_many_folds_run_at_once(family):
-    """train.cv_threads schedules folds only: the same MSE, bit for bit, serially and two folds at a time."""
+    """train.fit_threads schedules folds only: the same MSE, bit for bit, serially and two folds at a time."""
     from carmkin.learning.tuning import cv_mse, staged_cv_mse
 
     chosen = declared_families("paper")[family.removeprefix("paper_")]

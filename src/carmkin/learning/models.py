@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,7 @@ import pandas as pd
 from sklearn.base import BaseEstimator
 from sklearn.ensemble import GradientBoostingRegressor, RandomForestRegressor
 from sklearn.multioutput import MultiOutputRegressor
-from threadpoolctl import ThreadpoolController
+from threadpoolctl import ThreadpoolController, threadpool_limits
 
 
 def staged_predictions(estimator: BaseEstimator, x: np.ndarray, counts) -> dict[int, np.ndarray]:
@@ -51,6 +52,22 @@ def _staged(model, x: np.ndarray, counts: list[int]) -> dict[int, np.ndarray]:
 def _openmp() -> ThreadpoolController:
     """One controller per process: ``threadpool_limits()`` rescans the loaded libraries (~1 ms a call)."""
     return ThreadpoolController()
+
+
+def at_once(function, items, threads: int) -> list:
+    """``[function(item) for item in items]``, ``threads`` items at a time in threads (scikit-learn's,
+    LightGBM's and torch's fits release the GIL), each thread's OpenMP work on one thread; item k's result
+    does not depend on ``threads``."""
+    items = list(items)
+    if threads <= 1 or len(items) <= 1:
+        return [function(item) for item in items]
+
+    def one(item):
+        with threadpool_limits(limits=1, user_api="openmp"):  # OpenMP's thread count is per thread
+            return function(item)
+
+    with ThreadPoolExecutor(threads) as pool:
+        return list(pool.map(one, items))
 
 
 def fit_estimator(

@@ -15,15 +15,27 @@ from carmkin.kinematics.robot import CarmTable
 from carmkin.learning.encoding import Task
 from carmkin.learning.families import make_estimator
 from carmkin.learning.mlp import can_share_ensemble, fit_ensemble
-from carmkin.learning.models import KinematicsModel, OutputSlice, fit_estimator
+from carmkin.learning.models import KinematicsModel, OutputSlice, at_once, fit_estimator
 from carmkin.learning.settings import Encoding, FamilySettings, TrainSettings
 
 
-def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val, val_out, seed: int) -> dict:
+def refit(
+    task: Task,
+    family: FamilySettings,
+    chosen: dict,
+    x,
+    train_out,
+    x_val,
+    val_out,
+    seed: int,
+    threads: int = 1,
+) -> dict:
     """Each component's estimator refit on the training subset with its chosen hyperparameters:
     {component: (estimator, {fit_s, and for networks epochs, best_epoch, final_lr, ensemble})}. The network
     components that share an architecture train as one vectorised ensemble
-    (:func:`carmkin.learning.mlp.fit_ensemble`; fit_s is then the ensemble's time over its members)."""
+    (:func:`carmkin.learning.mlp.fit_ensemble`; fit_s is then the ensemble's time over its members); the
+    others ``threads`` components at once (:func:`carmkin.learning.models.at_once`; fit_s: each fit's wall
+    time)."""
     if family.outputs == "multi":
         return refit_together(task, [family], {family.name: chosen}, x, train_out, x_val, val_out, seed)[
             family.name
@@ -35,10 +47,9 @@ def refit(task: Task, family: FamilySettings, chosen: dict, x, train_out, x_val,
         name: make_estimator(family, best, ys[name].shape[1], seed) for name, best in chosen.items()
     }
     if not family.network:
-        return {
-            name: (estimator, {"fit_s": fit_estimator(estimator, x, ys[name], x_val, ys_val[name])})
-            for name, estimator in estimators.items()
-        }
+        fit = lambda n: fit_estimator(estimators[n], x, ys[n], x_val, ys_val[n])  # noqa: E731
+        seconds = at_once(fit, estimators, threads)
+        return {name: (estimators[name], {"fit_s": s}) for name, s in zip(estimators, seconds, strict=True)}
     out = {}
     for group in ensemble_groups(estimators, {name: y.shape[1] for name, y in ys.items()}):
         start = time.perf_counter()
@@ -72,6 +83,7 @@ def refit_job(
     x_val,
     val_out,
     seed: int,
+    threads: int = 1,
 ) -> dict[str, dict]:
     """{family: :func:`refit`} of one family, or of several ``outputs: multi`` networks trained together
     (:func:`refit_together`), from picklable arguments (the task is rebuilt from its DoF, direction, encoding
@@ -81,7 +93,7 @@ def refit_job(
         return refit_together(task, families, chosen, x, train_out, x_val, val_out, seed)
     return {
         families[0].name: refit(
-            task, families[0], chosen[families[0].name], x, train_out, x_val, val_out, seed
+            task, families[0], chosen[families[0].name], x, train_out, x_val, val_out, seed, threads
         )
     }
 
@@ -189,12 +201,19 @@ def network_pool(train: TrainSettings):
 
 
 def refit_bundle_job(
-    tuned: KinematicsModel, family: FamilySettings, encoding: Encoding, train, val, seed: int, max_epochs=None
+    tuned: KinematicsModel,
+    family: FamilySettings,
+    encoding: Encoding,
+    train,
+    val,
+    seed: int,
+    max_epochs=None,
+    threads: int = 1,
 ) -> KinematicsModel:
     """:func:`refit_bundle` for ``tuned``'s DoF and direction with ``encoding``, from picklable arguments
     (the task is rebuilt), for a worker process."""
     task = Task(CarmTable(tuned.dof, pose_convention=tuned.pose_convention), tuned.direction, encoding)
-    return refit_bundle(tuned, family, task, train, val, seed, max_epochs)
+    return refit_bundle(tuned, family, task, train, val, seed, max_epochs, threads)
 
 
 def refit_bundle(
@@ -205,17 +224,18 @@ def refit_bundle(
     val: tuple[pd.DataFrame, pd.DataFrame],
     seed: int,
     max_epochs: int | None = None,
+    threads: int = 1,
 ) -> KinematicsModel:
     """``tuned`` (a bundle of ``family``) with its chosen hyperparameters (networks: ``max_epochs`` instead
     when given) refit with :func:`refit` on other rows, for ``task`` (its encoding may differ from
-    ``tuned``'s)."""
+    ``tuned``'s), ``threads`` components at once."""
     chosen = {}
     for name, d in tuned.details.items():
         chosen[name] = dict(d["hyperparameters"])
         if max_epochs is not None and family.network:
             chosen[name]["max_epochs"] = max_epochs
     x, x_val = task.features(train[0]), task.features(val[0])
-    fitted = refit(task, family, chosen, x, train[1], x_val, val[1], seed)
+    fitted = refit(task, family, chosen, x, train[1], x_val, val[1], seed, threads)
     return KinematicsModel(
         tuned.dof,
         task.direction,

@@ -79,7 +79,7 @@ class TrainSettings:
     encoding: Encoding
     cv_folds: int
     cv_rows: int
-    cv_threads: int
+    fit_threads: int
     torch_threads: int
     network_workers: int
     pose_convention: str
@@ -107,7 +107,7 @@ def training(params: Params) -> TrainSettings:
         encoding(params, "train.encoding"),
         params.integer("train.cv_folds", minimum=2),
         params.integer("train.cv_rows", minimum=10),
-        params.integer("train.cv_threads", minimum=1),
+        params.integer("train.fit_threads", minimum=1),
         params.integer("train.torch_threads"),
         params.integer("train.network_workers", minimum=0),
         str(convention),

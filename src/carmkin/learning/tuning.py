@@ -20,17 +20,15 @@ import socket
 import time
 import warnings
 from collections.abc import Mapping
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import optuna
 from sklearn.model_selection import KFold
-from threadpoolctl import threadpool_limits
 
 from carmkin.errors import CarmkinError, UnknownChoiceError
 from carmkin.learning.families import make_estimator
-from carmkin.learning.models import fit_estimator, predict, staged_predictions
+from carmkin.learning.models import at_once, fit_estimator, predict, staged_predictions
 from carmkin.learning.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -88,18 +86,9 @@ def study_space(family: FamilySettings, dof: int, direction: str, component: str
 
 def fold_losses(fit_and_score, x: np.ndarray, folds: int, seed: int, threads: int) -> list:
     """``fit_and_score(fit_rows, held_rows)`` for each KFold split, in fold order, ``threads`` folds at once
-    (threads: the fits release the GIL; each fold's OpenMP work, e.g. KNN's queries, on one thread). Fold k's
-    result does not depend on ``threads``."""
-    splits = list(KFold(folds, shuffle=True, random_state=seed).split(x))
-    if threads <= 1:
-        return [fit_and_score(*split) for split in splits]
-
-    def one_fold(split):
-        with threadpool_limits(limits=1, user_api="openmp"):  # OpenMP's thread count is per thread
-            return fit_and_score(*split)
-
-    with ThreadPoolExecutor(threads) as pool:
-        return list(pool.map(one_fold, splits))
+    (:func:`carmkin.learning.models.at_once`)."""
+    splits = KFold(folds, shuffle=True, random_state=seed).split(x)
+    return at_once(lambda split: fit_and_score(*split), splits, threads)
 
 
 def cv_mse(
@@ -227,7 +216,7 @@ def study_spec(
         train.seed,
         sources,
         source,
-        train.cv_threads,
+        train.fit_threads,
     )
 
 

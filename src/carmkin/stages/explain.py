@@ -46,7 +46,7 @@ from carmkin.learning.boosters import booster_errors, within_seed_spread
 from carmkin.learning.encoding import Task
 from carmkin.learning.families import make_estimator
 from carmkin.learning.metrics import evaluate_split
-from carmkin.learning.models import fit_estimator, load_model, staged_predictions
+from carmkin.learning.models import at_once, fit_estimator, load_model, staged_predictions
 from carmkin.learning.refit import refit_bundle
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
@@ -177,18 +177,20 @@ def pca_counts(stage: ExplainStage) -> pd.DataFrame:
 
 
 def tree_curve(stage: ExplainStage) -> pd.DataFrame:
-    """Train and test MAE per FK component of the first k trees of one refit with the most trees."""
+    """Train and test MAE per FK component of the first k trees of one refit with the most trees
+    (``train.fit_threads`` components at once)."""
     dof, family, counts = stage.explain.dof, stage.family, list(stage.explain.trees)
     model = load_model(PATHS.model(dof, "fk", family.name))
     samples, index = learning_data(PATHS, dof)
     frames = {s: learning_frames(samples, index, "fk", s) for s in ("train", "test")}
     task, x = model.task, {s: model.task.features(f[0]) for s, f in frames.items()}
-    rows = []
-    for component in task.components:
+
+    def component_rows(component) -> list[dict]:
         hp = {**model.details[component.name]["hyperparameters"], family.staged: max(counts)}
         y = task.targets(component, frames["train"][1])
         estimator = make_estimator(family, hp, y.shape[1], stage.train.seed)
         fit_estimator(estimator, x["train"], y)
+        rows = []
         for subset, (_, outputs) in frames.items():
             true = outputs[component.name].to_numpy(dtype=float)
             for k, predicted in staged_predictions(estimator, x[subset], counts).items():
@@ -201,7 +203,10 @@ def tree_curve(stage: ExplainStage) -> pd.DataFrame:
                         "mae": float(np.mean(np.abs(error))),
                     }
                 )
-    return pd.DataFrame(rows).assign(dof=dof, family=family.name)
+        return rows
+
+    per_component = at_once(component_rows, task.components, stage.train.fit_threads)
+    return pd.DataFrame([row for rows in per_component for row in rows]).assign(dof=dof, family=family.name)
 
 
 def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
@@ -234,7 +239,8 @@ def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
                 family = stage.families[name]
                 model = tuned
                 if sampling == "lattice":
-                    model = refit_bundle(tuned, family, tuned.task, frames["train"], frames["val"], seed)
+                    train, val, threads = frames["train"], frames["val"], stage.train.fit_threads
+                    model = refit_bundle(tuned, family, tuned.task, train, val, seed, threads=threads)
                 metrics = evaluate_split(model.task, model.predict, *frames["test"])
                 keys = {"sampling": sampling, "direction": direction, "family": name}
                 rows += [

@@ -107,10 +107,13 @@ def tree_curve(
     return rows
 
 
-def refitted(workers, tuned: KinematicsModel, family, encoding, frames, seed: int, max_epochs=None):
+def refitted(
+    workers, tuned: KinematicsModel, family, encoding, frames, seed: int, max_epochs=None, threads=1
+):
     """What returns ``tuned`` refit on ``frames`` with ``encoding`` (and ``max_epochs`` for networks): a
-    network's refit runs on one of the ``workers`` processes when there are any, the rest here and now."""
-    job = (tuned, family, encoding, frames["train"], frames["val"], seed, max_epochs)
+    network's refit runs on one of the ``workers`` processes when there are any, the rest here and now
+    (``threads`` components at once)."""
+    job = (tuned, family, encoding, frames["train"], frames["val"], seed, max_epochs, threads)
     if family.network and workers is not None:
         return workers.apply_async(refit_bundle_job, job).get
     model = refit_bundle_job(*job)
@@ -126,7 +129,7 @@ def seed_cells(stage: HeadlineStage, workers, bar) -> tuple[list[tuple], list[di
     trained = {
         (d, f): load_model(PATHS.model(h.dof, d, f)) for d in stage.train.directions for f in h.families
     }
-    models, trees = [], []
+    models, trees, threads = [], [], stage.train.fit_threads
     for seed in (stage.train.seed, *h.seeds):
         index = split_index(samples, main_index, stage.split, seed)
         for direction in stage.train.directions:
@@ -137,9 +140,10 @@ def seed_cells(stage: HeadlineStage, workers, bar) -> tuple[list[tuple], list[di
                 keys = {"profile": profile, "dof": h.dof, "direction": direction, "family": name}
                 bar.set_postfix_str(f"{seed} {direction} {name}")
                 if seed != stage.train.seed:
-                    variants = {"seed": refitted(workers, tuned, family, tuned.encoding, frames, seed)}
+                    refit = refitted(workers, tuned, family, tuned.encoding, frames, seed, threads=threads)
+                    variants = {"seed": refit}
                 else:
-                    own = refitted(workers, tuned, family, h.own_encoding, frames, seed)
+                    own = refitted(workers, tuned, family, h.own_encoding, frames, seed, threads=threads)
                     variants = {"seed": lambda tuned=tuned: tuned, "own_encoding": own}
                     if family.staged in next(iter(tuned.details.values()))["hyperparameters"]:
                         trees += [{**keys, **r} for r in tree_curve(tuned, family.staged, frames["test"])]

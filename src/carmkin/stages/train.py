@@ -129,7 +129,7 @@ def refit_families(
     task, train = rows.task, stage.train
     chosen = {f.name: {c: d["hyperparameters"] for c, d in details[f.name].items()} for f in group}
     job = (dof, task.direction, train.encoding, train.pose_convention, group, chosen)
-    job += (rows.x, rows.train_out, rows.x_val, rows.val_out, train.seed)
+    job += (rows.x, rows.train_out, rows.x_val, rows.val_out, train.seed, train.fit_threads)
     if group[0].network and workers is not None:
         fitted_of = workers.apply_async(refit_job, job).get
     else:
