@@ -14,7 +14,7 @@ import pandas as pd
 from sklearn.base import BaseEstimator
 from sklearn.ensemble import GradientBoostingRegressor, RandomForestRegressor
 from sklearn.multioutput import MultiOutputRegressor
-from threadpoolctl import ThreadpoolController, threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 
 def staged_predictions(estimator: BaseEstimator, x: np.ndarray, counts) -> dict[int, np.ndarray]:
@@ -63,7 +63,7 @@ def at_once(function, items, threads: int) -> list:
         return [function(item) for item in items]
 
     def one(item):
-        with threadpool_limits(limits=1, user_api="openmp"):  # OpenMP's thread count is per thread
+        with _openmp().limit(limits=1, user_api="openmp"):  # OpenMP's thread count is per thread
             return function(item)
 
     with ThreadPoolExecutor(threads) as pool:
