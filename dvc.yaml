@@ -296,8 +296,8 @@ stages:
       params:
       - domain
       - model
-      - train.directions
-      - train.seed
+      - train
+      - robot.pose_convention
       - profile.name
       outs:
       - reports/domain/dof${item}.csv:

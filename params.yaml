@@ -52,6 +52,7 @@ tuning:
 evaluate:
   max_rows: 20000
   latency_samples: 100
+  threads: 2
 tracking:
   uri: sqlite:///mlflow.db
   experiment: carmkin
@@ -109,6 +110,10 @@ explain:
   - 500
   - 1000
   - 2000
+  tree_components:
+  - tx
+  - ty
+  - tz
   lattice_levels: 5
   lattice_families:
   - gbm

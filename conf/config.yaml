@@ -53,6 +53,8 @@ tuning:
 evaluate:
   max_rows: 20000        # rows per split used for the metrics (seeded subsample)
   latency_samples: 100   # single-sample predictions timed
+  threads: 2             # a model's estimators (one per component) predicting the metrics' rows at once:
+  #   the same predictions (tested); 9-DoF FK neighbours 243 s on one. Latency and throughput: one thread
 
 tracking:
   uri: sqlite:///mlflow.db   # MLFLOW_TRACKING_URI in the environment takes precedence
@@ -105,6 +107,8 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   dof: 9                       # the DoF of the tree curve
   family: gbm                  # its boosting family, refit once with the most trees below
   trees: [100, 200, 300, 500, 1000, 2000]   # test and train MAE of the first k trees of that one fit
+  tree_components: [tx, ty, tz]  # of these FK components (the headline gap is in mm; the rotations' depth-5
+  #   fits would double the refit's cost, about 6 more minutes at 9-DoF; their curve to 300 trees: headline)
   lattice_levels: 5            # a regular lattice of this many values per joint (5^9 = 1,953,125 points at 9-DoF):
   lattice_families: [gbm, knn] # a lattice dataset of the profile's size, same split, these families refit on it
   #   (boosting against neighbours, the cheapest contrast: the forest would cost 8 more minutes at 9-DoF)

@@ -114,6 +114,22 @@ def test_bad_values_are_refused_naming_the_key(composed, key, value, message):
     assert key.split(".")[0] in str(info.value)
 
 
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("explain.tree_components", ["CL"], r"a non-empty list drawn from \['tx', 'ty', 'tz', 'rx'"),
+        ("explain.tree_components", [], "a non-empty list"),
+        ("explain.trees", [300, 100], "an increasing list"),
+    ],
+)
+def test_bad_explain_values_are_refused_by_its_stage(composed, key, value, message):
+    from carmkin.stages.explain import configure
+
+    with pytest.raises(ConfigError, match=message) as info:
+        configure(Params(_broken(composed, key, value)))
+    assert key in str(info.value)
+
+
 def test_a_family_without_its_declaration_names_what_is_missing(composed):
     with pytest.raises(ConfigError, match=r"missing \['epoch_cap', 'estimator', 'label', 'n_trials'") as info:
         check_params(_broken(composed, "model.svm", {"fixed": {}, "search": {}}))

@@ -425,3 +425,39 @@ def test_a_refit_gives_the_same_models_however_many_components_fit_at_once(fk_da
     refits = [refit(task, settings, chosen, *rows, 3, n) for n in (1, 2)]
     for name in chosen:
         assert np.array_equal(predict(refits[0][name][0], x[2000:]), predict(refits[1][name][0], x[2000:]))
+
+
+@pytest.mark.parametrize("family", ["knn", "rf", "mlp_small", "mlp_small_multi"])
+def test_a_model_predicts_the_same_however_many_estimators_predict_at_once(fk_data, family):
+    """evaluate.threads schedules a model's estimators only: the same predictions, bit for bit, one at a time
+    or two at once (a multi-output network, shared by every component, predicts once either way)."""
+    from carmkin.learning.refit import refit
+
+    task, joints, pose = fk_data
+    settings = declared_families("paper")[family]
+    if settings.network:
+        hp = {**dict(settings.paper[0].values), **dict(settings.paper[1].values), "max_epochs": 2}
+    else:
+        hp = HYPER[family]
+    chosen = {c.name: dict(hp) for c in task.components}
+    x = task.features(joints)
+    fitted = refit(task, settings, chosen, x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], seed=0)
+    model = KinematicsModel(9, "fk", ENCODING, family, {n: e for n, (e, _) in fitted.items()}, {})
+    one, two = (model.predict_features(x[2500:], joints.index[2500:], threads) for threads in (1, 2))
+    assert list(two.columns) == list(one.columns) and np.array_equal(one.to_numpy(), two.to_numpy())
+
+
+def test_the_booster_comparison_gives_the_same_errors_however_many_fits_run_at_once(fk_data):
+    """explain's boosters table (``train.fit_threads`` fits at once): every (seed, component, booster) cell
+    the same test MAE as one fit at a time, in the same order."""
+    from carmkin.learning.boosters import booster_errors
+
+    task, joints, pose = fk_data
+    chosen = {c.name: {"learning_rate": 0.2, "n_estimators": 15, "max_depth": 3} for c in task.components}
+    boosters = {"exact": {"booster": "exact"}, "lightgbm": {"booster": "lightgbm", "n_jobs": 1}}
+    frames_of = lambda seed: ((joints[:1500], pose[:1500]), (joints[1500:], pose[1500:]))  # noqa: E731
+    family = declared_families()["gbm"]
+    one, two = (booster_errors(task, family, chosen, boosters, frames_of, [0, 1], n) for n in (1, 2))
+    assert len(one) == 2 * 2 * len(task.components)
+    columns = ["direction", "component", "booster", "seed", "test_mae"]
+    pd.testing.assert_frame_equal(one[columns], two[columns])

@@ -372,7 +372,7 @@ def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project)
         assert np.allclose(loose["rmse"] / np.sqrt(1 - loose["r2"]), loose["sd"], rtol=1e-4)
     trees = pd.read_csv(smoke_project / "reports/explain/trees.csv")
     assert sorted(set(trees["trees"])) == explain["trees"] and set(trees["subset"]) == {"train", "test"}
-    assert set(trees["component"]) == {"tx", "ty", "tz", "rx", "ry", "rz"}
+    assert set(trees["component"]) == set(explain["tree_components"]) == {"tx", "ty", "tz"}
     pca = pd.read_csv(smoke_project / "reports/explain/pca.csv")
     assert ((pca["kept_uniform"] >= 1) & (pca["kept_uniform"] <= pca["inputs"])).all()
     assert len(pca) == len(DOFS) * 2

@@ -270,14 +270,20 @@ def split(params: Params) -> SplitSettings:
 
 @dataclass(frozen=True)
 class EvaluateSettings:
-    """``evaluate``: rows per split for the metrics, single-sample predictions timed."""
+    """``evaluate``: rows per split for the metrics, single-sample predictions timed, and how many of a
+    model's estimators predict the metrics' rows at once (the same predictions; the timings: one)."""
 
     max_rows: int
     latency_samples: int
+    threads: int
 
 
 def evaluate(params: Params) -> EvaluateSettings:
-    return EvaluateSettings(params.integer("evaluate.max_rows"), params.integer("evaluate.latency_samples"))
+    return EvaluateSettings(
+        params.integer("evaluate.max_rows"),
+        params.integer("evaluate.latency_samples"),
+        params.integer("evaluate.threads"),
+    )
 
 
 @dataclass(frozen=True)

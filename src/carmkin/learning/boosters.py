@@ -11,7 +11,7 @@ import pandas as pd
 
 from carmkin.learning.encoding import Task
 from carmkin.learning.families import BOOSTER_HYPERPARAMETERS, make_estimator
-from carmkin.learning.models import fit_estimator, predict
+from carmkin.learning.models import at_once, fit_estimator, predict
 from carmkin.learning.settings import FamilySettings
 
 Frames = tuple[pd.DataFrame, pd.DataFrame]
@@ -24,35 +24,40 @@ def booster_errors(
     boosters: Mapping[str, Mapping],
     frames_of: Callable[[int], tuple[Frames, Frames]],
     seeds: list[int],
+    threads: int = 1,
 ) -> pd.DataFrame:
     """Test MAE (mm or deg) and fit seconds of every component of ``task`` per booster and seed: ``family``'s
     estimator with the component's ``hyperparameters`` and the booster's overrides (``boosters``: name ->
     values; a hyperparameter the booster does not read is left out), fit with random_state ``seed`` on the
-    training frames of ``frames_of(seed)`` and scored on its test frames."""
-    rows = []
+    training frames of ``frames_of(seed)`` and scored on its test frames; ``threads`` fits at once
+    (:func:`at_once`: the same models)."""
+    jobs = []
     for seed in seeds:
         (train_in, train_out), (test_in, test_out) = frames_of(seed)
         x, x_test = task.features(train_in), task.features(test_in)
         for component in task.components:
             y, true = task.targets(component, train_out), test_out[component.name].to_numpy(dtype=float)
-            for booster, overrides in boosters.items():
-                chosen = {**hyperparameters[component.name], **overrides}
-                read = BOOSTER_HYPERPARAMETERS[chosen["booster"]]
-                chosen = {k: v for k, v in chosen.items() if k == "booster" or k in read}
-                estimator = make_estimator(family, chosen, y.shape[1], seed)
-                seconds = fit_estimator(estimator, x, y)
-                error = task.error(component, task.decode(component, predict(estimator, x_test)), true)
-                rows.append(
-                    {
-                        "direction": task.direction,
-                        "component": component.name,
-                        "booster": booster,
-                        "seed": seed,
-                        "test_mae": float(np.mean(np.abs(error))),
-                        "fit_s": seconds,
-                    }
-                )
-    return pd.DataFrame(rows)
+            for name, overrides in boosters.items():
+                jobs.append((seed, component, name, overrides, x, y, x_test, true))
+
+    def score(job) -> dict:
+        seed, component, booster, overrides, x, y, x_test, true = job
+        chosen = {**hyperparameters[component.name], **overrides}
+        read = BOOSTER_HYPERPARAMETERS[chosen["booster"]]
+        chosen = {k: v for k, v in chosen.items() if k == "booster" or k in read}
+        estimator = make_estimator(family, chosen, y.shape[1], seed)
+        seconds = fit_estimator(estimator, x, y)
+        error = task.error(component, task.decode(component, predict(estimator, x_test)), true)
+        return {
+            "direction": task.direction,
+            "component": component.name,
+            "booster": booster,
+            "seed": seed,
+            "test_mae": float(np.mean(np.abs(error))),
+            "fit_s": seconds,
+        }
+
+    return pd.DataFrame(at_once(score, jobs, threads))
 
 
 def within_seed_spread(errors: pd.DataFrame) -> pd.DataFrame:

@@ -163,21 +163,27 @@ class KinematicsModel:
                     step.n_jobs = 1
         return self
 
-    def predict(self, inputs: pd.DataFrame) -> pd.DataFrame:
-        return self.predict_features(self.task.features(inputs), inputs.index)
+    def predict(self, inputs: pd.DataFrame, threads: int = 1) -> pd.DataFrame:
+        return self.predict_features(self.task.features(inputs), inputs.index, threads)
 
-    def predict_features(self, x: np.ndarray, index) -> pd.DataFrame:
-        """Decoded predictions (file units) from already encoded features (an estimator shared by several
-        components, :class:`OutputSlice`, predicts once)."""
-        shared: dict[int, np.ndarray] = {}
+    def predict_features(self, x: np.ndarray, index, threads: int = 1) -> pd.DataFrame:
+        """Decoded predictions (file units) from already encoded features, ``threads`` estimators at once
+        (:func:`at_once`: the same predictions as one; an estimator shared by several components,
+        :class:`OutputSlice`, predicts once)."""
+        bases = {}
+        for c in self.task.components:
+            estimator = self.estimators[c.name]
+            base = estimator.estimator if isinstance(estimator, OutputSlice) else estimator
+            bases.setdefault(id(base), base)
+        outs = dict(zip(bases, at_once(lambda base: predict(base, x), bases.values(), threads)))
         columns = {}
         for c in self.task.components:
             estimator = self.estimators[c.name]
             if isinstance(estimator, OutputSlice):
-                out = shared.setdefault(id(estimator.estimator), predict(estimator.estimator, x))
-                columns[c.name] = self.task.decode(c, out[:, estimator.start : estimator.stop])
+                out = outs[id(estimator.estimator)][:, estimator.start : estimator.stop]
             else:
-                columns[c.name] = self.task.decode(c, predict(estimator, x))
+                out = outs[id(estimator)]
+            columns[c.name] = self.task.decode(c, out)
         return pd.DataFrame(columns, index=index)
 
     def __getstate__(self):

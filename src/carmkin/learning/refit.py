@@ -216,6 +216,27 @@ def refit_bundle_job(
     return refit_bundle(tuned, family, task, train, val, seed, max_epochs, threads)
 
 
+def refitted(
+    workers,
+    tuned: KinematicsModel,
+    family: FamilySettings,
+    encoding: Encoding,
+    frames,
+    seed: int,
+    max_epochs=None,
+    threads: int = 1,
+):
+    """What returns ``tuned`` refit (:func:`refit_bundle_job`) on ``frames["train"]`` (validation
+    ``frames["val"]``) with ``encoding`` (and ``max_epochs`` for networks): a network's refit runs on one of
+    the ``workers`` processes (:func:`network_pool`) when there are any, the rest here and now (``threads``
+    components at once)."""
+    job = (tuned, family, encoding, frames["train"], frames["val"], seed, max_epochs, threads)
+    if family.network and workers is not None:
+        return workers.apply_async(refit_bundle_job, job).get
+    model = refit_bundle_job(*job)
+    return lambda: model
+
+
 def refit_bundle(
     tuned: KinematicsModel,
     family: FamilySettings,

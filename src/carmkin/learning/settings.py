@@ -440,15 +440,17 @@ def headline(params: Params, trained: tuple[str, ...]) -> HeadlineSettings:
 @dataclass(frozen=True)
 class ExplainSettings:
     """``explain``: the DoF and boosting family of the tree curve (test and train MAE of the first k trees
-    of one fit, for each k of ``trees``); the regular lattice (``lattice_levels`` values per joint) of the
-    lattice dataset at that DoF (the profile's size, the same split, ``lattice_families`` refit on it) and
-    of the ``lattice_rows`` configurations on which PCA's kept components are counted; the variance share
-    PCA keeps, and the seed of the lattice draw and the refits; the boosting family's models against the
-    paper's exact-split booster on ``booster_rows`` training rows with ``booster_seeds`` seeds."""
+    of one fit, for each k of ``trees``, of the FK components ``tree_components``); the regular lattice
+    (``lattice_levels`` values per joint) of the lattice dataset at that DoF (the profile's size, the same
+    split, ``lattice_families`` refit on it) and of the ``lattice_rows`` configurations on which PCA's kept
+    components are counted; the variance share PCA keeps, and the seed of the lattice draw and the refits;
+    the boosting family's models against the paper's exact-split booster on ``booster_rows`` training rows
+    with ``booster_seeds`` seeds."""
 
     dof: int
     family: str
     trees: tuple[int, ...]
+    tree_components: tuple[str, ...]
     lattice_levels: int
     lattice_rows: int
     lattice_families: tuple[str, ...]
@@ -476,6 +478,10 @@ def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSet
         or sorted(set(trees)) != trees
     ):
         raise ConfigError("explain.trees", trees, "an increasing list of integers >= 1")
+    curved = params.get("explain.tree_components")
+    if not isinstance(curved, list) or not curved or any(c not in POSE_COMPONENTS for c in curved):
+        allowed = f"a non-empty list drawn from {list(POSE_COMPONENTS)}"
+        raise ConfigError("explain.tree_components", curved, allowed)
     on_lattice = params.get("explain.lattice_families")
     if not isinstance(on_lattice, list) or not on_lattice or any(f not in trained for f in on_lattice):
         allowed = f"a non-empty list drawn from {list(trained)}"
@@ -484,6 +490,7 @@ def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSet
         int(dof),
         str(family_),
         tuple(trees),
+        tuple(c for c in POSE_COMPONENTS if c in curved),
         params.integer("explain.lattice_levels", minimum=2),
         params.integer("explain.lattice_rows"),
         tuple(on_lattice),

@@ -76,11 +76,14 @@ def _standardized(e: Evidence, dof, direction, family, components) -> str:
     return value_range(part, 2) if len(part) else "n/a"
 
 
-def _trees(e: Evidence, components) -> str:
-    """Test and train MAE at the most trees of the explain stage's refit, over ``components``."""
+def _trees(e: Evidence, components) -> str | None:
+    """Test and train MAE at the most trees of the explain stage's refit, over ``components`` (None where
+    the refit has none of them: ``explain.tree_components``)."""
     if e.trees.empty:
-        return "n/a"
+        return None
     last = e.trees[(e.trees["trees"] == e.trees["trees"].max()) & e.trees["component"].isin(components)]
+    if last.empty:
+        return None
     test, train = (last[last["subset"] == s]["mae"] for s in ("test", "train"))
     return f"{int(e.trees['trees'].max())} trees: test {value_range(test)}, train {value_range(train)}"
 
@@ -104,8 +107,9 @@ def accuracy_rows(e: Evidence) -> list[Row]:
                 f"rule: within the paper's range +- {slack:.3g}{unit}. In standardized units (MAE / SD of "
             )
             reason += f"the test target, stage explain) carmkin's MAE is {standardized}"
-            if cell.family == "gbm" and cell.direction == "fk":
-                reason += f"; boosting flattens with trees ({_trees(e, cell.components)}{unit})"
+            trees = _trees(e, cell.components) if cell.family == "gbm" and cell.direction == "fk" else None
+            if trees is not None:
+                reason += f"; boosting flattens with trees ({trees}{unit})"
         verdict = REPRODUCED if _within(ours, cell.low, cell.high, slack) else NOT
         section = "section 4.1" if cell.direction == "fk" else "section 4.2"
         what = f"{cell.what}: test {cell.metric.upper()}"

@@ -1,14 +1,17 @@
 """Stage ``domain``: refit every family (its chosen hyperparameters; MLPs as ensembles, see
-:func:`carmkin.learning.refit.refit`) on the domain split's training
-clusters; metrics on held-in validation rows (split ``domain_val``) and on the withheld workspace
-clusters (split ``domain_test``)."""
+:func:`carmkin.learning.refit.refit`) on the domain split's training clusters; metrics on held-in
+validation rows (split ``domain_val``) and on the withheld workspace clusters (split ``domain_test``).
+The networks refit on ``train.network_workers`` processes while the other families refit here,
+``train.fit_threads`` components at once (the same models either way, tested)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 
 import mlflow
 import pandas as pd
+import torch
 
 from carmkin import settings
 from carmkin.data.samples import learning_data, learning_frames, subsample
@@ -16,7 +19,7 @@ from carmkin.files import write_csv
 from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, tidy
 from carmkin.learning.models import load_model
-from carmkin.learning.refit import refit_bundle
+from carmkin.learning.refit import network_pool, refitted
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import log_table, stage_run
 
@@ -25,8 +28,7 @@ from carmkin.tracking.runs import log_table, stage_run
 class DomainStage:
     tracking: settings.TrackingSettings
     domain: settings.DomainSettings
-    directions: tuple[str, ...]
-    seed: int
+    train: learning.TrainSettings  # directions, seed, the network workers and the component threads
     families: dict[str, learning.FamilySettings]
 
 
@@ -34,32 +36,51 @@ def configure(params: settings.Params, dof: int) -> DomainStage:
     return DomainStage(
         settings.tracking(params),
         settings.domain(params),
-        learning.directions(params),
-        learning.seed(params),
+        learning.training(params),
         learning.families(params),
     )
 
 
 def run(stage: DomainStage, dof: int) -> pd.DataFrame:
-    chosen, seed = stage.domain, stage.seed
+    chosen, seed, threads = stage.domain, stage.train.seed, stage.train.fit_threads
     samples, index = learning_data(PATHS, dof)
-    tables = []
+    torch.set_num_threads(stage.train.torch_threads)
+    networks = any(spec.network for spec in stage.families.values())
+    refits = []
     with stage_run(stage.tracking, "domain", dof):
-        for direction in stage.directions:
-            frames = {
-                s: learning_frames(samples, index, direction, s, column="domain_split")
-                for s in ("train", "val", "test")
-            }
-            train = subsample(frames["train"], chosen.max_train_rows, seed)
-            evaluated = {f"domain_{s}": subsample(frames[s], chosen.max_rows, seed) for s in ("val", "test")}
-            for family, spec in stage.families.items():
-                tuned = load_model(PATHS.model(dof, direction, family))
-                model = refit_bundle(tuned, spec, tuned.task, train, evaluated["domain_val"], seed)
-                metrics = {s: evaluate_split(tuned.task, model.predict, *f) for s, f in evaluated.items()}
-                tables.append(
-                    tidy(metrics, profile=stage.tracking.profile, dof=dof, direction=direction, family=family)
-                )
-        table = pd.concat(tables, ignore_index=True)
+        workers = network_pool(stage.train) if networks else None
+        try:
+            for direction in stage.train.directions:
+                frames = {
+                    s: learning_frames(samples, index, direction, s, column="domain_split")
+                    for s in ("train", "val", "test")
+                }
+                train = subsample(frames["train"], chosen.max_train_rows, seed)
+                evaluated = {
+                    f"domain_{s}": subsample(frames[s], chosen.max_rows, seed) for s in ("val", "test")
+                }
+                rows = {"train": train, "val": evaluated["domain_val"]}
+                # the networks first, onto the workers; forests and boosters meanwhile here
+                for family, spec in sorted(stage.families.items(), key=lambda item: not item[1].network):
+                    tuned = load_model(PATHS.model(dof, direction, family))
+                    model = refitted(workers, tuned, spec, tuned.encoding, rows, seed, threads=threads)
+                    refits.append((direction, family, tuned.task, model, evaluated))
+            tables = {}
+            for direction, family, task, model_of, evaluated in refits:
+                predict = partial(model_of().predict, threads=threads)
+                metrics = {s: evaluate_split(task, predict, *f) for s, f in evaluated.items()}
+                keys = {
+                    "profile": stage.tracking.profile,
+                    "dof": dof,
+                    "direction": direction,
+                    "family": family,
+                }
+                tables[direction, family] = tidy(metrics, **keys)
+        finally:
+            if workers is not None:
+                workers.terminate()
+        order = [(d, f) for d in stage.train.directions for f in stage.families]  # as before: family order
+        table = pd.concat([tables[key] for key in order], ignore_index=True)
         write_csv(PATHS.table("domain", dof), table)
         log_table(table[table["component"] == "overall"])
         mlflow.log_artifact(str(PATHS.table("domain", dof)))

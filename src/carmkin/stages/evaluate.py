@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import partial
 
 import mlflow
 import numpy as np
@@ -63,7 +64,8 @@ def evaluate_family(stage: EvaluateStage, dof: int, direction: str, family: str,
     the model itself: (tidy table, logged model URI)."""
     path, profile = PATHS.model(dof, direction, family), stage.tracking.profile
     model = load_model(path)
-    metrics = {s: evaluate_split(model.task, model.predict, *frames[s]) for s in SUBSETS}
+    batch = partial(model.predict, threads=stage.evaluate.threads)
+    metrics = {s: evaluate_split(model.task, batch, *frames[s]) for s in SUBSETS}
     fit_s = sum(d["fit_s"] for d in model.details.values())
     metrics["test"]["runtime"] = runtime(
         model.predict, frames["test"][0], fit_s, stage.evaluate.latency_samples

@@ -6,8 +6,9 @@ each measured (results.md reports what held and what did not):
 - ``implied_sd``: the test target SD that the paper's own RMSE and R2 of one cell imply, beside carmkin's;
 - ``pca``: how many components PCA keeps at ``explain.pca_variance`` on the standardized training inputs,
   and on inputs whose joints lie on a regular lattice (``explain.lattice_levels`` values per joint);
-- ``trees``: the boosting family's FK models at ``explain.dof`` refit once with the most trees of
-  ``explain.trees`` (their chosen hyperparameters otherwise): train and test MAE of the first k trees;
+- ``trees``: the boosting family's FK models of ``explain.tree_components`` at ``explain.dof`` refit once
+  with the most trees of ``explain.trees`` (their chosen hyperparameters otherwise): train and test MAE of
+  the first k trees;
 - ``lattice``: a dataset of the profile's size at ``explain.dof`` whose joints lie on a regular lattice
   (each point at most once, the same generation, labels and stratified split), the families of
   ``explain.lattice_families`` refit on it with their chosen hyperparameters: test MAE per component on the
@@ -26,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from functools import partial
 
 import mlflow
 import numpy as np
@@ -177,8 +179,8 @@ def pca_counts(stage: ExplainStage) -> pd.DataFrame:
 
 
 def tree_curve(stage: ExplainStage) -> pd.DataFrame:
-    """Train and test MAE per FK component of the first k trees of one refit with the most trees
-    (``train.fit_threads`` components at once)."""
+    """Train and test MAE per FK component of ``explain.tree_components`` of the first k trees of one refit
+    with the most trees (``train.fit_threads`` components at once)."""
     dof, family, counts = stage.explain.dof, stage.family, list(stage.explain.trees)
     model = load_model(PATHS.model(dof, "fk", family.name))
     samples, index = learning_data(PATHS, dof)
@@ -205,7 +207,8 @@ def tree_curve(stage: ExplainStage) -> pd.DataFrame:
                 )
         return rows
 
-    per_component = at_once(component_rows, task.components, stage.train.fit_threads)
+    curved = [c for c in task.components if c.name in stage.explain.tree_components]
+    per_component = at_once(component_rows, curved, stage.train.fit_threads)
     return pd.DataFrame([row for rows in per_component for row in rows]).assign(dof=dof, family=family.name)
 
 
@@ -235,13 +238,14 @@ def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
             frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
             frames["test"] = subsample(frames["test"], stage.max_rows, seed)
             for name in stage.explain.lattice_families:
+                threads = stage.train.fit_threads  # refit components and their predictions at once
                 tuned = load_model(PATHS.model(dof, direction, name))
                 family = stage.families[name]
                 model = tuned
                 if sampling == "lattice":
-                    train, val, threads = frames["train"], frames["val"], stage.train.fit_threads
+                    train, val = frames["train"], frames["val"]
                     model = refit_bundle(tuned, family, tuned.task, train, val, seed, threads=threads)
-                metrics = evaluate_split(model.task, model.predict, *frames["test"])
+                metrics = evaluate_split(model.task, partial(model.predict, threads=threads), *frames["test"])
                 keys = {"sampling": sampling, "direction": direction, "family": name}
                 rows += [
                     {**keys, "component": c.name, "mae": metrics[c.name]["mae"]}
@@ -254,8 +258,8 @@ def booster_comparison(stage: ExplainStage) -> pd.DataFrame:
     """The boosting family's FK and IK models at ``explain.dof``, each component with its chosen
     hyperparameters, refit with scikit-learn's exact-split GradientBoostingRegressor (the paper's booster) and
     with the family's own, on ``explain.booster_rows`` training rows drawn with each of
-    ``explain.booster_seeds`` seeds (the models' seed too): test MAE per booster and seed on the evaluate
-    stage's test rows."""
+    ``explain.booster_seeds`` seeds (the models' seed too), ``train.fit_threads`` fits at once: test MAE per
+    booster and seed on the evaluate stage's test rows."""
     dof, family, explain = stage.explain.dof, stage.family, stage.explain
     samples, index = learning_data(PATHS, dof)
     seeds = [explain.seed + k for k in range(explain.booster_seeds)]
@@ -267,7 +271,8 @@ def booster_comparison(stage: ExplainStage) -> pd.DataFrame:
         test = subsample(test, stage.max_rows, stage.train.seed)
         chosen = {name: d["hyperparameters"] for name, d in tuned.details.items()}
         frames_of = lambda seed: (subsample(train, explain.booster_rows, seed), test)  # noqa: B023, E731
-        tables.append(booster_errors(tuned.task, family, chosen, boosters, frames_of, seeds))
+        threads = stage.train.fit_threads
+        tables.append(booster_errors(tuned.task, family, chosen, boosters, frames_of, seeds, threads))
     return pd.concat(tables, ignore_index=True).assign(dof=dof, family=family.name)
 
 

@@ -32,7 +32,7 @@ from carmkin.files import write_csv, write_json
 from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, tidy
 from carmkin.learning.models import KinematicsModel, load_model, staged_predictions
-from carmkin.learning.refit import network_pool, refit_bundle_job
+from carmkin.learning.refit import network_pool, refitted
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.tracking.runs import log_table, stage_run
@@ -105,19 +105,6 @@ def tree_curve(
                 {"component": component.name, "trees": k, "mae": float(np.mean(np.abs(error))), "unit": unit}
             )
     return rows
-
-
-def refitted(
-    workers, tuned: KinematicsModel, family, encoding, frames, seed: int, max_epochs=None, threads=1
-):
-    """What returns ``tuned`` refit on ``frames`` with ``encoding`` (and ``max_epochs`` for networks): a
-    network's refit runs on one of the ``workers`` processes when there are any, the rest here and now
-    (``threads`` components at once)."""
-    job = (tuned, family, encoding, frames["train"], frames["val"], seed, max_epochs, threads)
-    if family.network and workers is not None:
-        return workers.apply_async(refit_bundle_job, job).get
-    model = refit_bundle_job(*job)
-    return lambda: model
 
 
 def seed_cells(stage: HeadlineStage, workers, bar) -> tuple[list[tuple], list[dict]]:
