@@ -107,8 +107,8 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   dof: 9                       # the DoF of the tree curve
   family: gbm                  # its boosting family, refit once with the most trees below
   trees: [100, 200, 300, 500, 1000, 2000]   # test and train MAE of the first k trees of that one fit
-  tree_components: [tx, ty, tz]  # of these FK components (the headline gap is in mm; the rotations' depth-5
-  #   fits would double the refit's cost, about 6 more minutes at 9-DoF; their curve to 300 trees: headline)
+  tree_components: [tx, ty, tz]  # of these FK components (the headline gap is in mm): all six took 8.6 min at
+  #   9-DoF, the rotations' depth-5 fits most of it; their error against trees up to their tuned count: headline
   lattice_levels: 5            # a regular lattice of this many values per joint (5^9 = 1,953,125 points at 9-DoF):
   lattice_families: [gbm, knn] # a lattice dataset of the profile's size, same split, these families refit on it
   #   (boosting against neighbours, the cheapest contrast: the forest would cost 8 more minutes at 9-DoF)
