@@ -46,7 +46,7 @@ def run(stage: DomainStage, dof: int) -> pd.DataFrame:
     samples, index = learning_data(PATHS, dof)
     torch.set_num_threads(stage.train.torch_threads)
     networks = any(spec.network for spec in stage.families.values())
-    refits = []
+    refits = {}
     with stage_run(stage.tracking, "domain", dof):
         workers = network_pool(stage.train) if networks else None
         try:
@@ -60,27 +60,22 @@ def run(stage: DomainStage, dof: int) -> pd.DataFrame:
                     f"domain_{s}": subsample(frames[s], chosen.max_rows, seed) for s in ("val", "test")
                 }
                 rows = {"train": train, "val": evaluated["domain_val"]}
+                refits.update({(direction, family): None for family in stage.families})  # the table's order
                 # the networks first, onto the workers; forests and boosters meanwhile here
                 for family, spec in sorted(stage.families.items(), key=lambda item: not item[1].network):
                     tuned = load_model(PATHS.model(dof, direction, family))
                     model = refitted(workers, tuned, spec, tuned.encoding, rows, seed, threads=threads)
-                    refits.append((direction, family, tuned.task, model, evaluated))
-            tables = {}
-            for direction, family, task, model_of, evaluated in refits:
+                    refits[direction, family] = (tuned.task, model, evaluated)
+            tables = []
+            for (direction, family), (task, model_of, evaluated) in refits.items():
                 predict = partial(model_of().predict, threads=threads)
                 metrics = {s: evaluate_split(task, predict, *f) for s, f in evaluated.items()}
-                keys = {
-                    "profile": stage.tracking.profile,
-                    "dof": dof,
-                    "direction": direction,
-                    "family": family,
-                }
-                tables[direction, family] = tidy(metrics, **keys)
+                keys = {"direction": direction, "family": family}
+                tables.append(tidy(metrics, profile=stage.tracking.profile, dof=dof, **keys))
         finally:
             if workers is not None:
                 workers.terminate()
-        order = [(d, f) for d in stage.train.directions for f in stage.families]  # as before: family order
-        table = pd.concat([tables[key] for key in order], ignore_index=True)
+        table = pd.concat(tables, ignore_index=True)
         write_csv(PATHS.table("domain", dof), table)
         log_table(table[table["component"] == "overall"])
         mlflow.log_artifact(str(PATHS.table("domain", dof)))

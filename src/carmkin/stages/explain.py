@@ -215,7 +215,7 @@ def tree_curve(stage: ExplainStage) -> pd.DataFrame:
 def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
     """The lattice dataset's refits against the uniform models, per family, direction and component (test
     MAE), and the nearest-training-row distances of both datasets' test rows (FK inputs)."""
-    dof, seed = stage.explain.dof, stage.train.seed
+    dof, seed, threads = stage.explain.dof, stage.train.seed, stage.train.fit_threads  # fits, predictions
     chosen = dataclasses.replace(stage.generation, lattice_levels=stage.explain.lattice_levels)
     lattice = generate(chosen, progress=True).frame
     free = lattice[lattice["label"] == "free"].reset_index(drop=True)
@@ -238,7 +238,6 @@ def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
             frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
             frames["test"] = subsample(frames["test"], stage.max_rows, seed)
             for name in stage.explain.lattice_families:
-                threads = stage.train.fit_threads  # refit components and their predictions at once
                 tuned = load_model(PATHS.model(dof, direction, name))
                 family = stage.families[name]
                 model = tuned
@@ -261,6 +260,7 @@ def booster_comparison(stage: ExplainStage) -> pd.DataFrame:
     ``explain.booster_seeds`` seeds (the models' seed too), ``train.fit_threads`` fits at once: test MAE per
     booster and seed on the evaluate stage's test rows."""
     dof, family, explain = stage.explain.dof, stage.family, stage.explain
+    threads = stage.train.fit_threads
     samples, index = learning_data(PATHS, dof)
     seeds = [explain.seed + k for k in range(explain.booster_seeds)]
     boosters = {"exact": {"booster": "exact"}, str(family.fixed["booster"]): {}}
@@ -271,7 +271,6 @@ def booster_comparison(stage: ExplainStage) -> pd.DataFrame:
         test = subsample(test, stage.max_rows, stage.train.seed)
         chosen = {name: d["hyperparameters"] for name, d in tuned.details.items()}
         frames_of = lambda seed: (subsample(train, explain.booster_rows, seed), test)  # noqa: B023, E731
-        threads = stage.train.fit_threads
         tables.append(booster_errors(tuned.task, family, chosen, boosters, frames_of, seeds, threads))
     return pd.concat(tables, ignore_index=True).assign(dof=dof, family=family.name)
 
