@@ -85,7 +85,8 @@ def test_a_stage_without_an_mlflow_run_can_be_priced_by_hand(tmp_path, capsys):
     out = capsys.readouterr().out
     assert assumed.value.code == 0 and "report                0.5  assumed" in out
     assert "stage runs 2.5 min" in out
-    with pytest.raises(SystemExit, match="names no stage"):
+    with pytest.raises(SystemExit, match="names no stage .*: reprot .stages: .*report"):
         main([*project_args(tmp_path, uri, budget=150), "--assume", "reprot=0.5"])
+    assert "stage runs" not in capsys.readouterr().out  # refused before any work
     with pytest.raises(SystemExit, match="expected STAGE=MINUTES"):
         main([*project_args(tmp_path, uri, budget=150), "--assume", "report"])

@@ -97,9 +97,16 @@ def main(argv: list[str] | None = None) -> None:
         if not path.is_file():
             raise SystemExit(f"error: {path} not found (run from the project root, or pass its path)")
     params = yaml.safe_load(args.params.read_text())
+    planned = planned_stages(args.dvc_yaml, params)
+    names = [f"{stage}@{dof}" if dof else stage for stage, dof in planned]
+    unknown = sorted(set(assumed) - set(names))
+    if unknown:
+        raise SystemExit(
+            f"error: --assume names no stage of {args.dvc_yaml}: {', '.join(unknown)}"
+            f" (stages: {', '.join(names)})"
+        )
     latest: dict[tuple[str, str], tuple[float, float, str, str]] = {}
     gaps = []
-    planned = planned_stages(args.dvc_yaml, params)
     once = {stage for stage, dof in planned if not dof}  # a stage run once may still tag its DoF
     for uri in args.store:
         runs = measured_runs(uri, params["tracking"]["experiment"])
@@ -111,11 +118,10 @@ def main(argv: list[str] | None = None) -> None:
     gap = statistics.median(gaps)
     print(f"{'stage':<16} {'minutes':>8}  {'commit':<8} store")
     total_s, missing = 0.0, []
-    for stage, dof in planned:
-        name = f"{stage}@{dof}" if dof else stage
+    for (stage, dof), name in zip(planned, names):
         if (stage, dof) not in latest:
             if name in assumed:
-                minutes = assumed.pop(name)
+                minutes = assumed[name]
                 total_s += 60 * minutes
                 print(f"{name:<16} {minutes:8.1f}  assumed (--assume)")
             else:
@@ -124,8 +130,6 @@ def main(argv: list[str] | None = None) -> None:
         _, seconds, commit, uri = latest[stage, dof]
         total_s += seconds
         print(f"{name:<16} {seconds / 60:8.1f}  {commit:<8} {uri}")
-    if assumed:
-        raise SystemExit(f"error: --assume names no stage of {args.dvc_yaml}: {', '.join(assumed)}")
     start_ups = len(planned) * gap
     projected = (total_s + start_ups) / 60
     print(f"stage runs {total_s / 60:.1f} min + {len(planned)} start-ups x {gap:.1f} s = {projected:.1f} min")
