@@ -14,10 +14,11 @@ TEST_ENV := OMP_WAIT_POLICY=PASSIVE
 
 .PHONY: setup browser repro dvc.yaml lint test test-fast smoke bench ui screenshot clean-smoke
 
-# Re-installs only when the lock file or the project metadata changed.
-$(STAMP): requirements.lock pyproject.toml
+# Re-installs only when a lock file or the project metadata changed.
+$(STAMP): requirements.lock requirements-nodeps.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-nodeps.lock
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 

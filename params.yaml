@@ -202,6 +202,7 @@ planning:
       TT: 0.05
 robot:
   pose_convention: xyz
+  patient: example
   near_margin_mm: 20.0
   ik:
     preferred:
@@ -218,6 +219,27 @@ robot:
       TV: 10.0
       TL: 10.0
       TT: 10.0
+imaging:
+  source_x_m: 0.5
+  detector_x_m: -0.425
+  detector_mm: 200.0
+  pixels: 256
+  mu_water_per_mm: 0.02059
+  drr:
+    renderer: trilinear
+    voxel_mm: 1.0
+    step_voxels: 1.0
+    batch: 8
+  max_ct_mib: 2048
+  patient:
+    position: supine
+    head: +z
+    lift_m: 0.0
+    lateral_m: 0.0
+    longitudinal_m: 0.35
+    body_hu: -350
+    surface_mm: 6.0
+    slabs: 6
 model:
   ridge:
     network: false

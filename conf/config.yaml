@@ -4,6 +4,7 @@
 defaults:
   - _self_
   - robot: carm_table
+  - imaging: oec3d      # the X-ray system and the patient's placement (clinical verbs)
   - model: [ridge, knn, rf, gbm, mlp, mlp_pca, ridge_kin]   # the families trained (model.<family>)
   - protocol: paper      # how models are trained: paper (Jaheen et al. 2026) | carmkin (this file as it is)
   - profile: paper       # how much: paper (its dataset sizes) | smoke

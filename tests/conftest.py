@@ -106,6 +106,17 @@ def run_tool(
     return proc
 
 
+@pytest.fixture(scope="session")
+def coarse_example(tmp_path_factory) -> Path:
+    """A coarse copy (6 mm voxels) of DiffDRR's example chest CT, made here, as NIfTI: the tests' real
+    patient."""
+    from carmkin.imaging.volume import load_ct
+    from tests.phantoms import write_nifti
+
+    coarse = load_ct("example", max_mib=1024).resampled(6.0)
+    return write_nifti(tmp_path_factory.mktemp("ct") / "chest_6mm.nii.gz", coarse.hu, coarse.affine)
+
+
 @pytest.fixture(scope="module")
 def postgres():
     """A throw-away PostgreSQL cluster (tests/postgres.py) for the module's tests."""

@@ -100,7 +100,7 @@ def test_help_documents_every_verb(capsys):
         main(["--help"])
     text = capsys.readouterr().out
     listed = re.findall(r"^    (\w+)\s{2,}\S", text, flags=re.MULTILINE)  # one help line per verb
-    assert listed == ["fk", "ik", "show", "plan", "tune", "params", "sandbox"]
+    assert listed == ["fk", "ik", "show", "plan", "xray", "tune", "params", "sandbox"]
     with pytest.raises(SystemExit):
         main(["fk", "--help"])
     assert "clearance_mm" in capsys.readouterr().out
@@ -132,6 +132,8 @@ def test_ik_numeric_reaches_every_pose(tmp_path, cli_robots):
                 "numeric",
                 "--params",
                 str(tmp_path / "absent.yaml"),
+                "--patient",
+                "none",
                 "--no-progress",
             ]
         )
@@ -149,7 +151,14 @@ def test_ik_numeric_reaches_every_pose(tmp_path, cli_robots):
         "time_us",
         "clearance_mm",
         "status",
+        "table_clearance_mm",
+        "patient_clearance_mm",
     ]
+    assert result["patient_clearance_mm"].isna().all()  # no patient
+    free = (result["converged"] & ~result["collides"]).to_numpy()
+    solved = robot.to_si(result.loc[free, list(robot.codes)].to_numpy())
+    table = CollisionChecker(robot).check(solved).clearance_m * 1000
+    assert np.allclose(result.loc[free, "table_clearance_mm"], table, atol=1e-6)
     reached = robot.fk(robot.to_si(result[list(robot.codes)].to_numpy()))
     good = result["converged"] & ~result["collides"]
     assert good.mean() >= 0.95
@@ -166,7 +175,17 @@ def test_ik_analytic_is_the_default_and_says_what_it_could_not_solve(tmp_path, c
     poses.loc[len(poses)] = [5.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # 5 m away: out of reach
     poses.to_csv(tmp_path / "poses.csv", index=False)
     out = tmp_path / "joints.csv"
-    args = ["ik", "--dof", "9", "--input", str(tmp_path / "poses.csv"), "--output", str(out)]
+    args = [
+        "ik",
+        "--dof",
+        "9",
+        "--input",
+        str(tmp_path / "poses.csv"),
+        "--output",
+        str(out),
+        "--patient",
+        "none",
+    ]
     assert main([*args, "--params", str(ROOT / "params.yaml"), "--no-progress"]) == 0
     result = pd.read_csv(out)
     assert result["status"].iloc[-1] == "unreachable" and result[list(robot.codes)].iloc[-1].isna().all()
@@ -187,6 +206,7 @@ def test_ik_tolerance_flags_decide_what_is_solved(tmp_path, cli_robots):
     q[:, robot.codes.index("CW")] = np.deg2rad(10.01)
     source = write_poses(tmp_path / "poses.csv", robot, q)
     args = ["ik", "--dof", "6", "--input", source, "--params", str(ROOT / "params.yaml"), "--no-progress"]
+    args += ["--patient", "none"]
     assert main([*args, "--output", str(tmp_path / "tight.csv")]) == 0
     tight = pd.read_csv(tmp_path / "tight.csv")
     assert (tight["status"] == "unreachable").all() and tight["CW"].isna().all()
@@ -289,7 +309,10 @@ def test_fk_and_ik_files_in_the_papers_xyz_convention(tmp_path, robots):
     for angle, code in (("rx", "CW"), ("ry", "CT"), ("rz", "CO")):
         assert np.allclose(poses[angle], np.rad2deg(q[:, robot.codes.index(code)]), atol=1e-7)
     poses[list(POSE_COMPONENTS)].to_csv(poses_file, index=False)
-    assert main(["ik", "--input", str(poses_file), "--output", str(solved_file), *args]) == 0
+    assert (
+        main(["ik", "--input", str(poses_file), "--output", str(solved_file), *args, "--patient", "none"])
+        == 0
+    )
     solved = pd.read_csv(solved_file)
     assert (solved["status"] != "unreachable").all() and (solved["pos_err_mm"] < 1e-6).all()
     assert (solved["rot_err_deg"] < 1e-6).all()
@@ -317,7 +340,7 @@ def test_the_convention_is_said_recorded_and_checked(tmp_path, capsys, cli_robot
         assert np.allclose(written[list(POSE_COMPONENTS)].to_numpy(), expected, atol=1e-9)
         poses = tmp_path / f"poses_{convention}.csv"
         written[[*POSE_COMPONENTS, "pose_convention"]].to_csv(poses, index=False)
-        ik = ["ik", "--dof", "9", "--input", str(poses), *params]
+        ik = ["ik", "--dof", "9", "--input", str(poses), *params, "--patient", "none"]
         assert main([*ik, "--output", str(tmp_path / "ik.csv"), "--convention", convention]) == 0
         solved = pd.read_csv(tmp_path / "ik.csv")
         assert (solved["status"] != "unreachable").all() and (solved["pos_err_mm"] < 1e-6).all()
@@ -350,6 +373,7 @@ def test_the_same_pose_file_gives_the_same_joints_inside_and_outside_a_checkout(
             "--output",
             str(target),
             "--no-progress",
+            *(["--patient", "none"] if verb == "ik" else []),
         ]
         run = subprocess.run(argv, cwd=folder, env=tool_env(), capture_output=True, text=True, timeout=300)
         assert run.returncode == 0, run.stderr

@@ -174,6 +174,7 @@ def test_every_settings_section_reads_every_key_conf_gives_it(profile, protocol)
     """What conf/ composes is what the settings read: no key of params.yaml is left unread by
     :func:`carmkin.config.validate` and the sections only their stages check (headline, explain): a key
     nobody reads is a default nobody owns."""
+    from carmkin.imaging.settings import imaging, patient_source
     from carmkin.stages.explain import configure as explain
     from carmkin.stages.headline import configure as headline
     from carmkin.stages.report import configure as report
@@ -184,6 +185,8 @@ def test_every_settings_section_reads_every_key_conf_gives_it(profile, protocol)
     headline(params)
     explain(params)
     report(params)
+    imaging(params)  # the clinical verbs' sections (carmkin xray, ik, plan, show)
+    patient_source(params)
     unread = sorted(k for k in leaves(raw) if not any(k == r or k.startswith(r + ".") for r in params.read))
     assert unread == []
 

@@ -2,6 +2,10 @@
 # rx ry rz (deg) of the data, the models and `carmkin fk` / `ik` files: zyx is R = Rz(rz) Ry(ry) Rx(rx),
 # xyz is R = Rx(rx) Ry(ry) Rz(rz) (MATLAB's "XYZ", the paper's: there rx ry rz are CW CT CO).
 pose_convention: zyx
+# The CT on the table top of the clinical verbs (ik, plan, show, xray; --patient overrides): none | example
+# (DiffDRR's chest CT, diffdrr/data/cxr.nii.gz, with its organ and vertebra labels) | a NIfTI file or a DICOM
+# series folder. The datasets keep none: the paper's labels are C-arm against table only.
+patient: example
 near_margin_mm: 20.0     # a collision-free sample closer than this to the table is labelled `near`
 ik:
   # Redundancy resolution (docs/pipeline.md, "IK labels"): q_ik minimises sum w_i (q_i - preferred_i)^2

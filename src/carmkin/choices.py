@@ -87,6 +87,8 @@ CARM_EE_FRAME = "CArm_EndEffector"
 TABLE_TOP_FRAME = "Table_EndEffector"
 CARM_LINK_PREFIX = "CArm_"
 TABLE_LINK_PREFIX = "Table_"
+#: Collision shapes of the patient on the table top (``carmkin.imaging.patient``): checked against the C-arm.
+PATIENT_PREFIX = "Patient_"
 
 
 def urdf_path() -> Path:

@@ -20,6 +20,7 @@ from carmkin.cli.csvfiles import (
     read_checked,
     say_convention,
 )
+from carmkin.cli.patient import checker_for, chosen_patient
 from carmkin.config import load_params, user_params
 from carmkin.errors import CarmkinError
 from carmkin.files import atomic_path
@@ -56,6 +57,20 @@ def load_ik_model(dof: int, uri: str | None, params_path: Path):
     return model
 
 
+def clearances(checker, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) the C-arm's clearance (mm) to the table and to the patient at (N, nq) configurations (SI; NaN
+    rows:
+    unsolved): NaN where in contact, or for the patient where there is none."""
+    table, patient = np.full(len(q), np.nan), np.full(len(q), np.nan)
+    solved = np.flatnonzero(np.all(np.isfinite(q), axis=1))
+    if len(solved):
+        report = checker.check(q[solved])
+        table[solved] = report.clearance_m * 1000.0
+        if report.patient_clearance_m is not None:
+            patient[solved] = report.patient_clearance_m * 1000.0
+    return table, patient
+
+
 def ik_command(
     dof: int | str,
     input_path: Path,
@@ -68,13 +83,18 @@ def ik_command(
     tol_mm: float | None = None,
     tol_deg: float | None = None,
     convention: str | None = None,
+    patient: str | None = None,
 ) -> int:
     """Solve every pose of ``input_path`` and write the joints and flags to ``output_path``; return the
     rows. ``continuity`` (analytic only): the rows are a path, each solution the one closest to the
     previous row's (see :meth:`AnalyticSolver.solve`); ``tol_mm``, ``tol_deg`` (analytic only): the
     tolerance instead of ``ik_solver.tol_mm`` and ``tol_deg``; ``convention``: the poses' convention instead
     of ``robot.pose_convention`` of ``params_path`` (zyx without one). A ``pose_convention`` column (as
-    ``carmkin fk`` writes) must name the same one."""
+    ``carmkin fk`` writes) must name the same one. ``patient``: the CT on the table top (``--patient``;
+    default
+    ``robot.patient``): the solutions keep off it too, and each row's clearance to the table and to the
+    patient
+    is written (``table_clearance_mm``, ``patient_clearance_mm``; empty where in contact or without one)."""
     dof, method = check_dof(dof), check_method(method)
     if continuity and method != "analytic":
         raise CarmkinError(f"--continuity needs --method analytic (got --method {method})")
@@ -105,7 +125,8 @@ def ik_command(
         tol_deg=settings.tol_deg if tol_deg is None else tol_deg,
     )
     robot = CarmTable(dof, pose_convention=convention)
-    solver = NumericIk(robot, settings)
+    body, _ = chosen_patient(patient, params)
+    solver = NumericIk(robot, settings, checker_for(robot, body))
     analytic = (
         AnalyticSolver(robot, ik_rule(params), solver.checker, settings) if method == "analytic" else None
     )
@@ -134,6 +155,7 @@ def ik_command(
             out = pd.DataFrame(robot.from_si(solved.q), columns=list(robot.codes))
             for column in OUTPUT_EXTRAS:
                 out[column] = getattr(solved, column)
+            out["table_clearance_mm"], out["patient_clearance_mm"] = clearances(solver.checker, solved.q)
             out.to_csv(tmp, mode="a", header=rows == 0, index=False, float_format="%.10g")
             rows += len(chunk)
             bar.update(len(chunk))

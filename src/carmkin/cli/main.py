@@ -11,6 +11,11 @@ from pathlib import Path
 
 from carmkin.process import run_guarded
 
+PATIENT_HELP = (
+    "the CT on the table top: none, example (DiffDRR's chest CT), a NIfTI file or a DICOM series folder "
+    "(default: robot.patient of --params); the C-arm is kept off it, its clearance in patient_clearance_mm"
+)
+
 
 def _file_arguments(verb: argparse.ArgumentParser, input_help: str) -> None:
     """--dof, --input, --output and --no-progress of the file-to-file verbs."""
@@ -107,6 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="params file for the MLflow store, ik_solver settings and robot.pose_convention "
         "(default params.yaml)",
     )
+    ik.add_argument("--patient", default=None, help=PATIENT_HELP)
     show = verbs.add_parser(
         "show",
         help="a 3D scene of the robot at the configurations of a joint file (HTML, optionally PNG)",
@@ -121,6 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--output", required=True, type=Path, help="the page to write (.html)")
     show.add_argument("--png", type=Path, default=None, help="also write a static rendering (.png)")
     show.add_argument("--rows", default=None, help="data rows to show, 1-based, e.g. 1,5,9 (default: all)")
+    show.add_argument("--patient", default=None, help=PATIENT_HELP + "; drawn with the X-ray cone")
+    show.add_argument(
+        "--params", type=Path, default=Path("params.yaml"), help="params file (default params.yaml)"
+    )
     plan = verbs.add_parser(
         "plan",
         help="collision-free, time-parametrised motion through the waypoints of a CSV file",
@@ -154,6 +164,31 @@ def build_parser() -> argparse.ArgumentParser:
         "--convention", default=None, help="rx ry rz of pose waypoints as zyx or xyz (as carmkin ik)"
     )
     plan.add_argument(
+        "--params", type=Path, default=Path("params.yaml"), help="params file (default params.yaml)"
+    )
+    plan.add_argument("--patient", default=None, help=PATIENT_HELP)
+    xray = verbs.add_parser(
+        "xray",
+        help="the digitally reconstructed radiograph (DRR) each configuration of a file takes of the patient",
+        description="Read the DoF's joint columns (m, deg), or the pose columns tx ty tz (m) rx ry rz (deg; "
+        "solved by the exact IK, kept off the table and the patient), or a 'view' column of named views (as "
+        "carmkin plan), and render the DRR of each row with DiffDRR: the source and detector from the "
+        "robot's "
+        "forward kinematics (imaging in params: SID, detector size, pixels), the patient's CT placed on the "
+        "table top (imaging.patient). One row writes OUTPUT, several OUTPUT_0001.png ... (by data row), each "
+        "with a scale bar at the isocentre and the patient's orientation (L/R, H/F). --geometry writes per "
+        "image the 3x4 projection matrix from the CT's world mm (its affine's frame) to pixels, the source "
+        "and detector centre in the table-top frame, the SID, the pixel spacing and the clearances. See "
+        "docs/imaging.md.",
+    )
+    _file_arguments(xray, "CSV of configurations: the DoF's joint columns, tx..rz, or a view column")
+    xray.add_argument("--patient", default=None, help=PATIENT_HELP)
+    xray.add_argument("--geometry", type=Path, default=None, help="JSON file of each image's geometry")
+    xray.add_argument("--rows", default=None, help="data rows to render, 1-based, e.g. 1,5,9 (default: all)")
+    xray.add_argument(
+        "--convention", default=None, help="rx ry rz of pose rows as zyx or xyz (as carmkin ik)"
+    )
+    xray.add_argument(
         "--params", type=Path, default=Path("params.yaml"), help="params file (default params.yaml)"
     )
     tune = verbs.add_parser(
@@ -247,12 +282,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 tol_mm=args.tol_mm,
                 tol_deg=args.tol_deg,
                 convention=args.convention,
+                patient=args.patient,
             )
             print(f"wrote {rows} rows to {args.output}")
         elif args.verb == "show":
             from carmkin.cli.show import show_command
 
-            for line in show_command(args.dof, args.input, args.output, args.png, args.rows):
+            for line in show_command(
+                args.dof, args.input, args.output, args.png, args.rows, args.patient, args.params
+            ):
                 print(line)
             print(f"wrote {args.output}" + (f" and {args.png}" if args.png else ""))
         elif args.verb == "plan":
@@ -265,6 +303,22 @@ def main(argv: Sequence[str] | None = None) -> int:
                 args.summary,
                 args.start,
                 args.profile,
+                args.params,
+                args.convention,
+                progress=not args.no_progress,
+                patient=args.patient,
+            ):
+                print(line)
+        elif args.verb == "xray":
+            from carmkin.cli.xray import xray_command
+
+            for line in xray_command(
+                args.dof,
+                args.input,
+                args.output,
+                args.patient,
+                args.geometry,
+                args.rows,
                 args.params,
                 args.convention,
                 progress=not args.no_progress,

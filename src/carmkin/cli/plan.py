@@ -18,6 +18,7 @@ from carmkin.cli.csvfiles import (
     read_text,
     say_convention,
 )
+from carmkin.cli.patient import checker_for, chosen_patient
 from carmkin.config import user_params
 from carmkin.errors import CarmkinError, InputDataError
 from carmkin.files import atomic_path
@@ -202,8 +203,13 @@ def plan_command(
     params_path: Path = Path("params.yaml"),
     convention: str | None = None,
     progress: bool = True,
+    patient: str | None = None,
 ) -> list[str]:
-    """Plan the waypoints of ``input_path``, write the trajectory and the summary; a line per segment."""
+    """Plan the waypoints of ``input_path``, write the trajectory and the summary; a line per segment.
+    ``patient``
+    (``--patient``; default ``robot.patient``): the CT on the table top, kept off like the table; the
+    trajectory's
+    ``patient_clearance_mm`` column gives its clearance."""
     dof = check_dof(dof)
     summary_path = summary_path or output_path.with_suffix(".segments.csv")
     for path, option in ((output_path, "--output"), (summary_path, "--summary")):
@@ -218,7 +224,8 @@ def plan_command(
     convention, why = chosen_convention(convention, params_path)
     robot = CarmTable(dof, pose_convention=convention)
     rule = ik_rule(params)
-    solver_ = AnalyticSolver(robot, rule, None, solver(params))
+    body, _ = chosen_patient(patient, params)
+    solver_ = AnalyticSolver(robot, rule, checker_for(robot, body), solver(params))
     waypoints = read_waypoints(robot, input_path, settings, rule.preferred, convention, why)
     initial = parse_start(robot, start, solver_.checker)
     if initial is None and len(waypoints) < 2:
@@ -235,10 +242,12 @@ def plan_command(
     )
     clearance = np.array([planner.motion.clearance(q) for q in trajectory.q])
     summary = summary_frame(segments, trajectory, clearance, robot)
+    rows = trajectory_frame(robot, trajectory, clearance)
+    if body is not None:  # the table's and the patient's apart
+        sides = np.array([solver_.checker.side_distances(q) for q in trajectory.q]) * 1000.0
+        rows["clearance_mm"], rows["patient_clearance_mm"] = sides[:, 0], sides[:, 1]
     with atomic_path(output_path) as tmp, atomic_path(summary_path) as tmp_summary:
-        trajectory_frame(robot, trajectory, clearance).to_csv(
-            tmp, index=False
-        )  # full precision: rows differentiate
+        rows.to_csv(tmp, index=False)  # full precision: rows differentiate
         summary.to_csv(tmp_summary, index=False, float_format="%.10g")
     lines = [_segment_line(row) for _, row in summary.iterrows()]
     failed = int((summary["status"] == "failed").sum())

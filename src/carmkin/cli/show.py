@@ -10,10 +10,13 @@ import pandas as pd
 
 from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof
 from carmkin.cli.csvfiles import check_columns, check_limits, numeric_column, read_text
+from carmkin.cli.patient import chosen_patient
+from carmkin.config import user_params
 from carmkin.errors import CarmkinError, InputDataError
 from carmkin.files import atomic_path
 from carmkin.kinematics.robot import CarmTable
-from carmkin.reporting.scene import contact_shapes, describe, scene_html, scene_png, trajectory_html
+from carmkin.reporting.scene import Clinic, contact_shapes, describe, scene_html, scene_png, trajectory_html
+from carmkin.settings import Params
 
 #: Configurations one scene shows at most (choose rows with --rows beyond that).
 MAX_ROWS = 50
@@ -89,21 +92,21 @@ def read_times(path: Path, numbers: list[int]) -> np.ndarray:
 
 
 def show_trajectory(
-    robot: CarmTable, input_path: Path, output_path: Path, png_path: Path | None
+    robot: CarmTable, input_path: Path, output_path: Path, png_path: Path | None, clinic: Clinic | None = None
 ) -> list[str]:
     """Animate a trajectory file (``carmkin plan``'s output: a ``t_s`` column); the PNG: frames spread evenly
     in time, ghosted into one picture (the swept path)."""
     numbers, q = read_configurations(robot, input_path, None, max_rows=None)
     t = read_times(input_path, numbers)
-    html = trajectory_html(robot, t, q)
+    html = trajectory_html(robot, t, q, clinic)
     with atomic_path(output_path) as tmp:
         tmp.write_text(html)
     picked = np.unique(np.searchsorted(t, np.linspace(t[0], t[-1], PNG_FRAMES)).clip(0, len(t) - 1))
     if png_path is not None:
         with atomic_path(png_path) as tmp:
             title = f"{robot.dof}-DoF, {input_path.name}: {len(picked)} frames over {t[-1] - t[0]:.1f} s"
-            scene_png(robot, q[picked], tmp, title=title)
-    touching = [n for n, shapes in zip(numbers, contact_shapes(robot, q)) if shapes]
+            scene_png(robot, q[picked], tmp, title=title, clinic=clinic)
+    touching = [n for n, shapes in zip(numbers, contact_shapes(robot, q, clinic)) if shapes]
     return [
         f"trajectory: {len(q)} rows, {t[-1] - t[0]:.2f} s; "
         + (
@@ -115,26 +118,35 @@ def show_trajectory(
 
 
 def show_command(
-    dof: int | str, input_path: Path, output_path: Path, png_path: Path | None = None, rows: str | None = None
+    dof: int | str,
+    input_path: Path,
+    output_path: Path,
+    png_path: Path | None = None,
+    rows: str | None = None,
+    patient: str | None = None,
+    params_path: Path = Path("params.yaml"),
 ) -> list[str]:
-    """Write the scene of the joint file's configurations; return one line per configuration."""
+    """Write the scene of the joint file's configurations; return one line per configuration. ``patient``
+    (``--patient``, default ``robot.patient`` of the params): drawn on the table top with the X-ray cone."""
     dof = check_dof(dof)
     _check_suffix(output_path, ".html", "--output")
     if png_path is not None:
         _check_suffix(png_path, ".png", "--png")
     robot = CarmTable(dof)
+    body, imaging = chosen_patient(patient, Params(user_params(params_path)[0]))
+    clinic = None if body is None else Clinic(body, imaging.detector)
     if input_path.is_file() and TIME_COLUMN in pd.read_csv(input_path, nrows=0).columns:
         if rows is not None:
             raise CarmkinError(
                 f"--rows: {input_path} is a trajectory (a {TIME_COLUMN} column); it is played whole"
             )
-        return show_trajectory(robot, input_path, output_path, png_path)
+        return show_trajectory(robot, input_path, output_path, png_path, clinic)
     numbers, q = read_configurations(robot, input_path, parse_rows(rows))
-    html = scene_html(robot, q)
+    html = scene_html(robot, q, clinic)
     with atomic_path(output_path) as tmp:
         tmp.write_text(html)
     if png_path is not None:
         with atomic_path(png_path) as tmp:
             shown = ", ".join(map(str, numbers)) if len(numbers) <= 6 else f"{len(numbers)} rows"
-            scene_png(robot, q, tmp, title=f"{dof}-DoF, {input_path.name}, row {shown}")
-    return describe(robot, numbers, q)
+            scene_png(robot, q, tmp, title=f"{dof}-DoF, {input_path.name}, row {shown}", clinic=clinic)
+    return describe(robot, numbers, q, clinic)

@@ -38,6 +38,8 @@ def shape_radius(shape) -> float:
         return float(np.max(shape.radii))
     if isinstance(shape, coal.Sphere):
         return float(shape.radius)
+    if isinstance(shape, coal.ConvexBase):  # the patient's pieces: their vertices about the shape's origin
+        return float(np.linalg.norm(np.asarray(shape.points()), axis=1).max())
     raise TypeError(f"no radius bound for collision shape {type(shape).__name__}")
 
 

@@ -7,7 +7,10 @@
 - :func:`scene_png`: a static rendering of the same shapes with matplotlib (boxes, cylinders and
   ellipsoids as polygons), one view from the front right, above.
 
-Colours: C-arm shapes blue-grey, table shapes sand, shapes in a colliding C-arm/table pair red.
+Colours: C-arm shapes blue-grey, table shapes sand, shapes in a colliding C-arm/table pair red. With a
+:class:`Patient`: its body outline (skin, translucent; red where the C-arm touches it) on the table top and
+the
+X-ray cone from the source to the detector's corners (yellow).
 """
 
 from __future__ import annotations
@@ -16,11 +19,14 @@ import contextlib
 import io
 import subprocess
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import coal
 import numpy as np
 import pinocchio as pin
 
+from carmkin.imaging.patient import Patient
+from carmkin.imaging.settings import DetectorSettings
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
 
@@ -32,10 +38,63 @@ CAMERA_TARGET = np.array([0.0, 0.8, 0.8])
 CAMERA_POSITION = np.array([2.1, -2.3, 2.0])
 
 
-def contact_shapes(robot: CarmTable, q: np.ndarray) -> list[set[int]]:
-    """For (N, nq) configurations (SI): the geometry indices in a colliding C-arm/table pair, per row."""
-    checker = CollisionChecker(robot)
+SKIN_RGBA = (0.93, 0.76, 0.65, 0.55)
+CONE_RGBA = (1.0, 0.85, 0.1, 1.0)
+
+
+@dataclass
+class Clinic:
+    """What a clinical scene adds to the robot: the patient on the table top and the X-ray detector."""
+
+    patient: Patient
+    detector: DetectorSettings
+
+    def checker(self, robot: CarmTable) -> CollisionChecker:
+        return CollisionChecker(robot, self.patient.obstacle)
+
+    def cone(self) -> np.ndarray:
+        """(8, 2, 3) segments of the X-ray cone in the end-effector frame (m): source to each detector corner,
+        and the detector's edges."""
+        s, d, h = self.detector.source_x_m, self.detector.detector_x_m, self.detector.detector_mm / 2000.0
+        corners = [np.array([d, a * h, b * h]) for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        source = np.array([s, 0.0, 0.0])
+        return np.array(
+            [(source, c) for c in corners] + [(corners[k], corners[(k + 1) % 4]) for k in range(4)]
+        )
+
+
+def contact_shapes(robot: CarmTable, q: np.ndarray, clinic: Clinic | None = None) -> list[set[int]]:
+    """For (N, nq) configurations (SI): the geometry indices in a colliding C-arm/table (or C-arm/patient)
+    pair,
+    per row; the patient's pieces are the indices beyond the robot's own shapes."""
+    checker = CollisionChecker(robot) if clinic is None else clinic.checker(robot)
     return [checker.touching_shapes(qi) for qi in np.atleast_2d(q)]
+
+
+def frames_in_world(robot: CarmTable, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(4, 4) world placements of the table top and of the C-arm end-effector at q (SI)."""
+    pin.forwardKinematics(robot.model, robot.data, q)
+    pin.updateFramePlacements(robot.model, robot.data)
+    return robot.data.oMf[robot.table_frame].homogeneous, robot.data.oMf[robot.ee_frame].homogeneous
+
+
+def _clinic_objects(
+    viewer, node: str, robot: CarmTable, q: np.ndarray, clinic: Clinic, touched: bool
+) -> None:
+    """The patient's outline and the cone under ``node``, placed at q (SI)."""
+    import meshcat.geometry as mg
+
+    table, ee = frames_in_world(robot, q)
+    outline = clinic.patient.outline
+    colour = CONTACT_RGBA if touched else SKIN_RGBA
+    skin = mg.MeshLambertMaterial(color=_hex(colour), opacity=SKIN_RGBA[3], transparent=True)
+    viewer[f"{node}/patient"].set_object(mg.TriangularMeshGeometry(outline.vertices, outline.faces), skin)
+    viewer[f"{node}/patient"].set_transform(table)
+    points = clinic.cone().reshape(-1, 3).T
+    viewer[f"{node}/cone"].set_object(
+        mg.LineSegments(mg.PointsGeometry(points), mg.LineBasicMaterial(color=_hex(CONE_RGBA), linewidth=2))
+    )
+    viewer[f"{node}/cone"].set_transform(ee)
 
 
 def _colour(robot: CarmTable, index: int, touching: set[int], alpha: float) -> np.ndarray:
@@ -44,8 +103,10 @@ def _colour(robot: CarmTable, index: int, touching: set[int], alpha: float) -> n
     return np.array([*rgba[:3], alpha])
 
 
-def scene_html(robot: CarmTable, q: np.ndarray) -> str:
-    """The interactive page of (N, nq) configurations (SI), as one self-contained HTML string."""
+def scene_html(robot: CarmTable, q: np.ndarray, clinic: Clinic | None = None) -> str:
+    """The interactive page of (N, nq) configurations (SI), as one self-contained HTML string (with the
+    patient
+    and the X-ray cone of each configuration where ``clinic`` is given)."""
     import meshcat
     from pinocchio.visualize import MeshcatVisualizer
 
@@ -54,7 +115,8 @@ def scene_html(robot: CarmTable, q: np.ndarray) -> str:
         viewer = meshcat.Visualizer()  # a local server for the duration of the build
     try:
         alpha = 1.0 if len(q) == 1 else 0.45
-        for row, (qi, touching) in enumerate(zip(q, contact_shapes(robot, q))):
+        own = len(robot.collision_model.geometryObjects)
+        for row, (qi, touching) in enumerate(zip(q, contact_shapes(robot, q, clinic))):
             geometry = robot.collision_model.copy()
             for index, obj in enumerate(geometry.geometryObjects):
                 obj.meshColor = _colour(robot, index, touching, alpha if not touching else 1.0)
@@ -62,6 +124,9 @@ def scene_html(robot: CarmTable, q: np.ndarray) -> str:
             visualizer.initViewer(viewer=viewer)
             visualizer.loadViewerModel(rootNodeName=f"carmkin/row_{row}")
             visualizer.display(qi)
+            if clinic is not None:
+                touched = any(i >= own for i in touching)
+                _clinic_objects(viewer, f"carmkin/row_{row}", robot, qi, clinic, touched)
         _camera(viewer)
         return viewer.static_html()
     finally:
@@ -73,7 +138,7 @@ MAX_FRAMES = 600
 MARKER_RGBA = (0.95, 0.55, 0.1, 1.0)
 
 
-def trajectory_html(robot: CarmTable, t: np.ndarray, q: np.ndarray) -> str:
+def trajectory_html(robot: CarmTable, t: np.ndarray, q: np.ndarray, clinic: Clinic | None = None) -> str:
     """A self-contained page that plays a trajectory ((R,) times in s, (R, nq) SI configurations) in real
     time:
     meshcat's animation of every collision shape (Pinocchio's visualiser records its placements into each
@@ -89,7 +154,7 @@ def trajectory_html(robot: CarmTable, t: np.ndarray, q: np.ndarray) -> str:
     times = np.arange(t[0], t[-1] + step / 2, step)
     index = np.minimum(np.searchsorted(t, times), len(t) - 1)
     frames = q[index]
-    checker = CollisionChecker(robot)
+    checker = CollisionChecker(robot) if clinic is None else clinic.checker(robot)
     with contextlib.redirect_stdout(io.StringIO()):
         viewer = meshcat.Visualizer()
     try:
@@ -105,6 +170,8 @@ def trajectory_html(robot: CarmTable, t: np.ndarray, q: np.ndarray) -> str:
         for side in ("carm", "table"):
             viewer[f"carmkin/closest/{side}"].set_object(mg.Sphere(0.02), marker)
         viewer["carmkin/contact"].set_object(mg.Sphere(0.05), contact)
+        if clinic is not None:  # the patient rides on the table top, the cone on the end-effector
+            _clinic_objects(viewer, "carmkin/clinic", robot, frames[0], clinic, False)
         animation = Animation(default_framerate=max(1, int(round(1.0 / step))))
         for k, qk in enumerate(frames):
             with animation.at_frame(viewer, k) as frame:
@@ -117,6 +184,10 @@ def trajectory_html(robot: CarmTable, t: np.ndarray, q: np.ndarray) -> str:
                     frame[f"carmkin/closest/{side}"].set_transform(tf.translation_matrix(point))
                 frame["carmkin/contact"].set_property("visible", "boolean", bool(distance <= 0))
                 frame["carmkin/contact"].set_transform(tf.translation_matrix(points[0]))
+                if clinic is not None:
+                    table, ee = frames_in_world(robot, qk)
+                    frame["carmkin/clinic/patient"].set_transform(table)
+                    frame["carmkin/clinic/cone"].set_transform(ee)
         visualizer.viewer = viewer
         viewer.set_animation(animation, play=True, repetitions=1)
         _camera(viewer)
@@ -173,9 +244,12 @@ def _faces(shape, placement: np.ndarray) -> list[np.ndarray]:
     ]
 
 
-def scene_png(robot: CarmTable, q: np.ndarray, path, title: str | None = None) -> None:
+def scene_png(
+    robot: CarmTable, q: np.ndarray, path, title: str | None = None, clinic: Clinic | None = None
+) -> None:
     """Write a static rendering of (N, nq) configurations (SI) to ``path`` (PNG): every face of every
-    shape in one collection, so that matplotlib orders them by depth together."""
+    shape in one collection, so that matplotlib orders them by depth together (the patient's outline too, and
+    the X-ray cone's lines, where ``clinic`` is given)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -188,8 +262,9 @@ def scene_png(robot: CarmTable, q: np.ndarray, path, title: str | None = None) -
     alpha = 1.0 if len(q) == 1 else 0.35
     geometry = robot.collision_model
     data = pin.GeometryData(geometry)
-    faces, colours = [], []
-    for qi, touching in zip(q, contact_shapes(robot, q)):
+    faces, colours, cones = [], [], []
+    own = len(geometry.geometryObjects)
+    for qi, touching in zip(q, contact_shapes(robot, q, clinic)):
         pin.forwardKinematics(robot.model, robot.data, qi)
         pin.updateGeometryPlacements(robot.model, robot.data, geometry, data)
         for index, obj in enumerate(geometry.geometryObjects):
@@ -198,9 +273,23 @@ def scene_png(robot: CarmTable, q: np.ndarray, path, title: str | None = None) -
             colours += [_colour(robot, index, touching, alpha if index not in touching else 1.0)] * len(
                 shape_faces
             )
+        if clinic is not None:
+            table, ee = frames_in_world(robot, qi)
+            outline = clinic.patient.outline
+            world = outline.vertices @ table[:3, :3].T + table[:3, 3]
+            skin = CONTACT_RGBA if any(i >= own for i in touching) else SKIN_RGBA
+            faces += list(world[outline.faces])
+            colours += [np.array([*skin[:3], SKIN_RGBA[3] * (1.0 if len(q) == 1 else 0.6)])] * len(
+                outline.faces
+            )
+            cones.append(clinic.cone() @ ee[:3, :3].T + ee[:3, 3])
+    edges = np.array([(0, 0, 0, 0.15) if len(f) == 4 else (0, 0, 0, 0.0) for f in faces])
     axes.add_collection3d(
-        Poly3DCollection(faces, facecolors=colours, edgecolors=(0, 0, 0, 0.15), linewidths=0.3, shade=True)
+        Poly3DCollection(faces, facecolors=colours, edgecolors=edges, linewidths=0.3, shade=True)
     )
+    for cone in cones:
+        for a, b in cone:
+            axes.plot(*np.array([a, b]).T, color=CONE_RGBA[:3], linewidth=1.2)
     cloud = np.vstack(faces)
     centre, half = (cloud.max(0) + cloud.min(0)) / 2, (cloud.max(0) - cloud.min(0)).max() / 2
     for setter, c in zip((axes.set_xlim, axes.set_ylim, axes.set_zlim), centre):
@@ -217,10 +306,10 @@ def scene_png(robot: CarmTable, q: np.ndarray, path, title: str | None = None) -
     plt.close(figure)
 
 
-def describe(robot: CarmTable, rows: Sequence[int], q: np.ndarray) -> list[str]:
+def describe(robot: CarmTable, rows: Sequence[int], q: np.ndarray, clinic: Clinic | None = None) -> list[str]:
     """One line per configuration: its row and the shapes in contact ('free' when none)."""
-    labels = robot.geometry_labels
+    checker = CollisionChecker(robot) if clinic is None else clinic.checker(robot)
     return [
-        f"row {row}: " + (", ".join(sorted(labels[i] for i in touching)) or "free")
-        for row, touching in zip(rows, contact_shapes(robot, q))
+        f"row {row}: " + (", ".join(sorted({checker.labels[i] for i in touching})) or "free")
+        for row, touching in zip(rows, contact_shapes(robot, q, clinic))
     ]
