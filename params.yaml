@@ -227,7 +227,7 @@ imaging:
   mu_water_per_mm: 0.02059
   drr:
     renderer: trilinear
-    voxel_mm: 1.0
+    voxel_mm: 2.0
     step_voxels: 1.0
     batch: 8
   max_ct_mib: 2048

@@ -16,7 +16,7 @@ from tests.conftest import ROOT
 
 SRC = ROOT / "src"
 #: Layers below the stages: none of them may take the raw params dict.
-LOWER_PACKAGES = ("kinematics", "crosscheck", "data", "learning", "tracking", "reporting")
+LOWER_PACKAGES = ("kinematics", "crosscheck", "data", "imaging", "learning", "tracking", "reporting")
 
 
 def dvc_stages() -> dict[str, dict]:

@@ -11,8 +11,8 @@ pixels: 256               # per side; 0.78 mm pixels, 0.42 mm at the isocentre (
 mu_water_per_mm: 0.02059
 drr:
   renderer: trilinear     # DiffDRR's renderer: trilinear (samples along each ray) | siddon (exact line integrals)
-  voxel_mm: 1.0           # the CT is resampled to this spacing where it is finer (the detector resolves 0.42 mm
-                          #   at the isocentre at 256 pixels; 1 mm: python -m carmkin.bench.xray, docs/imaging.md)
+  voxel_mm: 2.0           # the CT is resampled to this spacing where it is finer: the time per image against the
+                          #   agreement with Siddon on the native CT (docs/imaging.md, python -m carmkin.bench.xray)
   step_voxels: 1.0        # trilinear: the sample spacing along a ray, in voxels of the resampled CT
   batch: 8                # images rendered at once
 max_ct_mib: 2048          # a CT larger than this as float32 is refused (the machine has 24 GiB; the example: 133 MiB)

@@ -117,13 +117,14 @@ def main(argv: list[str] | None = None) -> None:
     for pixels in args.pixels:
         detector = settings.detector.with_pixels(pixels)
         views = [view_of(p, patient.ct_from_table, detector) for p in poses]
-        exact = DrrRenderer(volume, replace(settings.drr, voxel_mm=1e-3), args.device, "siddon").render(views)
+        body = patient.body_volume
+        exact = DrrRenderer(body, replace(settings.drr, voxel_mm=1e-3), args.device, "siddon").render(views)
         for voxel in args.voxels:
             spacing = 1e-3 if voxel == "native" else float(voxel)
             drr = replace(settings.drr, voxel_mm=spacing, batch=1)
-            trilinear = DrrRenderer(volume, drr, args.device, "trilinear")
+            trilinear = DrrRenderer(body, drr, args.device, "trilinear")
             images, single, batch = time_renders(trilinear, views, args.repeats)
-            same = DrrRenderer(volume, drr, args.device, "siddon").render(views)
+            same = DrrRenderer(body, drr, args.device, "siddon").render(views)
             row = {
                 "pixels": pixels,
                 "voxel_mm": voxel,

@@ -95,7 +95,7 @@ def xray_command(
         isocentres.append(patient.to_ct(robot.relative_placement(q).translation[None])[0])
         views.append(v)
         entries.append(entry)
-    renderer = DrrRenderer(patient.volume, settings.drr)
+    renderer = DrrRenderer(patient.body_volume, settings.drr)
     paths = image_paths(output_path, numbers)
     images = []
     for start in tqdm(

@@ -56,6 +56,12 @@ class DrrRenderer:
         self.device = torch.device(device)
         self.mu = torch.from_numpy(attenuation(self.volume.hu, settings.mu_water_per_mm)).to(self.device)
         self.index_from_world = np.linalg.inv(self.volume.affine)
+        attenuating = np.argwhere(self.mu.cpu().numpy() > 0)  # the box outside which every voxel is 0
+        self.support = (
+            (attenuating.min(axis=0), attenuating.max(axis=0) + 1)
+            if len(attenuating)
+            else (np.zeros(3, dtype=int), np.zeros(3, dtype=int))
+        )
         self.step_mm = settings.step_voxels * float(self.volume.spacing_mm.min())
 
     def _renderer(self):
@@ -69,7 +75,8 @@ class DrrRenderer:
     def crop_box(self, views: Sequence[View]) -> tuple[np.ndarray, np.ndarray]:
         """Index bounds [lower, upper) of the volume's part inside the beams of ``views`` (each beam: the
         pyramid from the source to the detector): the box's corners inside a beam, and the stretches inside
-        the box of the rays to the detector's border (every 1/32 of a side) and centre, plus 2 voxels."""
+        the box of the rays to the detector's border (every 1/32 of a side) and centre, plus 2 voxels; within
+        the box of the voxels that attenuate (mu > 0)."""
         shape = np.array(self.volume.shape)
         corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)]) * (shape - 1)
         world_corners = self.volume.to_world(corners)
@@ -95,7 +102,9 @@ class DrrRenderer:
             if len(points):
                 lower = np.minimum(lower, np.floor(points.min(axis=0)).astype(int) - 2)
                 upper = np.maximum(upper, np.ceil(points.max(axis=0)).astype(int) + 3)
-        return np.clip(lower, 0, shape), np.clip(upper, 0, shape)
+        return np.clip(lower, self.support[0], self.support[1]), np.clip(
+            upper, self.support[0], self.support[1]
+        )
 
     def render(self, views: Sequence[View]) -> np.ndarray:
         """(N, n, n) line integrals of mu (dimensionless) of ``views``, each row-major as its pixels."""

@@ -67,7 +67,8 @@ class Patient:
 
         self.volume, self.placement = volume, placement
         self.grid = volume.resampled(placement.surface_mm)
-        mask = np.pad(body_mask(self.grid, placement.body_hu), 1)
+        self.grid_mask = body_mask(self.grid, placement.body_hu)
+        mask = np.pad(self.grid_mask, 1)
         vertices, faces, _, _ = marching_cubes(mask.astype(np.float32), 0.5)
         world = self.grid.to_world(vertices - 1.0)  # the pad
         self.rotation = ras_to_table(placement)
@@ -84,6 +85,25 @@ class Patient:
         self.table_from_ct[:3, :3] = self.rotation / 1000.0
         self.table_from_ct[:3, 3] = offset
         self.outline = Outline(local + offset, faces.astype(np.int64))
+
+    @cached_property
+    def body_volume(self) -> CtVolume:
+        """The CT as the C-arm sees it: air (-1000 HU) outside the body outline grown by one grid step (the CT
+        scanner's couch and the air around are not on the operating table), on the CT's own grid."""
+        from scipy import ndimage
+
+        grown = ndimage.binary_dilation(self.grid_mask, iterations=1)
+        volume, grid = self.volume, self.grid
+        index = [np.arange(n) for n in volume.shape]
+        # the grid is the CT resampled along its own axes: index i of the CT is (i + 0.5) / scale - 0.5 there
+        scale = np.array(volume.shape) / np.array(grid.shape)
+        nearest = [
+            np.clip(np.rint((i + 0.5) / s - 0.5).astype(int), 0, n - 1)
+            for i, s, n in zip(index, scale, grid.shape)
+        ]
+        inside = grown[np.ix_(*nearest)]
+        hu = np.where(inside, volume.hu, np.float32(-1000.0)).astype(np.float32)
+        return CtVolume(hu, volume.affine, volume.source, volume.labels, volume.structures)
 
     @property
     def ct_from_table(self) -> np.ndarray:

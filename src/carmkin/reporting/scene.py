@@ -38,7 +38,7 @@ CAMERA_TARGET = np.array([0.0, 0.8, 0.8])
 CAMERA_POSITION = np.array([2.1, -2.3, 2.0])
 
 
-SKIN_RGBA = (0.93, 0.76, 0.65, 0.55)
+SKIN_RGBA = (0.93, 0.72, 0.6, 0.85)
 CONE_RGBA = (1.0, 0.85, 0.1, 1.0)
 
 
