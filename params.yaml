@@ -167,6 +167,7 @@ planning:
   view_position:
     CL: -0.3
     CV: 0.0
+  free_positions: 2000
   views:
     AP:
       CT: 0

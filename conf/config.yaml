@@ -141,6 +141,8 @@ planning:                      # carmkin plan and the plan stage (docs/planning.
   sample_period_s: 0.05        # rows of the trajectory file (plus every rest)
   seed: 2026                   # OMPL's generator, and the stage's sequences
   view_position: {CL: -0.3, CV: 0.0}   # a view row's table position where it gives none (m; other joints: robot.ik)
+  free_positions: 2000         # ... where that one is not free: the nearest free of the prismatic joints' lattice
+                               #   (about this many points) and as many seeded draws (docs/planning.md)
   views:                       # CW, CT, CO in deg (omitted: 0); docs/planning.md: the mapping
     AP: {CT: 0, CO: 0}
     LAO30: {CO: 30}

@@ -3,6 +3,7 @@ carmkin.kinematics.ik)."""
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -21,11 +22,13 @@ from carmkin.cli.csvfiles import (
     say_convention,
 )
 from carmkin.cli.patient import checker_for, chosen_patient
+from carmkin.cli.plan import VIEW_COLUMN, read_waypoints
 from carmkin.config import load_params, user_params
 from carmkin.errors import CarmkinError
 from carmkin.files import atomic_path
 from carmkin.kinematics.ik import OUTPUT_EXTRAS, AnalyticSolver, NumericIk, check_method
 from carmkin.kinematics.robot import CarmTable
+from carmkin.planning.settings import planning
 from carmkin.settings import Params, ik_rule, tracking
 from carmkin.settings import solver as solver_settings
 from carmkin.tracking.runs import tracking_uri
@@ -59,8 +62,7 @@ def load_ik_model(dof: int, uri: str | None, params_path: Path):
 
 def clearances(checker, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(N,) the C-arm's clearance (mm) to the table and to the patient at (N, nq) configurations (SI; NaN
-    rows:
-    unsolved): NaN where in contact, or for the patient where there is none."""
+    rows: unsolved): NaN where in contact, or for the patient where there is none."""
     table, patient = np.full(len(q), np.nan), np.full(len(q), np.nan)
     solved = np.flatnonzero(np.all(np.isfinite(q), axis=1))
     if len(solved):
@@ -69,6 +71,58 @@ def clearances(checker, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if report.patient_clearance_m is not None:
             patient[solved] = report.patient_clearance_m * 1000.0
     return table, patient
+
+
+def header(path: Path) -> list[str]:
+    """The column names of a CSV file (none where it cannot be read: the reader then says why)."""
+    try:
+        return list(pd.read_csv(path, nrows=0).columns)
+    except (OSError, ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
+        return []
+
+
+def solve_views(
+    dof: int,
+    input_path: Path,
+    output_path: Path,
+    params_path: Path,
+    convention: str,
+    why: str,
+    patient: str | None,
+    continuity: bool,
+) -> int:
+    """``carmkin ik`` of a view file: each row's view placed (aimed at its target, at its table position, or
+    where it is free nearest ``planning.view_position``) and solved by the exact IK; a view no reachable
+    position of which is free is written with empty joints, status ``collides``, and the reason on stderr."""
+    params = Params(user_params(params_path)[0])
+    robot = CarmTable(dof, pose_convention=convention)
+    body, _ = chosen_patient(patient, params)
+    checker = checker_for(robot, body)
+    rule = ik_rule(params)
+    waypoints = read_waypoints(robot, input_path, planning(params), rule, convention, why, checker, body)
+    solver = AnalyticSolver(robot, rule, checker, solver_settings(params))
+    frames, previous = [], None
+    for waypoint in waypoints:
+        if waypoint.impossible:
+            print(f"carmkin ik: {waypoint.label}: {waypoint.impossible}", file=sys.stderr)
+            out = pd.DataFrame(np.full((1, robot.nq), np.nan), columns=list(robot.codes))
+            for column in OUTPUT_EXTRAS:
+                out[column] = np.nan
+            out["status"], out["collides"] = "collides", True
+        else:
+            solved = solver.solve(np.asarray(waypoint.pose, dtype=float)[None], continuity, previous)
+            if continuity and solved.converged[0]:
+                previous = solved.q[0]
+            out = pd.DataFrame(robot.from_si(solved.q), columns=list(robot.codes))
+            for column in OUTPUT_EXTRAS:
+                out[column] = getattr(solved, column)
+        frames.append(out)
+    result = pd.concat(frames, ignore_index=True)
+    q = robot.to_si(result[list(robot.codes)].to_numpy(dtype=float))
+    result["table_clearance_mm"], result["patient_clearance_mm"] = clearances(checker, q)
+    with atomic_path(output_path) as tmp:
+        result.to_csv(tmp, index=False, float_format="%.10g")
+    return len(result)
 
 
 def ik_command(
@@ -85,16 +139,16 @@ def ik_command(
     convention: str | None = None,
     patient: str | None = None,
 ) -> int:
-    """Solve every pose of ``input_path`` and write the joints and flags to ``output_path``; return the
-    rows. ``continuity`` (analytic only): the rows are a path, each solution the one closest to the
-    previous row's (see :meth:`AnalyticSolver.solve`); ``tol_mm``, ``tol_deg`` (analytic only): the
-    tolerance instead of ``ik_solver.tol_mm`` and ``tol_deg``; ``convention``: the poses' convention instead
-    of ``robot.pose_convention`` of ``params_path`` (zyx without one). A ``pose_convention`` column (as
-    ``carmkin fk`` writes) must name the same one. ``patient``: the CT on the table top (``--patient``;
-    default
+    """Solve every pose of ``input_path`` and write the joints and flags to ``output_path``; return the rows.
+    ``continuity`` (analytic only): the rows are a path, each solution the one closest to the previous row's
+    (see :meth:`AnalyticSolver.solve`); ``tol_mm``, ``tol_deg`` (analytic only): the tolerance instead of
+    ``ik_solver.tol_mm`` and ``tol_deg``; ``convention``: the poses' convention instead of
+    ``robot.pose_convention`` of ``params_path`` (zyx without one). A ``pose_convention`` column (as ``carmkin
+    fk`` writes) must name the same one. ``patient``: the CT on the table top (``--patient``; default
     ``robot.patient``): the solutions keep off it too, and each row's clearance to the table and to the
-    patient
-    is written (``table_clearance_mm``, ``patient_clearance_mm``; empty where in contact or without one)."""
+    patient is written (``table_clearance_mm``, ``patient_clearance_mm``; empty where in contact or without
+    one). A file with a ``view`` column is read as ``carmkin plan`` reads one (named views, an optional
+    ``target`` in the patient, optional table positions; analytic only): :func:`solve_views`."""
     dof, method = check_dof(dof), check_method(method)
     if continuity and method != "analytic":
         raise CarmkinError(f"--continuity needs --method analytic (got --method {method})")
@@ -104,6 +158,10 @@ def ik_command(
         if value is not None and not (np.isfinite(value) and value > 0):
             raise CarmkinError(f"{flag} must be a number > 0 (got {value})")
     convention, why = chosen_convention(convention, params_path)
+    if VIEW_COLUMN in header(input_path):
+        if method != "analytic":
+            raise CarmkinError(f"a view file needs --method analytic (got --method {method})")
+        return solve_views(dof, input_path, output_path, params_path, convention, why, patient, continuity)
     expected, what, units = list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg"
     optional = (CONVENTION_COLUMN, *JOINT_CODES, *FK_EXTRAS)  # a carmkin fk file is read as it is
     n_rows = 0

@@ -73,7 +73,10 @@ def build_parser() -> argparse.ArgumentParser:
         "Pinocchio Jacobians from mid-range; hybrid: the prediction as its seed. numeric and "
         "hybrid retry from further seeds when a solution collides or misses the pose (missed). "
         "--continuity (analytic): the rows are a path, each row's solution the collision-free one "
-        "closest to the previous row's (weighted as the rule), the first row the rule's.",
+        "closest to the previous row's (weighted as the rule), the first row the rule's. A file with a "
+        "'view' column is read as carmkin plan reads one: named views, an optional target (a structure "
+        "of the patient's label map or x y z in the CT's mm: the isocentre is put there), optional table "
+        "positions; a view without either is placed where it is free (docs/planning.md).",
     )
     _file_arguments(ik, "CSV with the columns tx ty tz rx ry rz (and those carmkin fk writes beside them)")
     ik.add_argument(

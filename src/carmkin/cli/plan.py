@@ -22,16 +22,20 @@ from carmkin.cli.patient import checker_for, chosen_patient
 from carmkin.config import user_params
 from carmkin.errors import CarmkinError, InputDataError
 from carmkin.files import atomic_path
+from carmkin.imaging.patient import Patient
+from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.ik import AnalyticSolver
 from carmkin.kinematics.robot import CarmTable
 from carmkin.planning.planner import Segment, TourPlanner, Waypoint, joint_limits
 from carmkin.planning.settings import PlanningSettings, planning
 from carmkin.planning.timing import check_profile
 from carmkin.planning.trajectory import Trajectory, sample, timed
-from carmkin.planning.views import view_configuration
-from carmkin.settings import Params, ik_rule, solver
+from carmkin.planning.views import place_view, view_configuration
+from carmkin.settings import IkRule, Params, ik_rule, solver
 
 VIEW_COLUMN = "view"
+#: A view row's optional aim: a structure of the patient's label map or a point in the CT's world mm.
+TARGET_COLUMN = "target"
 #: Waypoints one command plans at most.
 MAX_WAYPOINTS = 1000
 
@@ -46,48 +50,29 @@ def _frame(path: Path) -> pd.DataFrame:
 
 
 def read_waypoints(
-    robot: CarmTable, path: Path, settings: PlanningSettings, preferred: dict, convention: str, why: str
+    robot: CarmTable,
+    path: Path,
+    settings: PlanningSettings,
+    rule: IkRule,
+    convention: str,
+    why: str,
+    checker: CollisionChecker | None = None,
+    patient: Patient | None = None,
 ) -> list[Waypoint]:
-    """The waypoints of a file whose columns are ``view`` (a name of ``planning.views``) with optional
-    prismatic joint columns (the table position, m; empty: ``planning.view_position``, else the IK rule's
-    posture), or the DoF's joint columns (m, deg; other columns ignored), or the pose columns tx..rz (m, deg;
-    optionally ``pose_convention``). Every row is checked before any work; InputDataError names the row and
-    column."""
+    """The waypoints of a file whose columns are ``view`` (a name of ``planning.views``) with an optional
+    ``target`` (a structure of the patient's label map, or a point ``x y z`` in the CT's world mm: the
+    isocentre is put there) and optional prismatic joint columns (the table position, m), or the DoF's joint
+    columns (m, deg; other columns ignored), or the pose columns tx..rz (m, deg; optionally
+    ``pose_convention``). A view row with neither a target nor a position is placed where it is free (the
+    nearest free position to ``planning.view_position``, :func:`carmkin.planning.views.free_view`, against
+    ``checker``'s table and patient); where none is, the waypoint says why. Every row is checked before any
+    work; InputDataError names the row and column."""
     frame, source = _frame(path), str(path)
     rows = np.arange(1, len(frame) + 1)
     codes = list(DOF_CONFIGURATIONS[robot.dof])
-    prismatic = [j.code for j in robot.joints if not j.is_revolute]
     columns = list(frame.columns)
     if VIEW_COLUMN in columns:
-        unknown = [c for c in columns if c not in [VIEW_COLUMN, *prismatic]]
-        if unknown:
-            raise InputDataError(
-                source,
-                f"unknown columns {unknown}; a view file has the column 'view' and optionally the "
-                f"{robot.dof}-DoF prismatic joints {prismatic} (m) for the table position",
-            )
-        waypoints = []
-        for k, row in enumerate(frame.itertuples(index=False)):
-            values = dict(zip(columns, row))
-            name = values[VIEW_COLUMN].strip()
-            if name not in settings.views:
-                raise InputDataError(
-                    source,
-                    f"unknown view {name!r}; planning.views has {list(settings.views)}",
-                    row=int(rows[k]),
-                    column=VIEW_COLUMN,
-                )
-            position = dict(settings.view_position)
-            for code in prismatic:
-                if code in values and values[code].strip():
-                    position[code] = float(numeric_column(frame.iloc[[k]], code, int(rows[k]), source)[0])
-            try:
-                q = view_configuration(robot, settings.views, name, position, preferred)
-            except CarmkinError as exc:
-                raise InputDataError(source, str(exc), row=int(rows[k])) from None
-            pose = robot.fk(q[None]).as_components()[0]
-            waypoints.append(Waypoint(f"row {rows[k]} ({name})", pose=pose))
-        return waypoints
+        return _view_waypoints(robot, frame, source, settings, rule, checker, patient)
     if all(c in columns for c in codes):
         values = np.column_stack([numeric_column(frame, c, 1, source) for c in codes])
         check_limits(robot, values, 1, source)
@@ -107,6 +92,93 @@ def read_waypoints(
         "columns "
         f"{pose_columns} (m, deg)",
     )
+
+
+def _view_waypoints(
+    robot: CarmTable,
+    frame: pd.DataFrame,
+    source: str,
+    settings: PlanningSettings,
+    rule: IkRule,
+    checker: CollisionChecker | None,
+    patient: Patient | None,
+) -> list[Waypoint]:
+    """The waypoints of a view file (see :func:`read_waypoints`): every row checked first, then placed."""
+    prismatic = [j.code for j in robot.joints if not j.is_revolute]
+    columns = list(frame.columns)
+    unknown = [c for c in columns if c not in [VIEW_COLUMN, TARGET_COLUMN, *prismatic]]
+    if unknown:
+        raise InputDataError(
+            source,
+            f"unknown columns {unknown}; a view file has the column 'view', optionally 'target' (a structure "
+            "or "
+            f"x y z in the CT's mm) and the {robot.dof}-DoF prismatic joints {prismatic} (m) for the table "
+            "position",
+        )
+    requests = []
+    for k, row in enumerate(frame.itertuples(index=False)):
+        number, values = k + 1, dict(zip(columns, row))
+        name = values[VIEW_COLUMN].strip()
+        if name not in settings.views:
+            raise InputDataError(
+                source,
+                f"unknown view {name!r}; planning.views has {list(settings.views)}",
+                row=number,
+                column=VIEW_COLUMN,
+            )
+        given = {c: values[c].strip() for c in prismatic if c in values and values[c].strip()}
+        position = {c: float(numeric_column(frame.iloc[[k]], c, number, source)[0]) for c in given}
+        target = values.get(TARGET_COLUMN, "").strip()
+        point = None
+        if target:
+            if patient is None:
+                raise InputDataError(
+                    source,
+                    "a target needs a patient (--patient, or robot.patient)",
+                    row=number,
+                    column=TARGET_COLUMN,
+                )
+            try:
+                point = target_point(patient, target)
+            except InputDataError as exc:
+                raise InputDataError(source, str(exc), row=number, column=TARGET_COLUMN) from None
+        requests.append((number, name, position, point))
+    checker = checker or CollisionChecker(robot)
+    waypoints = []
+    for number, name, position, point in requests:
+        label = f"row {number} ({name})"
+        start = {**settings.view_position, **position}
+        try:
+            q = view_configuration(robot, settings.views, name, start, rule.preferred)
+        except CarmkinError as exc:
+            raise InputDataError(source, str(exc), row=number) from None
+        if point is not None:  # the isocentre at the target: the pose, solved by the exact IK
+            pose = robot.fk(q[None]).as_components()[0]
+            pose[:3] = patient.to_table(point[None])[0]
+            waypoints.append(Waypoint(f"{label} at {point.round(1).tolist()} mm", pose=pose))
+        elif position:
+            waypoints.append(Waypoint(label, pose=robot.fk(q[None]).as_components()[0]))
+        else:
+            found = place_view(robot, checker, settings, rule, name, start)
+            pose = None if found.q is None else robot.fk(found.q[None]).as_components()[0]
+            waypoints.append(Waypoint(label, pose=pose, impossible=found.reason))
+    return waypoints
+
+
+def target_point(patient: Patient, text: str) -> np.ndarray:
+    """The CT world point (mm) a ``target`` cell names: ``x y z`` (or ``x;y;z``) mm, or a structure's
+    centroid."""
+    parts = text.replace(";", " ").split()
+    if len(parts) == 3:
+        try:
+            point = np.array([float(p) for p in parts])
+        except ValueError:
+            point = None
+        if point is not None:
+            if not np.all(np.isfinite(point)):
+                raise InputDataError(patient.volume.source, f"target {text!r}: not a finite point")
+            return point
+    return patient.structure_centroid(text)
 
 
 def parse_start(robot: CarmTable, text: str | None, checker) -> np.ndarray | None:
@@ -206,10 +278,8 @@ def plan_command(
     patient: str | None = None,
 ) -> list[str]:
     """Plan the waypoints of ``input_path``, write the trajectory and the summary; a line per segment.
-    ``patient``
-    (``--patient``; default ``robot.patient``): the CT on the table top, kept off like the table; the
-    trajectory's
-    ``patient_clearance_mm`` column gives its clearance."""
+    ``patient`` (``--patient``; default ``robot.patient``): the CT on the table top, kept off like the table;
+    the trajectory's ``patient_clearance_mm`` column gives its clearance."""
     dof = check_dof(dof)
     summary_path = summary_path or output_path.with_suffix(".segments.csv")
     for path, option in ((output_path, "--output"), (summary_path, "--summary")):
@@ -226,7 +296,7 @@ def plan_command(
     rule = ik_rule(params)
     body, _ = chosen_patient(patient, params)
     solver_ = AnalyticSolver(robot, rule, checker_for(robot, body), solver(params))
-    waypoints = read_waypoints(robot, input_path, settings, rule.preferred, convention, why)
+    waypoints = read_waypoints(robot, input_path, settings, rule, convention, why, solver_.checker, body)
     initial = parse_start(robot, start, solver_.checker)
     if initial is None and len(waypoints) < 2:
         raise InputDataError(

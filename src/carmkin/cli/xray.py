@@ -55,7 +55,11 @@ def xray_command(
     convention, why = chosen_convention(convention, params_path)
     robot = CarmTable(dof, pose_convention=convention)
     rule = ik_rule(params)
-    waypoints = read_waypoints(robot, input_path, planning(params), rule.preferred, convention, why)
+    patient, settings = chosen_patient(patient_flag, params)
+    if patient is None:
+        raise CarmkinError("carmkin xray needs a patient: --patient example, a NIfTI file or a DICOM folder")
+    checker = checker_for(robot, patient)
+    waypoints = read_waypoints(robot, input_path, planning(params), rule, convention, why, checker, patient)
     numbers = list(range(1, len(waypoints) + 1))
     selected = parse_rows(rows)
     if selected is not None:
@@ -63,15 +67,13 @@ def xray_command(
         if beyond:
             raise CarmkinError(f"--rows {beyond}: {input_path} has {len(waypoints)} data rows")
         numbers = selected
-    patient, settings = chosen_patient(patient_flag, params)
-    if patient is None:
-        raise CarmkinError("carmkin xray needs a patient: --patient example, a NIfTI file or a DICOM folder")
-    checker = checker_for(robot, patient)
     ik = AnalyticSolver(robot, rule, checker, solver(params))
     entries, views, isocentres = [], [], []
     for number in numbers:
         waypoint = waypoints[number - 1]
         entry = {"row": number, "label": waypoint.label}
+        if waypoint.impossible:
+            raise CarmkinError(f"{input_path}, {waypoint.label}: {waypoint.impossible}")
         if waypoint.q is not None:
             q, status = waypoint.q, None
         else:

@@ -58,6 +58,8 @@ class Waypoint:
     label: str
     q: np.ndarray | None = None
     pose: np.ndarray | None = None
+    #: Why the waypoint has no configuration (a view no reachable position of which is free), else empty.
+    impossible: str = ""
 
 
 @dataclass
@@ -201,9 +203,13 @@ class TourPlanner:
         """Collision-free configurations of the waypoint, the closest to ``current`` first (at most
         ``planning.alternatives + 1``), or [] and why there is none."""
         checker = self.solver.checker
+        if waypoint.impossible:
+            return [], waypoint.impossible
         if waypoint.q is not None:
             if checker.collides(waypoint.q):
-                return [], "the waypoint's configuration touches the table"
+                return [], "the waypoint's configuration touches the table" + (
+                    " or the patient" if checker.obstacle is not None else ""
+                )
             return [waypoint.q], ""
         solved = self.solver.solve(waypoint.pose[None], continuity=True, previous=current)
         status = solved.status[0]
@@ -213,7 +219,11 @@ class TourPlanner:
                 f"{solved.rot_err_deg[0]:.3g} deg away"
             )
         if status != "ok":
-            return [], "every solution of the pose the IK tried touches the table"
+            found = solved.clearance_mm[0]
+            missing = f"; the best clearance found {found:.1f} mm" if np.isfinite(found) else ""
+            return [], "every solution of the pose the IK tried touches the table" + (
+                " or the patient" if checker.obstacle is not None else ""
+            ) + missing
         first = solved.q[0]
         ik = self.solver.ik
         preferred = None if current is None else current[ik.prismatic][None]

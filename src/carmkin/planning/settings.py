@@ -19,7 +19,8 @@ class PlanningSettings:
     """Joint motion limits per joint code in file units (m or deg per s, s^2, s^3), the time profile, the near
     margin (mm) below which a motion is planned around, the OMPL planner and its time per attempt (s), the
     waypoint solutions tried, the period of the trajectory's rows (s), the planner's seed, the named views
-    (view -> {CW, CT, CO} in deg) and the table position of a view that gives none (joint code -> m)."""
+    (view -> {CW, CT, CO} in deg), the table position a view that gives none starts from (joint code -> m) and
+    the positions it tries where that one is not free."""
 
     velocity: Mapping[str, float]
     acceleration: Mapping[str, float]
@@ -33,6 +34,7 @@ class PlanningSettings:
     seed: int
     views: Mapping[str, Mapping[str, float]]
     view_position: Mapping[str, float]
+    free_positions: int
 
 
 @dataclass(frozen=True)
@@ -108,6 +110,7 @@ def planning(params: Params) -> PlanningSettings:
         seed=params.integer("planning.seed", minimum=0),
         views=_views(params),
         view_position=_position("planning.view_position", params.get("planning.view_position")),
+        free_positions=params.integer("planning.free_positions"),
     )
 
 

@@ -2,11 +2,12 @@
 
 Two sets of waypoints: seeded sequences of collision-free configurations from the test split
 (``planning.stage.sequences`` x ``length``) and a tour of the named views at each of
-``planning.stage.positions``. Per segment (``reports/plan/dof<N>.csv``): whether the direct joint
-interpolation (the authors' approach) touches the table (certified check with a 1 um floor), whether it keeps
-the near margin, the planner's status, durations in the chosen profile against the time-optimal bound, the
-smallest clearance of the trajectory's rows, planning time. Summary in ``reports/metrics/plan/dof<N>.json``,
-figure ``reports/figures/plan_dof<N>.png``, all logged to MLflow.
+``planning.stage.positions`` (each view placed where it is free nearest the position; a view no reachable
+position of which is free fails with the measured reason). Per segment (``reports/plan/dof<N>.csv``): whether
+the direct joint interpolation (the authors' approach) touches the table (certified check with a 1 um floor),
+whether it keeps the near margin, the planner's status, durations in the chosen profile against the
+time-optimal bound, the smallest clearance of the trajectory's rows, planning time. Summary in
+``reports/metrics/plan/dof<N>.json``, figure ``reports/figures/plan_dof<N>.png``, all logged to MLflow.
 """
 
 from __future__ import annotations
@@ -20,13 +21,14 @@ import pandas as pd
 from carmkin import settings
 from carmkin.data.samples import learning_data, learning_frames
 from carmkin.files import write_csv, write_json
+from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.ik import AnalyticSolver
 from carmkin.kinematics.robot import CarmTable
 from carmkin.paths import PATHS
 from carmkin.planning.planner import TourPlanner, Waypoint, joint_limits
 from carmkin.planning.settings import PlanningSettings, PlanStageSettings, plan_stage, planning
 from carmkin.planning.trajectory import sample, timed
-from carmkin.planning.views import view_configuration
+from carmkin.planning.views import place_view
 from carmkin.reporting import plots
 from carmkin.tracking.runs import log_numbers, stage_run
 
@@ -62,15 +64,16 @@ def sequences(robot: CarmTable, stage: PlanStage, dof: int) -> list[list[Waypoin
     return [[Waypoint(f"test {i}", q=joints[i]) for i in row] for row in chosen]
 
 
-def tour(robot: CarmTable, stage: PlanStage) -> list[Waypoint]:
-    """The named views in conf order at each stage position, as poses (the IK picks the configurations)."""
+def tour(robot: CarmTable, stage: PlanStage, checker: CollisionChecker) -> list[Waypoint]:
+    """The named views in conf order at each stage position, as poses (the IK picks the configurations): each
+    placed where it is free nearest the position (:func:`carmkin.planning.views.place_view`), or, where no
+    reachable position is free, a waypoint that says why."""
     waypoints = []
     for k, position in enumerate(stage.stage.positions):
         for name in stage.planning.views:
-            q = view_configuration(robot, stage.planning.views, name, position, stage.rule.preferred)
-            waypoints.append(
-                Waypoint(f"{name} at position {k + 1}", pose=robot.fk(q[None]).as_components()[0])
-            )
+            found = place_view(robot, checker, stage.planning, stage.rule, name, position)
+            pose = None if found.q is None else robot.fk(found.q[None]).as_components()[0]
+            waypoints.append(Waypoint(f"{name} at position {k + 1}", pose=pose, impossible=found.reason))
     return waypoints
 
 
@@ -146,7 +149,7 @@ def run(stage: PlanStage, dof: int) -> pd.DataFrame:
         rows = []
         for run_index, waypoints in enumerate(sequences(robot, stage, dof)):
             rows += measured(planner, stage, waypoints, "sequences", run_index)
-        rows += measured(planner, stage, tour(robot, stage), "tour", 0)
+        rows += measured(planner, stage, tour(robot, stage, planner.solver.checker), "tour", 0)
         table = pd.DataFrame(rows)
         write_csv(PATHS.table("plan", dof), table)
         numbers = summary(table)
