@@ -409,6 +409,74 @@ stages:
           cache: false
       - reports/figures/plan_dof${item}.png:
           cache: false
+  assess:
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/assess.py --dof ${item}
+      deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
+      - pipelines/assess.py
+      - src/carmkin/__init__.py
+      - src/carmkin/choices.py
+      - src/carmkin/config.py
+      - src/carmkin/data/__init__.py
+      - src/carmkin/data/carm_table.shapes.yaml
+      - src/carmkin/data/carm_table.urdf
+      - src/carmkin/data/samples.py
+      - src/carmkin/errors.py
+      - src/carmkin/files.py
+      - src/carmkin/imaging/__init__.py
+      - src/carmkin/imaging/drr.py
+      - src/carmkin/imaging/geometry.py
+      - src/carmkin/imaging/patient.py
+      - src/carmkin/imaging/settings.py
+      - src/carmkin/imaging/volume.py
+      - src/carmkin/kinematics/__init__.py
+      - src/carmkin/kinematics/analytic.py
+      - src/carmkin/kinematics/collision.py
+      - src/carmkin/kinematics/ik.py
+      - src/carmkin/kinematics/redundancy.py
+      - src/carmkin/kinematics/robot.py
+      - src/carmkin/kinematics/search.py
+      - src/carmkin/learning/__init__.py
+      - src/carmkin/learning/encoding.py
+      - src/carmkin/learning/models.py
+      - src/carmkin/learning/settings.py
+      - src/carmkin/paths.py
+      - src/carmkin/planning/__init__.py
+      - src/carmkin/planning/settings.py
+      - src/carmkin/planning/timing.py
+      - src/carmkin/process.py
+      - src/carmkin/provenance.py
+      - src/carmkin/reporting/__init__.py
+      - src/carmkin/reporting/radiograph.py
+      - src/carmkin/settings.py
+      - src/carmkin/stages/__init__.py
+      - src/carmkin/stages/assess.py
+      - src/carmkin/stages/runner.py
+      - src/carmkin/tracking/__init__.py
+      - src/carmkin/tracking/runs.py
+      params:
+      - assess
+      - model
+      - train.directions
+      - imaging
+      - planning
+      - robot.ik
+      - robot.pose_convention
+      - ik_solver
+      - profile.name
+      outs:
+      - reports/assess/dof${item}.csv:
+          cache: false
+      - reports/assess/drr_dof${item}.csv:
+          cache: false
+      - reports/metrics/assess/dof${item}.json:
+          cache: false
+      - reports/figures/assess_dof${item}.png:
+          cache: false
   interpret:
     foreach: ${interpret.dofs}
     do:
@@ -656,6 +724,7 @@ stages:
     - reports/interpret
     - reports/metrics/baseline
     - reports/metrics/generate
+    - reports/metrics/assess
     - pipelines/compare.py
     - src/carmkin/__init__.py
     - src/carmkin/choices.py
@@ -768,6 +837,7 @@ stages:
     - reports/baseline
     - reports/domain
     - reports/metrics/plan
+    - reports/assess
     - pipelines/report.py
     - src/carmkin/__init__.py
     - src/carmkin/choices.py
@@ -828,6 +898,7 @@ metrics:
 - reports/metrics/revalidate
 - reports/metrics/baseline
 - reports/metrics/plan
+- reports/metrics/assess
 - reports/metrics/headline
 - reports/metrics/results.json
 plots:

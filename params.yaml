@@ -77,6 +77,21 @@ interpret:
 revalidate:
   crosscheck_samples: 10000
   seed: 2026
+assess:
+  cube_mm: 100.0
+  drr_views: 4
+  drr_pixels: 128
+  views:
+  - AP
+  - LAO30
+  - lateral
+  - cranial20
+  targets:
+  - vertebrae_T8
+  - heart
+  - aorta
+  - vertebrae_L1
+  seed: 2026
 ik_solver:
   max_iterations: 40
   tolerance_mm: 0.0001

@@ -83,6 +83,14 @@ revalidate:
   crosscheck_samples: 10000    # uniform configurations per DoF checked by both collision engines
   seed: 2026
 
+assess:                        # stage assess: every learned model judged by the image it would give
+  cube_mm: 100.0               # landmarks: each test pose's isocentre and the corners of a cube this wide around it
+  drr_views: 4                 # DRRs: views aimed at the example patient's structures (each IK family asked for
+  drr_pixels: 128              #   their poses), drawn from views x targets; 128 pixels: 0.2 s an image
+  views: [AP, LAO30, lateral, cranial20]   # names of planning.views
+  targets: [vertebrae_T8, heart, aorta, vertebrae_L1]   # structures of DiffDRR's example (structures.csv)
+  seed: 2026
+
 ik_solver:                     # carmkin ik and the baseline stage
   max_iterations: 40           # Levenberg-Marquardt iterations per seed (numeric, hybrid)
   tolerance_mm: 1.0e-4

@@ -167,6 +167,34 @@ stages:
       - reports/figures/plan_dof${item}.png:
           cache: false
 
+  assess:   # every learned model judged by the image it would give (docs/imaging.md)
+    foreach: ${dofs}
+    do:
+      cmd: python pipelines/assess.py --dof ${item}
+      deps:
+      - data/raw/dof${item}
+      - data/splits/dof${item}
+      - models/dof${item}
+      params:
+      - assess
+      - model
+      - train.directions
+      - imaging
+      - planning
+      - robot.ik
+      - robot.pose_convention
+      - ik_solver
+      - profile.name
+      outs:
+      - reports/assess/dof${item}.csv:
+          cache: false
+      - reports/assess/drr_dof${item}.csv:
+          cache: false
+      - reports/metrics/assess/dof${item}.json:
+          cache: false
+      - reports/figures/assess_dof${item}.png:
+          cache: false
+
   interpret:
     foreach: ${interpret.dofs}
     do:
@@ -289,6 +317,7 @@ stages:
     - reports/interpret
     - reports/metrics/baseline
     - reports/metrics/generate
+    - reports/metrics/assess
     params:
     - headline.dof
     - model
@@ -341,6 +370,7 @@ stages:
     - reports/baseline
     - reports/domain
     - reports/metrics/plan
+    - reports/assess
     params:
     - dofs
     - train.directions
@@ -364,6 +394,7 @@ metrics:
 - reports/metrics/revalidate
 - reports/metrics/baseline
 - reports/metrics/plan
+- reports/metrics/assess
 - reports/metrics/headline
 - reports/metrics/results.json
 

@@ -486,6 +486,28 @@ def test_revalidation_agrees_with_the_generator_and_with_pinocchio_fk(smoke_proj
             )
 
 
+def test_the_clinical_assessment_judges_every_model_by_its_image(smoke_project):
+    """Every family of both directions judged by its landmarks (worst of the isocentre and a 100 mm cube's
+    corners) at the isocentre and at the detector; the exact IK at 0; the DRRs of the aimed views compared."""
+    families = set(smoke_params()["model"])
+    for dof in DOFS:
+        summary = json.loads((smoke_project / f"reports/metrics/assess/dof{dof}.json").read_text())
+        exact = summary["ik"]["exact_ik"]
+        assert exact["isocentre_mm_p95"] < 1e-6 and exact["within_1mm"] == 1.0 and exact["answered"] == 1.0
+        table = pd.read_csv(smoke_project / f"reports/assess/dof{dof}.csv")
+        assert set(table.loc[table["direction"] == "ik", "family"]) == families | {"exact_ik"}
+        assert set(table.loc[table["direction"] == "fk", "family"]) == families
+        for direction in ("fk", "ik"):
+            for family in families:
+                numbers = summary[direction][family]
+                assert numbers["within_1mm"] <= numbers["within_5mm"]
+                assert numbers["centre_mm_median"] <= numbers["isocentre_mm_median"]
+        drr = pd.read_csv(smoke_project / f"reports/assess/drr_dof{dof}.csv")
+        learned = drr[drr["family"] != "exact_ik"]
+        assert set(learned["family"]) == families and learned["ncc"].between(-1.0, 1.0).all()
+        assert (smoke_project / f"reports/figures/assess_dof{dof}.png").stat().st_size > 5_000
+
+
 def test_interpretability_tables_and_trees(smoke_project):
     table = pd.read_csv(smoke_project / "reports/interpret/dof9.csv")
     joints = ["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"]

@@ -23,6 +23,9 @@ tuning:
   mlp_max_epochs: {cv: 3, refit: 6}
 evaluate:
   latency_samples: 10
+assess:
+  drr_views: 2
+  drr_pixels: 48
 robustness:
   repeats: 2
   max_rows: 200

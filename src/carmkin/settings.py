@@ -377,6 +377,35 @@ def revalidate(params: Params) -> RevalidateSettings:
 
 
 @dataclass(frozen=True)
+class AssessSettings:
+    """``assess``: the landmark cube's side (mm) around each test pose's isocentre; the DRR sample: how many
+    views aimed at structures of the example patient (drawn from ``views`` x ``targets`` with ``seed``), the
+    pixels per side of their images."""
+
+    cube_mm: float
+    drr_views: int
+    drr_pixels: int
+    views: tuple[str, ...]
+    targets: tuple[str, ...]
+    seed: int
+
+
+def assess(params: Params) -> AssessSettings:
+    views, targets = params.get("assess.views"), params.get("assess.targets")
+    for key, value in (("assess.views", views), ("assess.targets", targets)):
+        if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+            raise ConfigError(key, value, "a non-empty list of names")
+    return AssessSettings(
+        params.number("assess.cube_mm"),
+        params.integer("assess.drr_views", minimum=0),
+        params.integer("assess.drr_pixels", minimum=2),
+        tuple(views),
+        tuple(targets),
+        params.integer("assess.seed", minimum=0),
+    )
+
+
+@dataclass(frozen=True)
 class SolverSettings:
     """``ik_solver``: Levenberg-Marquardt settings of ``carmkin ik`` and the baseline stage."""
 

@@ -26,7 +26,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from carmkin.config import compose
-from carmkin.imaging.drr import DrrRenderer
+from carmkin.imaging.drr import DrrRenderer, ncc
 from carmkin.imaging.geometry import view_of
 from carmkin.imaging.patient import Patient
 from carmkin.imaging.settings import imaging
@@ -35,12 +35,6 @@ from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
 from carmkin.planning.settings import planning
 from carmkin.settings import Params
-
-
-def ncc(a: np.ndarray, b: np.ndarray) -> float:
-    """Normalised cross-correlation of two images (1: identical up to gain and offset)."""
-    a, b = a.ravel() - a.mean(), b.ravel() - b.mean()
-    return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b) + 1e-30))
 
 
 def aimed_poses(patient: Patient, views: dict, n: int, seed: int) -> list[np.ndarray]:

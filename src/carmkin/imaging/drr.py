@@ -23,6 +23,13 @@ from carmkin.imaging.volume import CtVolume
 MAX_SAMPLES = 8_000_000
 
 
+def ncc(a: np.ndarray, b: np.ndarray) -> float:
+    """Normalised cross-correlation of two images (1: the same up to gain and offset; 0 where one is flat)."""
+    a, b = a.ravel() - a.mean(), b.ravel() - b.mean()
+    norms = np.linalg.norm(a) * np.linalg.norm(b)
+    return float(a @ b / norms) if norms > 0 else 0.0
+
+
 def attenuation(hu: np.ndarray, mu_water_per_mm: float) -> np.ndarray:
     """Linear attenuation (1/mm) of Hounsfield units: mu_water (1 + HU / 1000), at least 0."""
     return np.clip(mu_water_per_mm * (1.0 + np.asarray(hu, dtype=np.float32) / 1000.0), 0.0, None).astype(

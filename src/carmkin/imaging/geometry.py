@@ -110,3 +110,23 @@ def view_of(ee: np.ndarray, ct_from_table: np.ndarray, settings: DetectorSetting
         detector_table=(ee @ [settings.detector_x_m, 0.0, 0.0, 1.0])[:3],
         detector_settings=settings,
     )
+
+
+def project_points(ee: np.ndarray, points_m: np.ndarray, settings: DetectorSettings) -> np.ndarray:
+    """(N, K, 2) pixels (column, row) of (N, K, 3) table-top points (m) in the images taken with the
+    end-effector at ``ee`` ((N, 4, 4), table-top frame): the formula of the module, vectorised (the same as
+    :attr:`View.projection`). A point at or behind the source's plane gets NaN."""
+    rotation, origin = ee[:, :3, :3], ee[:, :3, 3]
+    local = np.einsum("nji,nkj->nki", rotation, points_m - origin[:, None]) * 1000.0  # end-effector mm
+    depth = settings.source_x_m * 1000.0 - local[..., 0]
+    f, c0 = settings.sid_mm / settings.pixel_mm, (settings.pixels - 1) / 2.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pixels = np.stack([c0 + f * local[..., 1] / depth, c0 - f * local[..., 2] / depth], axis=-1)
+    return np.where((depth > 0)[..., None], pixels, np.nan)
+
+
+def placements(translation: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) homogeneous placements of (N, 3) translations and (N, 3, 3) rotations."""
+    out = np.tile(np.eye(4), (len(translation), 1, 1))
+    out[:, :3, :3], out[:, :3, 3] = rotation, translation
+    return out

@@ -37,6 +37,7 @@ class Evidence:
     pca: pd.DataFrame = field(default_factory=pd.DataFrame)
     interpret: pd.DataFrame = field(default_factory=pd.DataFrame)
     baseline: dict = field(default_factory=dict)  # DoF -> reports/metrics/baseline/dof<N>.json
+    assess: dict = field(default_factory=dict)  # DoF -> reports/metrics/assess/dof<N>.json
     sizes: dict = field(default_factory=dict)  # DoF -> collision-free samples generated
 
 
@@ -317,6 +318,45 @@ def pca_rows(e: Evidence) -> list[Row]:
     ]
 
 
+def clinical_rows(e: Evidence) -> list[Row]:
+    """The abstract: 'clinical assessment through simulated X-ray generation' (stage assess)."""
+    if not e.assess:
+        return []
+    dof = max(e.assess)
+    summary = e.assess[dof]
+
+    def best(direction: str) -> tuple[str, dict]:
+        learned = {f: n for f, n in summary.get(direction, {}).items() if f != "exact_ik"}
+        family = min(learned, key=lambda f: learned[f]["isocentre_mm_median"])
+        return family, learned[family]
+
+    parts = []
+    if "ik" in summary:
+        family, n = best("ik")
+        exact = summary["ik"]["exact_ik"]
+        parts.append(
+            f"{dof}-DoF IK: the best family ({family}) images the worst landmark "
+            f"{n['isocentre_mm_median']:.3g} mm from the requested view at the isocentre (median; "
+            f"{100 * n['within_1mm']:.1f}% of test poses within 1 mm), the exact IK "
+            f"{exact['isocentre_mm_p95']:.1g} mm (p95)"
+        )
+    if "fk" in summary:
+        family, n = best("fk")
+        parts.append(f"FK as a pose prior: {family} {n['isocentre_mm_median']:.3g} mm")
+    return [
+        Row(
+            "clinical assessment through simulated X-ray generation",
+            "abstract",
+            "(qualitative: no measure given)",
+            "; ".join(parts),
+            UNTESTABLE,
+            "the paper reports no measure of its assessment; carmkin's (stage assess): landmarks (the "
+            "isocentre and a 100 mm cube's corners) through each model's projection matrix against the "
+            "requested view's, and DRRs of views aimed at the example patient's structures (report.md)",
+        )
+    ]
+
+
 CHECKS = (
     data_rows,
     accuracy_rows,
@@ -327,6 +367,7 @@ CHECKS = (
     runtime_rows,
     closed_form_rows,
     pca_rows,
+    clinical_rows,
 )
 
 

@@ -57,3 +57,32 @@ def radiograph_png(
     figure.tight_layout()
     figure.savefig(path, dpi=100, format="png")
     plt.close(figure)
+
+
+def comparison_png(true: np.ndarray, answers: dict, scores: dict, title: str, path) -> None:
+    """The requested view's DRR beside the DRRs of ``answers`` (name -> image: the best and the worst
+    family's), and below each its difference from the requested one; ``scores``: each name's NCC."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    low, high = np.percentile(true, [0.5, 99.5])
+    high = high if high > low else low + 1.0
+    spread = max(float(np.abs(img - true).max()) for img in answers.values()) or 1.0
+    figure, axes = plt.subplots(2, 1 + len(answers), figsize=(3.2 * (1 + len(answers)), 6.6))
+    axes[0, 0].imshow(true, cmap="gray", vmin=low, vmax=high)
+    axes[0, 0].set_title("requested view", fontsize=9)
+    axes[1, 0].axis("off")
+    for k, (name, image) in enumerate(answers.items(), 1):
+        axes[0, k].imshow(image, cmap="gray", vmin=low, vmax=high)
+        axes[0, k].set_title(f"{name}: NCC {scores[name]:.4f}", fontsize=9)
+        axes[1, k].imshow(image - true, cmap="coolwarm", vmin=-spread, vmax=spread)
+        axes[1, k].set_title(f"{name} - requested", fontsize=9)
+    for ax in axes.ravel():
+        ax.set_xticks([])
+        ax.set_yticks([])
+    figure.suptitle(title, fontsize=10)
+    figure.tight_layout()
+    figure.savefig(path, dpi=90, format="png")
+    plt.close(figure)

@@ -118,6 +118,28 @@ def _revalidate_lines(results: pd.DataFrame, dofs: list[int]) -> list[str]:
     return lines
 
 
+def _assess_lines(dofs: list[int]) -> list[str]:
+    """Per DoF and direction, each family's worst landmark at the isocentre (median, p95), the shares within 1
+    and 5 mm, and (IK) the median NCC of its DRRs of the aimed views."""
+    lines = [
+        "| DoF | direction | family | isocentre mm, median | p95 | detector mm, median | within 1 mm | "
+        "within 5 mm | DRR NCC, median |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for dof in dofs:
+        summary = json.loads(PATHS.metrics("assess", dof).read_text())
+        for direction in ("ik", "fk"):
+            for family, n in summary.get(direction, {}).items():
+                drr = f"{n['drr_ncc_median']:.4f}" if "drr_ncc_median" in n else ""
+                lines.append(
+                    f"| {dof} | {direction} | {family} | {n['isocentre_mm_median']:.3g} | "
+                    f"{n['isocentre_mm_p95']:.3g} | {n['detector_mm_median']:.3g} | "
+                    f"{100 * n['within_1mm']:.1f}% | {100 * n['within_5mm']:.1f}% | {drr} |"
+                )
+    figures = [image(PATHS.figure("assess", dof), f"assess {dof}-DoF") for dof in dofs]
+    return [*lines, "", *[f for f, d in zip(figures, dofs) if PATHS.figure("assess", d).is_file()]]
+
+
 def _baseline_lines(dofs: list[int]) -> list[str]:
     lines = [
         "| DoF | poses | method | model | n | success | p50 (us) | p99 (us) | iterations (mean) | collides |",
@@ -297,6 +319,19 @@ def study_markdown(
         "99.48%, RF/GBM 99.82%.",
         "",
         *_revalidate_lines(results, dofs),
+        "",
+        "## Clinical assessment: the image each model would give (stage assess)",
+        "",
+        "The paper's abstract promises a clinical assessment through simulated X-ray generation. Each test "
+        "pose is the view asked for; each IK family's answer (and the exact IK's) images it through its own "
+        "projection matrix, each FK family's predicted pose is taken as the imaging geometry (a pose prior). "
+        "Landmarks: the pose's isocentre and the corners of a 100 mm cube around it (assess.cube_mm); per "
+        "test row its worst landmark, in mm at the detector and back-projected to the isocentre plane "
+        "(divided by "
+        "the magnification, 1.85). DRR NCC: views aimed at the example patient's structures (assess), the "
+        "requested view's DRR against each IK family's (docs/imaging.md).",
+        "",
+        *_assess_lines(dofs),
         "",
         "## Interpretability (FK)",
         "",

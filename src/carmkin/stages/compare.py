@@ -55,6 +55,7 @@ def evidence(stage: CompareStage, results: pd.DataFrame) -> Evidence:
         pca=pd.read_csv(PATHS.explain("pca")),
         interpret=pd.concat([pd.read_csv(PATHS.table("interpret", d)) for d in stage.interpret_dofs]),
         baseline={d: json.loads(PATHS.metrics("baseline", d).read_text()) for d in stage.dofs},
+        assess={d: json.loads(PATHS.metrics("assess", d).read_text()) for d in stage.dofs},
         sizes={d: int(m["counts"]["free"]) for d, m in metrics.items()},
     )
 
