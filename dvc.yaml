@@ -463,7 +463,7 @@ stages:
       - model
       - train.directions
       - imaging
-      - planning
+      - planning.views
       - robot.ik
       - robot.pose_convention
       - ik_solver

@@ -40,7 +40,8 @@ def test_a_report_formatter_or_ik_change_reruns_only_its_stages():
         "report",
     }
     assert {n for n, code in users.items() if "src/carmkin/reporting/study.py" in code} == {"report"}
-    assert {n for n, code in users.items() if "src/carmkin/kinematics/ik.py" in code} == {"baseline", "plan"}
+    exact_ik = {"baseline", "plan", "assess"}
+    assert {n for n, code in users.items() if "src/carmkin/kinematics/ik.py" in code} == exact_ik
     assert not any("src/carmkin/cli/main.py" in code for code in users.values())  # entry points skip the CLI
 
 

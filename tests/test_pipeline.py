@@ -590,6 +590,8 @@ def test_ik_baseline_and_hybrid_cli_on_held_back_poses(smoke_project, tmp_path):
             str(out),
             "--method",
             "hybrid",
+            "--patient",
+            "none",  # the held-back poses are the table-only dataset's
             "--no-progress",
         ],
         cwd=smoke_project,

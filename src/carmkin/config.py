@@ -109,6 +109,7 @@ def check_sections(params: settings.Params) -> None:
     settings.domain(params)
     settings.interpret(params)
     settings.revalidate(params)
+    settings.assess(params)
     settings.baseline(params)
     settings.tracking(params)
     planning(params)

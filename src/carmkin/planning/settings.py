@@ -55,7 +55,8 @@ def _per_joint(params: Params, key: str) -> dict[str, float]:
     return {code: params.number(f"{key}.{code}") for code in JOINT_CODES}
 
 
-def _views(params: Params) -> dict[str, dict[str, float]]:
+def views(params: Params) -> dict[str, dict[str, float]]:
+    """``planning.views``: view name -> {CW, CT, CO} (deg; omitted: 0)."""
     views = params.mapping("planning.views", "a mapping from view name to {CW, CT, CO} angles (deg)")
     if not views:
         raise ConfigError("planning.views", views, "at least one named view")
@@ -108,7 +109,7 @@ def planning(params: Params) -> PlanningSettings:
         alternatives=params.integer("planning.alternatives"),
         sample_period_s=params.number("planning.sample_period_s"),
         seed=params.integer("planning.seed", minimum=0),
-        views=_views(params),
+        views=views(params),
         view_position=_position("planning.view_position", params.get("planning.view_position")),
         free_positions=params.integer("planning.free_positions"),
     )

@@ -84,8 +84,9 @@ def free_view(
     prismatic joints are nearest ``start``'s (distance weighted by ``weights``, one per prismatic joint, as
     the IK rule's): ``start`` itself where it keeps the margin; else the first that does of ``points``
     positions (the lattice of the prismatic joints' limits, about ``points`` of it, and as many seeded uniform
-    draws) in order of that distance, moved back towards ``start`` along the segment between them as far as it
-    keeps the margin (bisection, 30 steps)."""
+    draws) in order of that distance; where it keeps twice the margin, moved back towards ``start`` along the
+    segment between them as far as it still does (bisection, 30 steps), so that the motions into the view
+    have room within the near margin."""
     prismatic = np.array([not j.is_revolute for j in robot.joints])
 
     def keeps(q: np.ndarray) -> bool:
@@ -104,8 +105,10 @@ def free_view(
     for searched, k in enumerate(order, 1):
         q[prismatic] = candidates[k]
         distance, pair = clearance(q)
+        if distance >= 2.0 * margin_m:  # room to move back towards the start and still leave the motions room
+            return FreeView(_towards(start, q, lambda x: clearance(x)[0] >= 2.0 * margin_m), "", searched)
         if distance >= margin_m:
-            return FreeView(_towards(start, q, keeps), "", searched)
+            return FreeView(q.copy(), "", searched)
         seen[pair] = seen.get(pair, 0) + 1
     limits = ", ".join(f"{j.code} in {j.describe_range()}" for j in robot.joints if not j.is_revolute)
     worst = max(seen, key=seen.get)

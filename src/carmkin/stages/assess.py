@@ -43,7 +43,7 @@ from carmkin.kinematics.robot import CarmTable, euler_deg, rotation_matrices
 from carmkin.learning import settings as learning
 from carmkin.learning.models import load_model
 from carmkin.paths import PATHS
-from carmkin.planning.settings import planning
+from carmkin.planning.settings import views as named_views
 from carmkin.reporting.radiograph import comparison_png
 from carmkin.tracking.runs import log_numbers, stage_run
 
@@ -68,7 +68,7 @@ class AssessStage:
 
 def configure(params: settings.Params, dof: int) -> AssessStage:
     chosen = settings.assess(params)
-    views = planning(params).views
+    views = named_views(params)
     unknown = [v for v in chosen.views if v not in views]
     if unknown:
         raise ConfigError("assess.views", list(chosen.views), f"names of planning.views {list(views)}")
