@@ -642,17 +642,20 @@ def test_study_report_links_every_figure(smoke_project):
         "## Runtime",
         "## IK baseline",
         "## Motion between configurations",
+        "## Clinical assessment",
         "## Stage times",
     ):
         assert heading in text
     # the stage times, from the MLflow records of this pipeline run
     timed = re.findall(r"^\| (\w+) \| (\d|-) \| [\d.]+ \|$", text, flags=re.MULTILINE)
-    expected = {(s, str(d)) for s in ("generate", "split", "train", "evaluate", "plan") for d in DOFS}
+    expected = {
+        (s, str(d)) for s in ("generate", "split", "train", "evaluate", "plan", "assess") for d in DOFS
+    }
     assert expected <= set(timed) and ("results", "-") in timed and not any(s == "report" for s, _ in timed)
     links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
-    # five per DoF and direction, the three interpretability figures of 9-DoF (tree_rf, two importances), and
-    # the planning figure per DoF
-    assert len(links) == len(DOFS) * 2 * 5 + 3 + len(DOFS)
+    # five per DoF and direction, the three interpretability figures of 9-DoF (tree_rf, two importances), the
+    # planning figure and the assessment's DRR figure per DoF
+    assert len(links) == len(DOFS) * 2 * 5 + 3 + 2 * len(DOFS)
     for link in links:
         assert (smoke_project / "reports" / link).stat().st_size > 5_000, link
     assert len(list((smoke_project / "reports/figures/report").glob("heatmap_*.png"))) == len(DOFS) * 2 * 3
