@@ -242,3 +242,20 @@ def test_bad_ct_files_are_refused_before_any_voxel_is_read(tmp_path):
             load_ct(tmp_path / name, max_mib=100)
     with pytest.raises(InputDataError, match=r"60 x 40 x 60 voxels, 1 MiB as float32; the limit is"):
         load_ct(tmp_path / "fine.nii", max_mib=0.5)
+
+
+def test_the_xray_benchmark_runs_on_tiny_inputs(capsys):
+    """``python -m carmkin.bench.xray`` end to end on one view of 24 pixels and 20 configurations: its
+    trilinear DRR agrees with Siddon's on the same 4 mm volume, and both tables are printed."""
+    import json
+
+    from carmkin.bench.xray import main
+
+    main(["--voxels", "4", "--pixels", "24", "--views", "1", "--repeats", "1", "--configurations", "20"])
+    out = capsys.readouterr().out
+    rows = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    drr, collisions = rows[0], rows[1]
+    assert drr["pixels"] == 24 and drr["voxel_mm"] == "4" and drr["trilinear_s"] > 0
+    assert drr["ncc_siddon_same_min"] > 0.99  # the same volume, sampled every voxel
+    assert collisions["collides_patient_p50_us"] > 0 and collisions["check_table_p99_us"] > 0
+    assert "| pixels | CT spacing (mm) |" in out and "| query | table only p50 / p99 (us) |" in out
