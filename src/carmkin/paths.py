@@ -77,6 +77,10 @@ class Paths:
         """``reports/baseline/joints_dof<N>.csv``: learned IK against the analytic solution, per joint."""
         return self.root / "reports/baseline" / f"joints_dof{dof}.csv"
 
+    def assess_drr(self, dof: int) -> Path:
+        """``reports/assess/drr_dof<N>.csv``: the assess stage's DRR comparison of the aimed views."""
+        return self.root / "reports/assess" / f"drr_dof{dof}.csv"
+
     def crosscheck(self, dof: int) -> Path:
         return self.root / "reports/revalidate" / f"crosscheck_dof{dof}.csv"
 

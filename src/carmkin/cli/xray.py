@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from carmkin.choices import check_dof
 from carmkin.cli.csvfiles import chosen_convention
 from carmkin.cli.patient import checker_for, chosen_patient
 from carmkin.cli.plan import read_waypoints
@@ -44,8 +45,6 @@ def xray_command(
     progress: bool = True,
 ) -> list[str]:
     """Render the DRR of each selected row of ``input_path`` and write the images (and the geometry file)."""
-    from carmkin.choices import check_dof
-
     dof = check_dof(dof)
     if output_path.suffix.lower() != ".png":
         raise CarmkinError(f"--output {output_path}: expected a .png file name")

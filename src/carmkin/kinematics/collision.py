@@ -39,9 +39,8 @@ class CollisionReport:
     collides: np.ndarray
     clearance_m: np.ndarray
     pair: np.ndarray
-    #: With a patient: (N,) its minimum distance to the C-arm (m), NaN where in contact; then
-    #: ``collides`` counts contact with either and ``clearance_m`` is the table's alone (NaN where in
-    # contact).
+    #: With a patient: (N,) its minimum distance to the C-arm (m), NaN where in contact; then ``collides``
+    #: counts contact with either and ``clearance_m`` is the table's alone (NaN where in contact).
     patient_clearance_m: np.ndarray | None = None
 
 
@@ -89,9 +88,9 @@ class _PatientBound:
     def near_pairs(self, robot: CarmTable) -> list[int]:
         """The patient pairs to test at the configuration of the robot's data (placements already updated)."""
         pin.updateGeometryPlacements(robot.model, robot.data, self.geometry, self.data)
-        if not pin.computeCollisions(self.geometry, self.data, True):
+        if not pin.computeCollisions(self.geometry, self.data, True):  # the usual case: stops at no contact
             return []
-        pin.computeCollisions(self.geometry, self.data, False)
+        pin.computeCollisions(self.geometry, self.data, False)  # which C-arm shapes touch the box
         near = []
         for k, result in enumerate(self.data.collisionResults):
             if result.isCollision():
@@ -126,6 +125,7 @@ class CollisionChecker:
             for j in table + patient:
                 self.geometry.addCollisionPair(pin.CollisionPair(i, j))
         self.patient_pairs = np.array([p.second in patient for p in self.geometry.collisionPairs])
+        self._last_contact: int | None = None  # the pair :meth:`collides` last found in contact (patient)
         self._patient_filter = _PatientBound(robot, self.geometry, self.patient_pairs) if patient else None
         self.reset()
         self.labels = labels
@@ -140,9 +140,8 @@ class CollisionChecker:
                 self._table_data.deactivateCollisionPair(int(k))
 
     def collides(self, q: np.ndarray) -> bool:
-        """True if configuration q (SI) puts any C-arm shape in contact with any table shape (or the
-        patient's:
-        only the pairs whose bounding spheres meet are tested)."""
+        """True if configuration q (SI) puts any C-arm shape in contact with any table shape, or with a piece
+        of the patient (tested only for the C-arm shapes that touch the box around it)."""
         if self._patient_filter is None:
             return bool(
                 pin.computeCollisions(
@@ -190,8 +189,7 @@ class CollisionChecker:
 
     def side_distances(self, q: np.ndarray) -> tuple[float, float]:
         """The smallest signed distance (m; negative: penetration) of the C-arm to the table and to the
-        patient
-        (NaN without one) at configuration q (SI)."""
+        patient (NaN without one) at configuration q (SI)."""
         distances = self.pair_distances(q)
         table = float(distances[~self.patient_pairs].min())
         patient = float(distances[self.patient_pairs].min()) if self.patient_pairs.any() else float("nan")
@@ -216,10 +214,9 @@ class CollisionChecker:
         return CollisionReport(collides, clearance, pair)
 
     def _patient_side(self) -> tuple[float, int]:
-        """The C-arm's smallest distance to the patient (m; <= 0: in contact) and its pair, at the
-        placements of
-        the last query: the pieces of the C-arm shapes nearest the patient's box first, until no other shape's
-        distance to the box (a lower bound) can beat the best found."""
+        """The C-arm's smallest distance to the patient (m; <= 0: in contact) and its pair, at the placements
+        of the last query: the pieces of the C-arm shapes nearest the patient's box first, until no other
+        shape's distance to the box (a lower bound) can beat the best found."""
         bound = self._patient_filter
         lower = bound.lower_bounds(self.robot)
         best, best_pair = np.inf, -1

@@ -131,22 +131,28 @@ def configuration_placements(robot: CarmTable, q: np.ndarray) -> np.ndarray:
     return placements(pose.translation, pose.rotation)
 
 
-def ik_answers(stage: AssessStage, dof: int, robot: CarmTable, poses: pd.DataFrame) -> dict[str, np.ndarray]:
-    """Family -> (N, nq) SI configurations each IK family (clipped to the limits) and the exact IK give for
-    the
-    poses (NaN rows: the exact IK found none)."""
-    answers = {}
-    if "ik" in stage.directions:
-        for family in stage.families:
-            model = load_model(PATHS.model(dof, "ik", family))
+class IkAnswers:
+    """The configurations each IK family (its model loaded once, its prediction clipped to the limits) and the
+    exact IK give for poses."""
+
+    def __init__(self, stage: AssessStage, dof: int, robot: CarmTable):
+        self.robot = robot
+        families = stage.families if "ik" in stage.directions else ()
+        self.models = {f: load_model(PATHS.model(dof, "ik", f)) for f in families}
+        self.exact = AnalyticSolver(robot, stage.rule, None, stage.solver)
+
+    def __call__(self, poses: pd.DataFrame) -> dict[str, np.ndarray]:
+        """Family (and EXACT) -> (N, nq) SI configurations for the pose rows (NaN rows: the exact IK found
+        none)."""
+        robot, answers = self.robot, {}
+        for family, model in self.models.items():
             predicted = model.predict(poses)[list(robot.codes)].to_numpy(dtype=float)
             answers[family] = np.clip(robot.to_si(predicted), robot.lower, robot.upper)
-    solver = AnalyticSolver(robot, stage.rule, None, stage.solver)
-    answers[EXACT] = solver.solve(poses[list(POSE_COMPONENTS)].to_numpy(dtype=float)).q
-    return answers
+        answers[EXACT] = self.exact.solve(poses[list(POSE_COMPONENTS)].to_numpy(dtype=float)).q
+        return answers
 
 
-def image_rows(stage: AssessStage, dof: int, robot: CarmTable) -> list[dict]:
+def image_rows(stage: AssessStage, dof: int, robot: CarmTable, answers: IkAnswers) -> list[dict]:
     """The landmark metrics of every IK family, the exact IK and every FK family on the test split."""
     samples, index = learning_data(PATHS, dof)
     detector = stage.imaging.detector
@@ -154,7 +160,7 @@ def image_rows(stage: AssessStage, dof: int, robot: CarmTable) -> list[dict]:
     poses, _ = learning_frames(samples, index, "ik", "test")
     true_ee = pose_placements(poses, stage.convention)
     points = landmarks(true_ee[:, :3, 3], stage.assess.cube_mm)
-    for family, q in ik_answers(stage, dof, robot, poses).items():
+    for family, q in answers(poses).items():
         solved = np.all(np.isfinite(q), axis=1)
         predicted = configuration_placements(robot, np.where(solved[:, None], q, 0.0))
         at_detector, at_iso = landmark_errors(true_ee, predicted, points, detector)
@@ -194,9 +200,11 @@ def aimed_placements(stage: AssessStage, patient: Patient) -> list[tuple[str, st
     return out
 
 
-def drr_sample(stage: AssessStage, dof: int, robot: CarmTable) -> tuple[pd.DataFrame, dict]:
-    """NCC of each IK family's DRR against the requested view's, per aimed view; the images of the first view
-    (for the figure)."""
+def drr_sample(
+    stage: AssessStage, robot: CarmTable, answers: IkAnswers
+) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
+    """NCC of each IK family's DRR against the requested view's, per aimed view; the first view's images by
+    name (``requested`` and each family that answered), for the figure."""
     patient = Patient(load_ct("example", stage.imaging.max_ct_mib), stage.imaging.placement)
     detector = stage.imaging.detector.with_pixels(stage.assess.drr_pixels)
     renderer = DrrRenderer(patient.body_volume, stage.imaging.drr)
@@ -205,10 +213,10 @@ def drr_sample(stage: AssessStage, dof: int, robot: CarmTable) -> tuple[pd.DataF
     for k, (view, target, placement) in enumerate(aimed):
         pose = np.concatenate([placement[:3, 3], euler_deg(placement[None, :3, :3], stage.convention)[0]])
         frame = pd.DataFrame([pose], columns=list(POSE_COMPONENTS))
-        answers = ik_answers(stage, dof, robot, frame)
-        names = [name for name, q in answers.items() if np.all(np.isfinite(q))]
+        answered_q = answers(frame)
+        names = [name for name, q in answered_q.items() if np.all(np.isfinite(q))]
         views = [view_of(placement, patient.ct_from_table, detector)]
-        answered = [configuration_placements(robot, answers[n])[0] for n in names]
+        answered = [configuration_placements(robot, answered_q[n])[0] for n in names]
         views += [view_of(ee, patient.ct_from_table, detector) for ee in answered]
         images = renderer.render(views)
         for name, image in zip(names, images[1:]):
@@ -216,21 +224,22 @@ def drr_sample(stage: AssessStage, dof: int, robot: CarmTable) -> tuple[pd.DataF
         if EXACT not in names:  # the requested pose is out of this DoF's reach
             rows.append({"view": view, "target": target, "family": EXACT, "ncc": np.nan})
         if k == 0:
-            first = {"view": view, "target": target, "true": images[0], **dict(zip(names, images[1:]))}
+            first = {"requested": images[0], **dict(zip(names, images[1:]))}
     return pd.DataFrame(rows, columns=["view", "target", "family", "ncc"]), first
 
 
 def run(stage: AssessStage, dof: int) -> pd.DataFrame:
     robot = CarmTable(dof, pose_convention=stage.convention)
     with stage_run(stage.tracking, "assess", dof):
-        table = pd.DataFrame(image_rows(stage, dof, robot))
-        drr, first = drr_sample(stage, dof, robot)
+        answers = IkAnswers(stage, dof, robot)
+        table = pd.DataFrame(image_rows(stage, dof, robot, answers))
+        drr, first = drr_sample(stage, robot, answers)
         learned = drr[drr["family"] != EXACT].dropna()
         for family, group in learned.groupby("family", sort=False):
             ncc_row = {"direction": "ik", "family": family, "metric": "drr_ncc_median"}
             table.loc[len(table)] = {**ncc_row, "value": float(group["ncc"].median())}
         write_csv(PATHS.table("assess", dof), table)
-        write_csv(PATHS.root / "reports/assess" / f"drr_dof{dof}.csv", drr)
+        write_csv(PATHS.assess_drr(dof), drr)
         summary = {
             direction: {
                 family: dict(zip(group["metric"], group["value"].astype(float)))
@@ -240,14 +249,14 @@ def run(stage: AssessStage, dof: int) -> pd.DataFrame:
         }
         write_json(PATHS.metrics("assess", dof), {"dof": dof, **summary})
         figure = PATHS.figure("assess", dof)
-        scores = {
-            n: ncc(first["true"], first[n]) for n in first if n not in ("view", "target", "true", EXACT)
-        }
+        view, target = (drr["view"].iloc[0], drr["target"].iloc[0]) if len(drr) else (None, None)
+        shown = learned[(learned["view"] == view) & (learned["target"] == target)]
+        scores = dict(zip(shown["family"], shown["ncc"]))  # the first view's, for its figure
         if scores:
             best, worst = max(scores, key=scores.get), min(scores, key=scores.get)
-            title = f"{dof}-DoF, {first['view']} aimed at {first['target']}"
+            title = f"{dof}-DoF, {view} aimed at {target}"
             images = {best: first[best], worst: first[worst]}
-            write_atomic(figure, lambda tmp: comparison_png(first["true"], images, scores, title, tmp))
+            write_atomic(figure, lambda tmp: comparison_png(first["requested"], images, scores, title, tmp))
             mlflow.log_artifact(str(figure))
         log_numbers(summary)
         mlflow.log_artifact(str(PATHS.table("assess", dof)))
