@@ -159,3 +159,28 @@ def test_the_phantom_placement_lies_on_the_table_top():
     assert top[0] - centre[0] == pytest.approx(0.03) and head[2] - centre[2] == pytest.approx(0.05)
     left = patient.to_table(np.array([[-50.0, 0.0, 0.0]]))[0]  # RAS: -x is the patient's left
     assert left[1] - centre[1] == pytest.approx(0.05)  # supine, head +z: R = A x S = -y, so left is +y
+
+
+@pytest.mark.parametrize("verb", ["fk", "ik", "show", "plan", "xray"])
+def test_a_file_that_is_not_utf8_exits_2_naming_its_line(tmp_path, capsys, verb):
+    """A byte that is not UTF-8 on the second data row (a Latin-1 'e' with an accent): exit 2, the file and
+    its line named, no traceback, nothing written."""
+    source = tmp_path / "rows.csv"
+    source.write_bytes(b"CV,CW,CH,CT,CO\n0.1,0,0.05,0,0\n0.1,0,0.05,0,0 \xe9\n")
+    out = tmp_path / ("out.html" if verb == "show" else "out.png" if verb == "xray" else "out.csv")
+    with pytest.raises(SystemExit) as stop:
+        main([verb, "--dof", "5", "--input", str(source), "--output", str(out)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert f"{source}: line 3: byte 0xe9 is not UTF-8" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rows.csv"]
+
+
+def test_xray_refuses_an_output_that_is_a_folder(tmp_path, capsys):
+    source = tmp_path / "joints.csv"
+    JOINTS.to_csv(source, index=False)
+    (tmp_path / "drr.png").mkdir()
+    with pytest.raises(SystemExit) as stop:
+        main(["xray", "--dof", "9", "--input", str(source), "--output", str(tmp_path / "drr.png")])
+    assert stop.value.code == 2 and "not a folder" in capsys.readouterr().err
+    assert list((tmp_path / "drr.png").iterdir()) == []

@@ -42,11 +42,39 @@ def numeric_column(
     return values
 
 
+def check_utf8(path: Path) -> None:
+    """InputDataError naming the line of the first byte that is not UTF-8 (read in blocks; a UTF-8 BOM and
+    CRLF line ends are fine)."""
+    import codecs
+
+    decoder, line = codecs.getincrementaldecoder("utf-8-sig")(), 1
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            try:
+                decoder.decode(block)
+            except UnicodeDecodeError as exc:
+                line += block[: exc.start].count(b"\n")
+                raise InputDataError(
+                    str(path),
+                    f"line {line}: byte 0x{block[exc.start]:02x} is not UTF-8; save the file as UTF-8",
+                ) from None
+            line += block.count(b"\n")
+
+
+def header(path: Path) -> list[str]:
+    """The column names of a CSV file (none where it cannot be read: its reader then says why)."""
+    try:
+        return list(pd.read_csv(path, nrows=0).columns)
+    except (OSError, ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
+        return []
+
+
 def read_text(path: Path) -> pd.DataFrame:
     """A whole CSV file with a header, every cell as text; InputDataError if it is missing or unreadable."""
     source = str(path)
     if not path.is_file():
         raise InputDataError(source, "file not found")
+    check_utf8(path)
     try:
         return pd.read_csv(path, dtype=str, keep_default_na=False)
     except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
@@ -69,6 +97,7 @@ def read_checked(
     source = str(path)
     if not path.is_file():
         raise InputDataError(source, "file not found")
+    check_utf8(path)
     rows = 0
     try:
         for chunk in pd.read_csv(path, dtype=str, keep_default_na=False, chunksize=chunk_rows):

@@ -18,6 +18,7 @@ from carmkin.cli.csvfiles import (
     IK_CHUNK_ROWS,
     check_recorded_convention,
     chosen_convention,
+    header,
     read_checked,
     say_convention,
 )
@@ -71,14 +72,6 @@ def clearances(checker, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if report.patient_clearance_m is not None:
             patient[solved] = report.patient_clearance_m * 1000.0
     return table, patient
-
-
-def header(path: Path) -> list[str]:
-    """The column names of a CSV file (none where it cannot be read: the reader then says why)."""
-    try:
-        return list(pd.read_csv(path, nrows=0).columns)
-    except (OSError, ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
-        return []
 
 
 def solve_views(

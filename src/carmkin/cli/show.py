@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof
-from carmkin.cli.csvfiles import check_columns, check_limits, numeric_column, read_text
+from carmkin.cli.csvfiles import check_columns, check_limits, header, numeric_column, read_text
 from carmkin.cli.patient import chosen_patient
 from carmkin.config import user_params
 from carmkin.errors import CarmkinError, InputDataError
@@ -92,12 +92,17 @@ def read_times(path: Path, numbers: list[int]) -> np.ndarray:
 
 
 def show_trajectory(
-    robot: CarmTable, input_path: Path, output_path: Path, png_path: Path | None, clinic: Clinic | None = None
+    robot: CarmTable,
+    input_path: Path,
+    rows: tuple[list[int], np.ndarray, np.ndarray],
+    output_path: Path,
+    png_path: Path | None,
+    clinic: Clinic | None = None,
 ) -> list[str]:
-    """Animate a trajectory file (``carmkin plan``'s output: a ``t_s`` column); the PNG: frames spread evenly
-    in time, ghosted into one picture (the swept path)."""
-    numbers, q = read_configurations(robot, input_path, None, max_rows=None)
-    t = read_times(input_path, numbers)
+    """Animate a trajectory file (``carmkin plan``'s output: a ``t_s`` column) whose ``rows`` (data row
+    numbers, configurations, times) are read; the PNG: frames spread evenly in time, ghosted into one picture
+    (the swept path)."""
+    numbers, q, t = rows
     html = trajectory_html(robot, t, q, clinic)
     with atomic_path(output_path) as tmp:
         tmp.write_text(html)
@@ -133,15 +138,20 @@ def show_command(
     if png_path is not None:
         _check_suffix(png_path, ".png", "--png")
     robot = CarmTable(dof)
-    body, imaging = chosen_patient(patient, Params(user_params(params_path)[0]))
+    trajectory = TIME_COLUMN in header(input_path)
+    if trajectory and rows is not None:
+        raise CarmkinError(
+            f"--rows: {input_path} is a trajectory (a {TIME_COLUMN} column); it is played whole"
+        )
+    if trajectory:
+        numbers, q = read_configurations(robot, input_path, None, max_rows=None)
+        times = read_times(input_path, numbers)
+    else:
+        numbers, q = read_configurations(robot, input_path, parse_rows(rows))
+    body, imaging = chosen_patient(patient, Params(user_params(params_path)[0]))  # once the input is checked
     clinic = None if body is None else Clinic(body, imaging.detector)
-    if input_path.is_file() and TIME_COLUMN in pd.read_csv(input_path, nrows=0).columns:
-        if rows is not None:
-            raise CarmkinError(
-                f"--rows: {input_path} is a trajectory (a {TIME_COLUMN} column); it is played whole"
-            )
-        return show_trajectory(robot, input_path, output_path, png_path, clinic)
-    numbers, q = read_configurations(robot, input_path, parse_rows(rows))
+    if trajectory:
+        return show_trajectory(robot, input_path, (numbers, q, times), output_path, png_path, clinic)
     html = scene_html(robot, q, clinic)
     with atomic_path(output_path) as tmp:
         tmp.write_text(html)

@@ -46,8 +46,8 @@ def xray_command(
 ) -> list[str]:
     """Render the DRR of each selected row of ``input_path`` and write the images (and the geometry file)."""
     dof = check_dof(dof)
-    if output_path.suffix.lower() != ".png":
-        raise CarmkinError(f"--output {output_path}: expected a .png file name")
+    if output_path.suffix.lower() != ".png" or output_path.is_dir():
+        raise CarmkinError(f"--output {output_path}: expected a .png file name (not a folder)")
     if geometry_path is not None and geometry_path.suffix.lower() != ".json":
         raise CarmkinError(f"--geometry {geometry_path}: expected a .json file name")
     params = Params(user_params(params_path)[0])
