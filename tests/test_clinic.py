@@ -184,3 +184,10 @@ def test_xray_refuses_an_output_that_is_a_folder(tmp_path, capsys):
         main(["xray", "--dof", "9", "--input", str(source), "--output", str(tmp_path / "drr.png")])
     assert stop.value.code == 2 and "not a folder" in capsys.readouterr().err
     assert list((tmp_path / "drr.png").iterdir()) == []
+
+
+def test_a_utf8_file_with_a_bom_and_crlf_line_ends_still_reads(tmp_path):
+    source = tmp_path / "rows.csv"
+    source.write_bytes(b"\xef\xbb\xbfCV,CW,CH,CT,CO\r\n0.1,0,0.05,0,0\r\n0.2,0,0.05,0,30\r\n")
+    assert main(["fk", "--dof", "5", "--input", str(source), "--output", str(tmp_path / "p.csv")]) == 0
+    assert list(pd.read_csv(tmp_path / "p.csv")["CO"]) == [0, 30]
