@@ -725,6 +725,7 @@ stages:
     - reports/metrics/baseline
     - reports/metrics/generate
     - reports/metrics/assess
+    - conf/profile/paper.yaml
     - pipelines/compare.py
     - src/carmkin/__init__.py
     - src/carmkin/choices.py

@@ -115,6 +115,17 @@ headline:
     revolute: sincos
     rotation: matrix
   epoch_cap_dof: 5
+  trees:
+  - 10
+  - 25
+  - 50
+  - 100
+  - 150
+  - 200
+  - 250
+  - 300
+  - 400
+  - 500
 explain:
   dof: 9
   family: gbm
@@ -141,6 +152,7 @@ explain:
 baseline:
   max_poses: 2000
   fk_latency_samples: 1000
+  hybrid_min_success: 0.999
 planning:
   velocity:
     CL: 0.05

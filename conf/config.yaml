@@ -111,6 +111,7 @@ headline:                      # stage headline: the headline cells beyond one r
                                #   each more costs about 7 minutes at 9-DoF)
   own_encoding: {revolute: sincos, rotation: matrix}   # carmkin's encodings, same data, split, hyperparameters
   epoch_cap_dof: 5             # its MLPs refit with the epoch cap of `dof`, beside the uncapped ones
+  trees: [10, 25, 50, 100, 150, 200, 250, 300, 400, 500]   # the trained boosters' test MAE of their first k trees
 
 explain:                       # stage explain: the headline gap's hypotheses, measured (results.md)
   dof: 9                       # the DoF of the tree curve
@@ -134,6 +135,8 @@ explain:                       # stage explain: the headline gap's hypotheses, m
 baseline:
   max_poses: 2000              # test poses per DoF solved by ml, numeric and hybrid
   fk_latency_samples: 1000     # single-configuration analytic FK calls timed
+  hybrid_min_success: 0.999    # carmkin: a hybrid seed family must solve this share of the test poses (the
+                               #   fastest such seed is chosen; else the most successful)
 
 planning:                      # carmkin plan and the plan stage (docs/planning.md)
   # Joint motion limits in file units (m/s and deg/s, per s^2, per s^3). Assumed: neither the paper nor the

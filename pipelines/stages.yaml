@@ -318,6 +318,7 @@ stages:
     - reports/metrics/baseline
     - reports/metrics/generate
     - reports/metrics/assess
+    - conf/profile/paper.yaml        # the paper's collision-free samples per DoF (Table 3)
     params:
     - headline.dof
     - model

@@ -229,7 +229,8 @@ def test_a_network_refit_on_a_worker_process_is_the_same_model(fk_data):
     """The train stage's worker processes (``train.network_workers``) refit networks into exactly the models
     the stage's own process fits (the same seeds and torch threads); two multi-output families of one
     architecture, refit together as one ensemble, end as each refit alone."""
-    from carmkin.learning.refit import network_pool, refit_groups, refit_job
+    from carmkin.learning.models import ComponentRecord
+    from carmkin.learning.refit import RefitJob, Refits, Rows, trained_together
     from carmkin.learning.settings import TrainSettings
 
     task, joints, pose = fk_data
@@ -241,25 +242,37 @@ def test_a_network_refit_on_a_worker_process_is_the_same_model(fk_data):
         f.name: {c.name: {**HYPER["mlp"], "max_epochs": 3, **values[f.name]} for c in task.components}
         for f in group
     }
-    assert refit_groups([paper["mlp"], *group], chosen | {"mlp": chosen["mlp_multi"]}) == [
+    assert trained_together([paper["mlp"], *group], chosen | {"mlp": chosen["mlp_multi"]}) == [
         [paper["mlp"]],
         group,
     ]
-    rows = (x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], 7)
-    job = (9, "fk", ENCODING, convention, group, chosen, *rows)
-    workers = network_pool(TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, 1, convention))
-    try:
-        remote = workers.apply_async(refit_job, job).get(timeout=300)
-    finally:
-        workers.terminate()
-    here = refit_job(*job)
+    records = {
+        name: {c: ComponentRecord(hp, {}, None, 0, 0, 0, "test", 2000) for c, hp in per.items()}
+        for name, per in chosen.items()
+    }
+    rows = Rows(x[:2000], pose[:2000], x[2000:2500], pose[2000:2500])
+
+    def job(families):
+        return RefitJob(9, "fk", ENCODING, convention, tuple(families), records, rows, 7)
+
+    def train(workers: int) -> TrainSettings:
+        return TrainSettings(("fk",), 0, ENCODING, 3, 100, 1, 1, workers, convention)
+
+    with Refits(train(1)) as refits:
+        remote = {name: future.result(timeout=300) for name, future in refits.submit(job(group)).items()}
+    with Refits(train(0)) as refits:
+        here = {name: future.result() for name, future in refits.submit(job(group)).items()}
+        alone = {f.name: refits.submit(job([f]))[f.name].result() for f in group}
     for f in group:
-        alone = refit_job(9, "fk", ENCODING, convention, [f], {f.name: chosen[f.name]}, *rows)[f.name]
-        assert list(remote[f.name]) == [c.name for c in task.components]
-        for name, (estimator, fit) in here[f.name].items():
-            assert remote[f.name][name][1]["epochs"] == fit["epochs"] == 3 and fit["ensemble"] == 2
-            assert np.array_equal(remote[f.name][name][0].predict(x[2500:]), estimator.predict(x[2500:]))
-            assert np.allclose(alone[name][0].predict(x[2500:]), estimator.predict(x[2500:]), atol=1e-5)
+        assert list(remote[f.name].estimators) == [c.name for c in task.components]
+        for name, estimator in here[f.name].estimators.items():
+            fit, remote_fit = here[f.name].details[name].fit, remote[f.name].details[name].fit
+            assert remote_fit.epochs == fit.epochs == 3 and fit.ensemble == 2
+            remote_estimator = remote[f.name].estimators[name]
+            assert np.array_equal(remote_estimator.predict(x[2500:]), estimator.predict(x[2500:]))
+            assert np.allclose(
+                alone[f.name].estimators[name].predict(x[2500:]), estimator.predict(x[2500:]), atol=1e-5
+            )
 
 
 def test_the_mlp_benchmark_reports_steps_and_epochs(capsys):
@@ -387,7 +400,7 @@ def test_a_multi_output_family_trains_one_network_that_every_component_reads(fk_
     each component's estimator is its columns of that one network, which the bundle predicts once and
     pickles once."""
     from carmkin.learning.models import OutputSlice
-    from carmkin.learning.refit import refit
+    from carmkin.learning.refit import Rows, refit
 
     task, joints, pose = fk_data
     family = declared_families("paper")["mlp_small_multi"]
@@ -395,14 +408,12 @@ def test_a_multi_output_family_trains_one_network_that_every_component_reads(fk_
     hp = {**dict(family.paper[0].values), **dict(family.paper[1].values), "max_epochs": 5}
     chosen = {c.name: dict(hp) for c in task.components}
     x = task.features(joints)
-    fitted = refit(task, family, chosen, x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], seed=0)
+    fitted = refit(task, family, chosen, Rows(x[:2000], pose[:2000], x[2000:2500], pose[2000:2500]), seed=0)
     slices = [estimator for estimator, _ in fitted.values()]
     assert all(isinstance(s, OutputSlice) and s.estimator is slices[0].estimator for s in slices)
     widths = [task.targets(c, pose[:5]).shape[1] for c in task.components]
     assert [s.stop - s.start for s in slices] == widths and slices[-1].stop == sum(widths)
-    assert sum(fit["fit_s"] for _, fit in fitted.values()) > 0 and {
-        f["epochs"] for _, f in fitted.values()
-    } == {5}
+    assert sum(fit.fit_s for _, fit in fitted.values()) > 0 and {f.epochs for _, f in fitted.values()} == {5}
     model = KinematicsModel(9, "fk", ENCODING, family.name, {n: e for n, (e, _) in fitted.items()}, {})
     network = predict(slices[0].estimator, x[2500:])
     out = model.predict_features(x[2500:], joints.index[2500:])
@@ -415,14 +426,14 @@ def test_a_multi_output_family_trains_one_network_that_every_component_reads(fk_
 @pytest.mark.parametrize("family", ["gbm lightgbm", "rf"])
 def test_a_refit_gives_the_same_models_however_many_components_fit_at_once(fk_data, family):
     """train.fit_threads schedules a refit's components only: the same predictions serially, two at once."""
-    from carmkin.learning.refit import refit
+    from carmkin.learning.refit import Rows, refit
 
     task, joints, pose = fk_data
     x = task.features(joints)
     chosen = {c.name: {**STAGED_HYPER[family], "n_estimators": 20} for c in task.components}
     settings = declared_families()[family.split()[0]]
-    rows = (x[:2000], pose[:2000], x[2000:], pose[2000:])
-    refits = [refit(task, settings, chosen, *rows, 3, n) for n in (1, 2)]
+    rows = Rows(x[:2000], pose[:2000], x[2000:], pose[2000:])
+    refits = [refit(task, settings, chosen, rows, 3, n) for n in (1, 2)]
     for name in chosen:
         assert np.array_equal(predict(refits[0][name][0], x[2000:]), predict(refits[1][name][0], x[2000:]))
 
@@ -431,7 +442,7 @@ def test_a_refit_gives_the_same_models_however_many_components_fit_at_once(fk_da
 def test_a_model_predicts_the_same_however_many_estimators_predict_at_once(fk_data, family):
     """evaluate.threads schedules a model's estimators only: the same predictions, bit for bit, one at a time
     or two at once (a multi-output network, shared by every component, predicts once either way)."""
-    from carmkin.learning.refit import refit
+    from carmkin.learning.refit import Rows, refit
 
     task, joints, pose = fk_data
     settings = declared_families("paper")[family]
@@ -441,7 +452,7 @@ def test_a_model_predicts_the_same_however_many_estimators_predict_at_once(fk_da
         hp = HYPER[family]
     chosen = {c.name: dict(hp) for c in task.components}
     x = task.features(joints)
-    fitted = refit(task, settings, chosen, x[:2000], pose[:2000], x[2000:2500], pose[2000:2500], seed=0)
+    fitted = refit(task, settings, chosen, Rows(x[:2000], pose[:2000], x[2000:2500], pose[2000:2500]), seed=0)
     model = KinematicsModel(9, "fk", ENCODING, family, {n: e for n, (e, _) in fitted.items()}, {})
     one, two = (model.predict_features(x[2500:], joints.index[2500:], threads) for threads in (1, 2))
     assert list(two.columns) == list(one.columns) and np.array_equal(one.to_numpy(), two.to_numpy())

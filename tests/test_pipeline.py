@@ -414,7 +414,7 @@ def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project)
         learning_frames(samples, index, "fk", "train"), explain["booster_rows"], seed
     )
     test_in, test_out = learning_frames(samples, index, "fk", "test")
-    hp = tuned.details["ty"]["hyperparameters"]
+    hp = tuned.details["ty"].hyperparameters
     scaler = StandardScaler().fit(tuned.task.features(train_in))
     exact = GradientBoostingRegressor(
         learning_rate=hp["learning_rate"],

@@ -65,7 +65,7 @@ PAPER_FAMILIES = (
 )
 #: ``model.gbm.fixed.booster``: scikit-learn's histogram booster (every feature binned into at most 255
 #: values), its exact-split ``GradientBoostingRegressor`` (the paper's, scikit-learn 1.4.2), or LightGBM
-#: grown the same way on fine bins (``max_bin``, default 65535).
+#: grown the same way on fine bins (``max_bin``, set in conf/model/paper_gbm.yaml).
 GBM_BOOSTERS = ("hist", "exact", "lightgbm")
 #: The result components summarised in DVC metrics and registry tags: one number per (direction, family).
 HEADLINE_COMPONENTS = ("overall", "rotation_geodesic", "task_position", "task_rotation", "task")

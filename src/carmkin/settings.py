@@ -444,13 +444,17 @@ def solver(params: Params) -> SolverSettings:
 
 @dataclass(frozen=True)
 class BaselineSettings:
-    """``baseline``: test poses solved per DoF, single-configuration FK calls timed."""
+    """``baseline``: test poses solved per DoF, single-configuration FK calls timed, and the share of the
+    test poses a hybrid seed family must solve (the fastest such is chosen)."""
 
     max_poses: int
     fk_latency_samples: int
+    hybrid_min_success: float
 
 
 def baseline(params: Params) -> BaselineSettings:
     return BaselineSettings(
-        params.integer("baseline.max_poses"), params.integer("baseline.fk_latency_samples")
+        params.integer("baseline.max_poses"),
+        params.integer("baseline.fk_latency_samples"),
+        params.fraction("baseline.hybrid_min_success"),
     )

@@ -20,7 +20,7 @@ import json
 from carmkin import settings
 from carmkin.config import load_params
 from carmkin.data.samples import learning_data, learning_frames
-from carmkin.data.splits import stratified_split
+from carmkin.data.splits import resplit
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning import settings as learning_settings
 from carmkin.learning.boosters import booster_errors, within_seed_spread
@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--depth", type=int, default=3)
     parser.add_argument("--learning-rate", type=float, default=0.2)
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--max-bin", type=int, default=65535)
+    parser.add_argument("--max-bin", type=int, help="LightGBM's bins per feature (default: the gbm family's)")
     parser.add_argument("--params", default="params.yaml")
     args = parser.parse_args(argv)
     params = settings.Params(load_params(args.params))
@@ -48,16 +48,18 @@ def main(argv: list[str] | None = None) -> None:
     free = samples[samples["label"] == "free"].reset_index(drop=True)
 
     def frames_of(seed: int):
-        _, subset = stratified_split(
-            free[["tx", "ty", "tz"]].to_numpy(), dict(split.fractions), split.n_strata, seed
-        )
-        index = free[["sample"]].assign(split=subset.astype(str))
+        index = resplit(free, split, seed)
         return tuple(learning_frames(samples, index, "fk", s) for s in ("train", "test"))
 
     chosen = {"learning_rate": args.learning_rate, "n_estimators": args.trees, "max_depth": args.depth}
+    max_bin = args.max_bin or family.fixed.get("max_bin")
+    if max_bin is None:
+        parser.error(
+            f"--max-bin: the gbm family of {args.params} fixes none (booster {family.fixed['booster']})"
+        )
     boosters = {
         "exact": {"booster": "exact"},
-        "lightgbm": {"booster": "lightgbm", "max_bin": args.max_bin, "n_jobs": 2},
+        "lightgbm": {"booster": "lightgbm", "max_bin": max_bin, "n_jobs": 2},
     }
     seeds = list(range(split.seed, split.seed + args.seeds))
     hyperparameters = {c.name: chosen for c in task.components}

@@ -4,7 +4,7 @@
     python -m carmkin.bench.machines --dof 5 --seeds 3 --families ridge,knn,rf,gbm,mlp_small
 
 Every family's trained bundle (``models/dofN``) is refit with its chosen hyperparameters on the training rows
-(:func:`carmkin.learning.refit.refit_bundle`) in one child process per kernel set: this CPU's own, then AVX2's
+(:class:`carmkin.learning.refit.Refits`) in one child process per kernel set: this CPU's own, then AVX2's
 and AVX's (OpenBLAS, MKL and torch's ATen told to use them: the kernels of a machine without AVX-512, or
 without AVX2), each with the run's seed and ``--seeds - 1`` more. Per family and direction one JSON line:
 ``same_bits`` (the test predictions of every kernel set are the same bits), ``kernel_rel`` (the largest
@@ -16,6 +16,7 @@ seed spread does not change a comparison between families.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import os
@@ -52,7 +53,7 @@ def refit_scores(dof: int, families: list[str] | None, seeds: int, params_file: 
     from carmkin.learning.encoding import Task
     from carmkin.learning.metrics import evaluate_split
     from carmkin.learning.models import load_model
-    from carmkin.learning.refit import refit_bundle
+    from carmkin.learning.refit import Refits
     from carmkin.paths import PATHS
     from carmkin.settings import Params
 
@@ -69,7 +70,10 @@ def refit_scores(dof: int, families: list[str] | None, seeds: int, params_file: 
             tuned = load_model(PATHS.model(dof, direction, name))
             digest, maes = hashlib.sha256(), []
             for seed in range(train.seed, train.seed + seeds):
-                model = refit_bundle(tuned, declared[name], task, frames["train"], frames["val"], seed)
+                with Refits(dataclasses.replace(train, network_workers=0, fit_threads=1)) as refits:
+                    model = refits.retrain(
+                        tuned, declared[name], frames, seed, encoding=train.encoding
+                    ).result()
                 predicted = model.predict(frames["test"][0])
                 digest.update(predicted.to_numpy().tobytes())
                 scores = evaluate_split(task, lambda _: predicted, *frames["test"])

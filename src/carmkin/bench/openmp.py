@@ -21,6 +21,7 @@ import time
 import numpy as np
 from sklearn.model_selection import KFold
 
+from carmkin.config import compose
 from carmkin.learning.families import gradient_booster
 
 TRAINER = """
@@ -35,9 +36,11 @@ while True:
 """
 
 
-def cross_validation(x: np.ndarray, y: np.ndarray, n_jobs: int, depth: int) -> tuple[float, np.ndarray]:
+def cross_validation(
+    x: np.ndarray, y: np.ndarray, n_jobs: int, depth: int, max_bin: int
+) -> tuple[float, np.ndarray]:
     """Seconds of one 5-fold cross-validation (fits only) and its out-of-fold predictions."""
-    hyper = {"n_estimators": 300, "learning_rate": 0.2, "max_depth": depth, "max_bin": 65535}
+    hyper = {"n_estimators": 300, "learning_rate": 0.2, "max_depth": depth, "max_bin": max_bin}
     hyper["n_jobs"] = n_jobs
     start, predictions = time.perf_counter(), np.empty_like(y)
     for fit_rows, held_out in KFold(5, shuffle=True, random_state=0).split(x):
@@ -47,6 +50,9 @@ def cross_validation(x: np.ndarray, y: np.ndarray, n_jobs: int, depth: int) -> t
 
 
 def main() -> None:
+    max_bin = compose(["model=[paper_gbm]"])["model"]["gbm"]["fixed"][
+        "max_bin"
+    ]  # the paper protocol's booster
     rng = np.random.default_rng(0)
     x = rng.uniform(size=(3000, 9))
     y = np.sin(x @ rng.normal(size=9))
@@ -57,7 +63,7 @@ def main() -> None:
         try:
             time.sleep(3 if trainers else 0)
             for depth in (3, 5):
-                (one_s, one), (two_s, two) = (cross_validation(x, y, n, depth) for n in (1, 2))
+                (one_s, one), (two_s, two) = (cross_validation(x, y, n, depth, max_bin) for n in (1, 2))
                 line = {"omp_wait_policy": policy, "beside": beside, "max_depth": depth}
                 line |= {"one_thread_s": round(one_s, 2), "two_threads_s": round(two_s, 2)}
                 line["same_predictions"] = bool(np.array_equal(one, two))

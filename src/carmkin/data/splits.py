@@ -18,7 +18,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+import pandas as pd
 from sklearn.cluster import KMeans
+
+from carmkin.choices import TRANSLATION_COMPONENTS
+from carmkin.settings import SplitSettings
 
 SUBSETS = ("train", "val", "test")
 
@@ -55,6 +59,18 @@ def stratified_split(
     """(stratum, subset) per sample for the stratified split."""
     strata = workspace_clusters(translation, n_strata, seed)
     return strata, deal(strata, fractions, np.random.default_rng([seed, 1]))
+
+
+def resplit(free: pd.DataFrame, split: SplitSettings, seed: int) -> pd.DataFrame:
+    """The stratified split of the free samples ``free`` (their translations) with ``split``'s fractions and
+    strata and the seed ``seed``: per sample, its ``sample`` id, ``stratum`` and ``split`` (subset name). The
+    split stage's index with ``seed = split.seed``; every other stage's re-split with another seed."""
+    strata, subset = stratified_split(
+        free[list(TRANSLATION_COMPONENTS)].to_numpy(), dict(split.fractions), split.n_strata, seed
+    )
+    return pd.DataFrame(
+        {"sample": free["sample"].to_numpy(), "stratum": strata.astype(np.int64), "split": subset.astype(str)}
+    )
 
 
 def domain_split(

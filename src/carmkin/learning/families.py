@@ -157,9 +157,9 @@ def gbm(*, booster: str, n_outputs: int, seed: int, **hyperparameters) -> BaseEs
 def gradient_booster(kind: str, hp: Mapping[str, object], seed: int) -> BaseEstimator:
     """One booster. ``hist`` reads learning_rate, max_iter, max_leaf_nodes, l2_regularization; ``exact``
     reads learning_rate, n_estimators, max_depth and optionally subsample; ``lightgbm`` the same as
-    ``exact`` plus max_bin and n_jobs: LightGBM grown as scikit-learn's trees (every node split down to
-    max_depth, 2^max_depth leaves, no regularisation, one sample per leaf at least) on up to max_bin bins
-    per feature (``bench.gbm`` compares it with ``exact``)."""
+    ``exact`` plus max_bin and n_jobs (both required): LightGBM grown as scikit-learn's trees (every node
+    split down to max_depth, 2^max_depth leaves, no regularisation, one sample per leaf at least) on up to
+    max_bin bins per feature (``bench.gbm`` compares it with ``exact``)."""
     if kind == "hist":
         return HistGradientBoostingRegressor(
             learning_rate=float(hp["learning_rate"]),
@@ -186,7 +186,7 @@ def gradient_booster(kind: str, hp: Mapping[str, object], seed: int) -> BaseEsti
             learning_rate=float(hp["learning_rate"]),
             max_depth=depth,
             num_leaves=2**depth,
-            max_bin=int(hp.get("max_bin", 65535)),
+            max_bin=int(hp["max_bin"]),
             min_child_samples=1,
             min_data_in_bin=1,
             min_child_weight=0.0,
@@ -194,7 +194,7 @@ def gradient_booster(kind: str, hp: Mapping[str, object], seed: int) -> BaseEsti
             reg_lambda=0.0,
             subsample=float(hp.get("subsample", 1.0)),
             subsample_freq=1 if float(hp.get("subsample", 1.0)) < 1 else 0,
-            n_jobs=int(hp.get("n_jobs", 1)),
+            n_jobs=int(hp["n_jobs"]),
             deterministic=True,
             force_row_wise=True,
             random_state=seed,

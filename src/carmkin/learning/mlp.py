@@ -16,6 +16,7 @@ autograd, and a trained network against torch.optim.Adam).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -91,11 +92,14 @@ class TorchMLPRegressor(BaseEstimator, RegressorMixin):
         """One rate per hidden layer (missing ones 0)."""
         return [float(r) for r in (list(self.dropout) + [0.0] * len(self.hidden))[: len(self.hidden)]]
 
-    def _prepare(self, x: np.ndarray) -> torch.Tensor:
-        z = self.scaler_.transform(x)
-        if self.pca_ is not None:
-            z = self.pca_.transform(z)
-        return torch.as_tensor(z, dtype=torch.float32, device=self.device_)
+    def adopt(self, fit: MemberFit) -> TorchMLPRegressor:
+        """Take one trained member's state (:func:`fit_ensemble`'s result for this estimator) as this
+        estimator's fitted attributes. Returns self."""
+        self.scaler_, self.pca_, self.device_ = fit.scaler, fit.pca, fit.device
+        self.y_mean_, self.y_std_, self.net_ = fit.y_mean, fit.y_std, fit.net
+        self.epochs_, self.best_epoch_ = fit.epochs, fit.best_epoch
+        self.final_lr_, self.best_val_loss_ = fit.final_lr, fit.best_val_loss
+        return self
 
     def fit(self, x, y, x_val=None, y_val=None, on_epoch: Callable[[int, float], None] | None = None):
         if x_val is None:
@@ -112,7 +116,12 @@ class TorchMLPRegressor(BaseEstimator, RegressorMixin):
         x = np.asarray(x, dtype=float)
         self.net_.eval()
         with torch.no_grad():
-            z = self.net_(self._prepare(x)).cpu().numpy().astype(float)
+            z = (
+                self.net_(prepare_inputs(self.scaler_, self.pca_, x, self.device_))
+                .cpu()
+                .numpy()
+                .astype(float)
+            )
         out = z * self.y_std_ + self.y_mean_
         return out[:, 0] if out.shape[1] == 1 else out
 
@@ -230,77 +239,111 @@ class _Progress:
         return improved, reduce, not improved and self.stale >= self.patience
 
 
-def fit_ensemble(
-    estimators: Sequence[TorchMLPRegressor],
-    x: np.ndarray,
-    ys: Sequence[np.ndarray],
-    x_val: np.ndarray,
-    ys_val: Sequence[np.ndarray],
-    on_epoch: Callable[[int, int, float], None] | None = None,
-) -> list[TorchMLPRegressor]:
-    """Fit ``estimators`` (one per target of ``ys``, all on the inputs ``x``) as one vectorised ensemble;
-    each ends as if fitted alone (its ``net_`` holds its best weights). ``on_epoch(member, epoch, val)``
-    is called for each member's epochs. Returns the estimators."""
-    if not can_share_ensemble(estimators):
-        raise ValueError(f"networks of one ensemble must agree on {SHARED}")
-    first = estimators[0]
-    x, x_val = np.asarray(x, dtype=float), np.asarray(x_val, dtype=float)
-    device = torch_device()
-    scaler = StandardScaler().fit(x)
-    pcas = {
-        share: PCA(n_components=share, svd_solver="full").fit(scaler.transform(x)) if share < 1.0 else None
-        for share in dict.fromkeys(float(e.pca_variance) for e in estimators)
-    }
-    targets, val_targets = [], []
-    for estimator, y, y_val in zip(estimators, ys, ys_val):
-        y = np.asarray(y, dtype=float).reshape(len(x), -1)
-        estimator.scaler_, estimator.pca_ = scaler, pcas[float(estimator.pca_variance)]
-        estimator.device_ = device
-        estimator.y_mean_, estimator.y_std_ = y.mean(axis=0), y.std(axis=0) + 1e-12
-        targets.append((y - estimator.y_mean_) / estimator.y_std_)
-        val_targets.append(
-            (np.asarray(y_val, dtype=float).reshape(len(x_val), -1) - estimator.y_mean_) / estimator.y_std_
+def prepare_inputs(scaler: StandardScaler, pca: PCA | None, x: np.ndarray, device) -> torch.Tensor:
+    """``x`` standardized (then projected by ``pca``) as a float32 tensor on ``device``."""
+    z = scaler.transform(x)
+    if pca is not None:
+        z = pca.transform(z)
+    return torch.as_tensor(z, dtype=torch.float32, device=device)
+
+
+@dataclass(frozen=True)
+class MemberFit:
+    """What training leaves of one network (:meth:`TorchMLPRegressor.adopt` takes it): the input scaler and
+    PCA (None: none), the target's mean and SD, the network with its best weights, the epochs run, the
+    1-based best epoch, the final learning rate and the best validation loss."""
+
+    scaler: StandardScaler
+    pca: PCA | None
+    device: torch.device
+    y_mean: np.ndarray
+    y_std: np.ndarray
+    net: torch.nn.Sequential
+    epochs: int
+    best_epoch: int
+    final_lr: float
+    best_val_loss: float
+
+
+class _Ensemble:
+    """K networks of one architecture trained as one batched model (the module's docstring): the setup in
+    ``__init__``, then :meth:`train` epoch by epoch, then :meth:`fits`."""
+
+    def __init__(self, estimators, x, ys, x_val, ys_val):
+        if not can_share_ensemble(estimators):
+            raise ValueError(f"networks of one ensemble must agree on {SHARED}")
+        self.estimators, first = list(estimators), estimators[0]
+        x, x_val = np.asarray(x, dtype=float), np.asarray(x_val, dtype=float)
+        self.device = device = torch_device()
+        self.scaler = StandardScaler().fit(x)
+        self.pcas = {
+            share: PCA(n_components=share, svd_solver="full").fit(self.scaler.transform(x))
+            if share < 1.0
+            else None
+            for share in dict.fromkeys(float(e.pca_variance) for e in estimators)
+        }
+        self.y_mean, self.y_std, targets, val_targets = [], [], [], []
+        for y, y_val in zip(ys, ys_val):
+            y = np.asarray(y, dtype=float).reshape(len(x), -1)
+            mean, std = y.mean(axis=0), y.std(axis=0) + 1e-12
+            self.y_mean.append(mean)
+            self.y_std.append(std)
+            targets.append((y - mean) / std)
+            val_targets.append((np.asarray(y_val, dtype=float).reshape(len(x_val), -1) - mean) / std)
+        self.xt, self.xv = self._inputs(x, x_val)
+        self.yt = torch.as_tensor(np.stack(targets), dtype=torch.float32, device=device)  # (K, N, n_out)
+        self.yv = torch.as_tensor(np.stack(val_targets), dtype=torch.float32, device=device)
+        self.nets = [e.network(self.xt.shape[-1], self.yt.shape[2]).to(device) for e in estimators]
+        self.linear = [[m for m in net if isinstance(m, torch.nn.Linear)] for net in self.nets]
+        depth = len(self.linear[0])
+        self.members = _Members(
+            [torch.stack([layers[i].weight.detach().T for layers in self.linear]) for i in range(depth)],
+            [torch.stack([layers[i].bias.detach() for layers in self.linear]) for i in range(depth)],
         )
-    # one (N, in) input for every member, or (K, N, in) when their PCAs differ
-    own = {share: next(e for e in estimators if float(e.pca_variance) == share) for share in pcas}
-    prepared = {share: (e._prepare(x), e._prepare(x_val)) for share, e in own.items()}
-    if len({inputs.shape[1] for inputs, _ in prepared.values()}) > 1:
-        raise ValueError(f"networks of one ensemble must read inputs of one width; PCA keeps {prepared}")
-    if len(prepared) == 1:
-        xt, xv = next(iter(prepared.values()))
-    else:
-        xt = torch.stack([prepared[float(e.pca_variance)][0] for e in estimators])
-        xv = torch.stack([prepared[float(e.pca_variance)][1] for e in estimators])
-    yt = torch.as_tensor(np.stack(targets), dtype=torch.float32, device=device)  # (K, N, n_out)
-    yv = torch.as_tensor(np.stack(val_targets), dtype=torch.float32, device=device)
-    nets = [e.network(xt.shape[-1], yt.shape[2]).to(device) for e in estimators]
-    linear = [[m for m in net if isinstance(m, torch.nn.Linear)] for net in nets]
-    members = _Members(
-        [torch.stack([layers[i].weight.detach().T for layers in linear]) for i in range(len(linear[0]))],
-        [torch.stack([layers[i].bias.detach() for layers in linear]) for i in range(len(linear[0]))],
-    )
-    k_all = len(estimators)
-    order_rng = [torch.Generator(device="cpu").manual_seed(e.seed) for e in estimators]
-    dropout_rng = [torch.Generator(device=device).manual_seed(e.seed) for e in estimators]
-    rates = first.dropout_rates
-    lr = torch.tensor([float(e.lr) for e in estimators], device=device)
-    progress = [_Progress(e.patience, e.lr_patience) for e in estimators]
-    best_state: list[torch.Tensor | None] = [None] * k_all
-    active = list(range(k_all))
-    y_active, y_val_active = yt, yv
-    x_active, x_val_active = xt, (xv if xv.dim() == 3 else None)
-    step = 0
-    batch = int(first.batch_size)
-    for epoch in range(int(first.max_epochs)):
-        n_rows = yt.shape[1]
-        orders = torch.stack([torch.randperm(n_rows, generator=order_rng[m]) for m in active]).to(device)
+        self.order_rng = [torch.Generator(device="cpu").manual_seed(e.seed) for e in estimators]
+        self.dropout_rng = [torch.Generator(device=device).manual_seed(e.seed) for e in estimators]
+        self.rates, self.batch = first.dropout_rates, int(first.batch_size)
+        self.lr = torch.tensor([float(e.lr) for e in estimators], device=device)
+        self.progress = [_Progress(e.patience, e.lr_patience) for e in estimators]
+        self.best_state: list[torch.Tensor | None] = [None] * len(estimators)
+        self.active = list(range(len(estimators)))
+        self.y_active, self.y_val_active = self.yt, self.yv
+        self.x_active, self.x_val_active = self.xt, (self.xv if self.xv.dim() == 3 else None)
+        self.step = 0
+
+    def _inputs(self, x: np.ndarray, x_val: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        """One (N, in) input for every member, or (K, N, in) when their PCAs differ."""
+        prepared = {
+            share: tuple(prepare_inputs(self.scaler, pca, rows, self.device) for rows in (x, x_val))
+            for share, pca in self.pcas.items()
+        }
+        if len({inputs.shape[1] for inputs, _ in prepared.values()}) > 1:
+            raise ValueError(f"networks of one ensemble must read inputs of one width; PCA keeps {prepared}")
+        if len(prepared) == 1:
+            return next(iter(prepared.values()))
+        shares = [float(e.pca_variance) for e in self.estimators]
+        return tuple(torch.stack([prepared[share][i] for share in shares]) for i in (0, 1))
+
+    def train(self, on_epoch: Callable[[int, int, float], None] | None) -> None:
+        """Every epoch until each member stops (early stopping) or ``max_epochs``."""
+        for epoch in range(int(self.estimators[0].max_epochs)):
+            self._epoch()
+            if not self._validate(epoch, on_epoch):
+                break
+
+    def _epoch(self) -> None:
+        """One pass of every active member over its own order of the training rows."""
+        members, batch, rates, active = self.members, self.batch, self.rates, self.active
+        n_rows = self.yt.shape[1]
+        orders = torch.stack([torch.randperm(n_rows, generator=self.order_rng[m]) for m in active])
+        orders = orders.to(self.device)
         for chunk in range(0, n_rows, MASK_CHUNK_STEPS * batch):
             chunk_rows = min(MASK_CHUNK_STEPS * batch, n_rows - chunk)
             # dropout keep-masks for the chunk's rows, one draw per member and layer
             chunk_masks = [
                 None
                 if rate == 0
-                else _keep_masks(rate, chunk_rows, w.shape[2], [dropout_rng[m] for m in active])
+                else _keep_masks(rate, chunk_rows, w.shape[2], [self.dropout_rng[m] for m in active])
                 for rate, (w, _) in zip(rates, members.layers()[:-1])
             ]
             for start in range(chunk, chunk + chunk_rows, batch):
@@ -310,48 +353,90 @@ def fit_ensemble(
                     None if mask is None else mask[:, part] / (1 - rate)
                     for mask, rate in zip(chunk_masks, rates)
                 ]
+                x_active = self.x_active
                 inputs = (
-                    xt[rows]
+                    self.xt[rows]
                     if x_active.dim() == 2
                     else torch.gather(x_active, 1, rows.unsqueeze(2).expand(-1, -1, x_active.shape[2]))
                 )
                 outputs = _forward(members, inputs, masks)
-                target = torch.gather(y_active, 1, rows.unsqueeze(2).expand(-1, -1, yt.shape[2]))
-                step += 1
-                members.adam(_gradient(members, inputs, outputs, masks, target), lr[active], step)
+                target = torch.gather(self.y_active, 1, rows.unsqueeze(2).expand(-1, -1, self.yt.shape[2]))
+                self.step += 1
+                members.adam(_gradient(members, inputs, outputs, masks, target), self.lr[active], self.step)
+
+    def _validate(self, epoch: int, on_epoch) -> bool:
+        """The active members' validation losses after ``epoch``: keep improved weights, reduce learning
+        rates, drop the members that stop. Whether any member is still active."""
+        active = self.active
         with torch.no_grad():
-            val_inputs = xv.expand(len(active), -1, -1) if x_val_active is None else x_val_active
-            val_out = _forward(members, val_inputs, [None] * len(rates))[-1]
-            val_loss = ((val_out - y_val_active) ** 2).mean(dim=(1, 2)).cpu().numpy()
+            val_inputs = (
+                self.xv.expand(len(active), -1, -1) if self.x_val_active is None else self.x_val_active
+            )
+            val_out = _forward(self.members, val_inputs, [None] * len(self.rates))[-1]
+            val_loss = ((val_out - self.y_val_active) ** 2).mean(dim=(1, 2)).cpu().numpy()
         stopped = []
         for slot, m in enumerate(active):
             loss_m = float(val_loss[slot])
             if on_epoch is not None:
                 on_epoch(m, epoch, loss_m)
-            improved, reduce, stop = progress[m].end_epoch(loss_m)
+            improved, reduce, stop = self.progress[m].end_epoch(loss_m)
             if reduce:
-                lr[m] *= float(estimators[m].lr_factor)
+                self.lr[m] *= float(self.estimators[m].lr_factor)
             if improved:
-                best_state[m] = members.flat[slot : slot + 1].clone()
+                self.best_state[m] = self.members.flat[slot : slot + 1].clone()
             if stop:
                 stopped.append(slot)
         if stopped:
             keep = [slot for slot in range(len(active)) if slot not in stopped]
-            active = [active[slot] for slot in keep]
-            if not active:
-                break
-            kept = torch.tensor(keep, device=device)
-            members.keep(kept)
-            y_active, y_val_active = y_active[kept], y_val_active[kept]
-            if x_active.dim() == 3:
-                x_active, x_val_active = x_active[kept], x_val_active[kept]
-    for m, estimator in enumerate(estimators):
-        if best_state[m] is not None:
-            with torch.no_grad():
-                for layer, (w, b) in zip(linear[m], members.layers(best_state[m])):
-                    layer.weight.copy_(w[0].T)
-                    layer.bias.copy_(b[0])
-        estimator.net_ = nets[m]
-        estimator.epochs_, estimator.best_epoch_ = progress[m].epochs, progress[m].best_epoch
-        estimator.final_lr_, estimator.best_val_loss_ = float(lr[m]), progress[m].best
-    return list(estimators)
+            self.active = [active[slot] for slot in keep]
+            if not self.active:
+                return False
+            kept = torch.tensor(keep, device=self.device)
+            self.members.keep(kept)
+            self.y_active, self.y_val_active = self.y_active[kept], self.y_val_active[kept]
+            if self.x_active.dim() == 3:
+                self.x_active, self.x_val_active = self.x_active[kept], self.x_val_active[kept]
+        return True
+
+    def fits(self) -> list[MemberFit]:
+        """Each member's :class:`MemberFit`, its network holding its best weights."""
+        out = []
+        for m, estimator in enumerate(self.estimators):
+            if self.best_state[m] is not None:
+                with torch.no_grad():
+                    for layer, (w, b) in zip(self.linear[m], self.members.layers(self.best_state[m])):
+                        layer.weight.copy_(w[0].T)
+                        layer.bias.copy_(b[0])
+            progress = self.progress[m]
+            out.append(
+                MemberFit(
+                    self.scaler,
+                    self.pcas[float(estimator.pca_variance)],
+                    self.device,
+                    self.y_mean[m],
+                    self.y_std[m],
+                    self.nets[m],
+                    progress.epochs,
+                    progress.best_epoch,
+                    float(self.lr[m]),
+                    progress.best,
+                )
+            )
+        return out
+
+
+def fit_ensemble(
+    estimators: Sequence[TorchMLPRegressor],
+    x: np.ndarray,
+    ys: Sequence[np.ndarray],
+    x_val: np.ndarray,
+    ys_val: Sequence[np.ndarray],
+    on_epoch: Callable[[int, int, float], None] | None = None,
+) -> list[TorchMLPRegressor]:
+    """Fit ``estimators`` (one per target of ``ys``, all on the inputs ``x``) as one vectorised ensemble;
+    each adopts its own result (:meth:`TorchMLPRegressor.adopt`) and ends as if fitted alone (its ``net_``
+    holds its best weights). ``on_epoch(member, epoch, val)`` is called for each member's epochs. Returns
+    the estimators."""
+    ensemble = _Ensemble(estimators, x, ys, x_val, ys_val)
+    ensemble.train(on_epoch)
+    return [estimator.adopt(fit) for estimator, fit in zip(estimators, ensemble.fits())]

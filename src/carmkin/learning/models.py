@@ -4,9 +4,11 @@ estimator per component decoded to file units."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -118,11 +120,51 @@ class OutputSlice:
         return predict(self.estimator, x)[:, self.start : self.stop]
 
 
+@dataclass(frozen=True)
+class Fit:
+    """One component's refit: its wall time in s (an ensemble's or a shared estimator's shared out) and, for
+    networks, the epochs run, the 1-based best epoch, the final learning rate and the ensemble's size."""
+
+    fit_s: float
+    epochs: int | None = None
+    best_epoch: int | None = None
+    final_lr: float | None = None
+    ensemble: int | None = None
+
+    def as_dict(self) -> dict:
+        """fit_s, and the network fields where there are any."""
+        fields = dataclasses.asdict(self)
+        return fields if self.epochs is not None else {"fit_s": self.fit_s}
+
+
+@dataclass(frozen=True)
+class ComponentRecord:
+    """How one component's model was chosen and fitted: its hyperparameters and the source of each, the best
+    CV MSE of its study (None without one), the study's trials, where the values come from (``source``), the
+    training rows and its refit (None before it)."""
+
+    hyperparameters: dict
+    sources: dict
+    cv_mse: float | None
+    n_trials: int
+    trials_complete: int
+    trials_pruned: int
+    source: str
+    n_train: int
+    fit: Fit | None = None
+
+    def as_dict(self) -> dict:
+        """The record as the train stage's summary writes it (the fit's fields flat)."""
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "fit"}
+        return fields | (self.fit.as_dict() if self.fit is not None else {})
+
+
 class KinematicsModel:
     """A fitted mapping for one DoF and direction: one estimator per component, decoded to file units.
 
     ``predict`` takes the input columns (joints for FK, tx..rz for IK) and returns the
-    output columns (tx..rz for FK, joint codes for IK) in m and degrees.
+    output columns (tx..rz for FK, joint codes for IK) in m and degrees. ``details``: per component, how its
+    estimator was chosen and fitted (:class:`ComponentRecord`).
     """
 
     def __init__(
@@ -132,7 +174,7 @@ class KinematicsModel:
         encoding,
         family: str,
         estimators: dict[str, BaseEstimator],
-        details: dict[str, dict],
+        details: dict[str, ComponentRecord],
         pose_convention: str = "zyx",
     ):
         self.dof, self.direction, self.encoding, self.family = dof, direction, encoding, family

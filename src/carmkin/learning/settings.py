@@ -395,26 +395,55 @@ def refit_cap(tuning: TuningSettings, dof: int) -> int:
     return tuning.refit_epochs[dof]
 
 
+#: The fits :func:`epoch_cap` knows: a study's cross-validation folds, the refit on the training rows.
+FITS = ("cv", "refit")
+
+
+def epoch_cap(family: FamilySettings, tuning: TuningSettings, dof: int, fit: str) -> dict | None:
+    """The epoch rule, in one place: the ``max_epochs`` a fit of ``family`` at ``dof`` runs with and where it
+    comes from (``{"value", "source"}``), or None where the family's own hyperparameters decide (not a
+    network; a refit of a family with ``epoch_cap: false``). CV folds: ``tuning.mlp_max_epochs.cv``; the
+    refit: ``tuning.mlp_max_epochs.refit`` at ``dof`` (the paper's source where the paper gives that very
+    value)."""
+    if fit not in FITS:
+        raise UnknownChoiceError("fit", fit, FITS)
+    if not family.network:
+        return None
+    if fit == "cv":
+        return {"value": tuning.cv_epochs, "source": "carmkin: tuning.mlp_max_epochs.cv"}
+    if not family.epoch_cap:
+        return None
+    epochs = refit_cap(tuning, dof)
+    reported = [entry for entry in family.paper if "max_epochs" in entry.values and dof in entry.dofs]
+    if reported and reported[-1].values["max_epochs"] == epochs:
+        return {"value": epochs, "source": f"paper: {reported[-1].source}"}
+    budget = f"the paper's {reported[-1].values['max_epochs']} epochs" if reported else "the family's epochs"
+    source = f"carmkin: tuning.mlp_max_epochs.refit.dof{dof} caps {budget} (the run's budget)"
+    return {"value": epochs, "source": source}
+
+
 @dataclass(frozen=True)
 class HeadlineSettings:
     """``headline``: the DoF and families whose test cells are rerun over more seeds (split and model),
-    with carmkin's own encodings, and the DoF whose MLPs are refit with ``dof``'s epoch cap."""
+    with carmkin's own encodings, the DoF whose MLPs are refit with ``dof``'s epoch cap, and the tree counts
+    of the trained boosters' test curve."""
 
     dof: int
     families: tuple[str, ...]
     seeds: tuple[int, ...]
     own_encoding: Encoding
     epoch_cap_dof: int
+    trees: tuple[int, ...]
 
 
 def headline(params: Params, trained: tuple[str, ...]) -> HeadlineSettings:
     pipeline = dofs(params)
-    chosen = {}
+    at = {}
     for name in ("dof", "epoch_cap_dof"):
         value = params.get(f"headline.{name}")
         if value not in pipeline:
             raise ConfigError(f"headline.{name}", value, f"one of the pipeline's dofs {pipeline}")
-        chosen[name] = int(value)
+        at[name] = int(value)
     families_ = params.get("headline.families")
     if not isinstance(families_, list) or not families_ or any(f not in trained for f in families_):
         raise ConfigError("headline.families", families_, f"a non-empty list drawn from {list(trained)}")
@@ -429,12 +458,26 @@ def headline(params: Params, trained: tuple[str, ...]) -> HeadlineSettings:
             "headline.seeds", seeds, f"a list of distinct integers >= 0 besides train.seed ({seed(params)})"
         )
     return HeadlineSettings(
-        chosen["dof"],
+        at["dof"],
         tuple(families_),
         tuple(seeds),
         encoding(params, "headline.own_encoding"),
-        chosen["epoch_cap_dof"],
+        at["epoch_cap_dof"],
+        tree_counts(params, "headline.trees"),
     )
+
+
+def tree_counts(params: Params, key: str) -> tuple[int, ...]:
+    """An increasing list of tree counts >= 1 at ``key`` (``headline.trees``, ``explain.trees``)."""
+    trees = params.get(key)
+    if (
+        not isinstance(trees, list)
+        or not trees
+        or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 for k in trees)
+        or sorted(set(trees)) != trees
+    ):
+        raise ConfigError(key, trees, "an increasing list of integers >= 1")
+    return tuple(trees)
 
 
 @dataclass(frozen=True)
@@ -470,14 +513,7 @@ def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSet
     if family_ not in staged:
         allowed = f"a trained boosting family (a staged tree count and a fixed booster): {staged}"
         raise ConfigError("explain.family", family_, allowed)
-    trees = params.get("explain.trees")
-    if (
-        not isinstance(trees, list)
-        or not trees
-        or any(isinstance(k, bool) or not isinstance(k, int) or k < 1 for k in trees)
-        or sorted(set(trees)) != trees
-    ):
-        raise ConfigError("explain.trees", trees, "an increasing list of integers >= 1")
+    trees = tree_counts(params, "explain.trees")
     curved = params.get("explain.tree_components")
     if not isinstance(curved, list) or not curved or any(c not in POSE_COMPONENTS for c in curved):
         allowed = f"a non-empty list drawn from {list(POSE_COMPONENTS)}"

@@ -29,7 +29,7 @@ from sklearn.model_selection import KFold
 from carmkin.errors import CarmkinError, UnknownChoiceError
 from carmkin.learning.families import make_estimator
 from carmkin.learning.models import at_once, fit_estimator, predict, staged_predictions
-from carmkin.learning.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings
+from carmkin.learning.settings import FamilySettings, Heartbeat, TrainSettings, TuningSettings, epoch_cap
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
@@ -194,9 +194,10 @@ def study_spec(
         raise UnknownChoiceError("model family (params.yaml model)", family, families)
     chosen = families[family]
     fixed, search, sources = study_space(chosen, dof, direction, component)
-    if chosen.network and search:  # the CV folds' epochs
-        fixed["max_epochs"] = tuning.cv_epochs
-        sources["max_epochs"] = {"value": tuning.cv_epochs, "source": "carmkin: tuning.mlp_max_epochs.cv"}
+    cap = epoch_cap(chosen, tuning, dof, "cv")
+    if cap is not None and search:  # the CV folds' epochs
+        fixed["max_epochs"] = cap["value"]
+        sources["max_epochs"] = cap
     config: dict = {"fixed": fixed, "search": search}
     budget = chosen.n_trials if tuning.max_trials is None else min(chosen.n_trials, tuning.max_trials)
     n_trials = budget if search else 0

@@ -17,8 +17,6 @@ import pandas as pd
 from carmkin.reporting.markdown import cell_values, value_range
 from carmkin.reporting.paper import PAPER_CELLS, ROTATIONS, TRANSLATIONS
 
-#: Table 3: collision-free samples per DoF.
-PAPER_SIZES = {5: 7209, 6: 20000, 7: 41173, 8: 96257, 9: 131229}
 #: Table 7 (section 4.6): collision-free predicted IK configurations per (DoF, family) where it states them.
 PAPER_COLLISION_FREE = {(9, None): 100.0, (5, "ridge"): 99.48, (5, "rf"): 99.82, (5, "gbm"): 99.82}
 #: Section 4.5: MDI of the GBM's joints (the rest near 0).
@@ -39,6 +37,7 @@ class Evidence:
     baseline: dict = field(default_factory=dict)  # DoF -> reports/metrics/baseline/dof<N>.json
     assess: dict = field(default_factory=dict)  # DoF -> reports/metrics/assess/dof<N>.json
     sizes: dict = field(default_factory=dict)  # DoF -> collision-free samples generated
+    paper_sizes: dict = field(default_factory=dict)  # DoF -> the paper's (Table 3; conf/profile/paper.yaml)
 
 
 @dataclass(frozen=True)
@@ -122,8 +121,8 @@ def data_rows(e: Evidence) -> list[Row]:
     if not e.sizes:
         return []
     ours = ", ".join(f"{d}: {n:,}" for d, n in sorted(e.sizes.items()))
-    paper = ", ".join(f"{d}: {PAPER_SIZES[d]:,}" for d in sorted(e.sizes))
-    same = all(PAPER_SIZES[d] == n for d, n in e.sizes.items())
+    paper = ", ".join(f"{d}: {e.paper_sizes[d]:,}" for d in sorted(e.sizes))
+    same = all(e.paper_sizes[d] == n for d, n in e.sizes.items())
     return [
         Row(
             "collision-free samples per DoF",

@@ -211,7 +211,7 @@ def comparison_markdown(
             "comes from (column `sources`): `paper` (with where it says so), `tuned` (an exhaustive grid, "
             "5-fold CV, over what the paper leaves open) or `carmkin` (with the reason).",
             "",
-            *optima_lines(headline["optima"]),
+            *optima_lines(headline["optima"], headline["paper_optima"]),
             "",
             "## Why the cells differ: measured",
             "",

@@ -11,15 +11,6 @@ import pandas as pd
 from carmkin.reporting.markdown import value_range
 from carmkin.reporting.paper import PAPER_CELLS
 
-#: The paper's reported optima (section 3.6), as it states them.
-PAPER_OPTIMA = {
-    "ridge": "alpha 1.0 for rotations at 8-9 DoF; as small as 0.01 for translations",
-    "gbm": "learning rate 0.2; 0.1 for 9-DoF rotations",
-    "knn": "k = 9 for translations; 3-5 for rotations",
-    "rf": "300 trees for 8-9 DoF translations; 100-200 otherwise",
-    "mlp": "Adam lr 1e-3, batch 32, <= 300 epochs, patience 30, lr x0.9 after 20",
-}
-
 
 def _mean_std(values: pd.DataFrame) -> str:
     """'mean +- std' over seeds of the cell's range ends (the per-seed min and max over components)."""
@@ -66,11 +57,12 @@ def _group(direction: str, component: str) -> str:
     return "revolute" if component in ("CW", "CT", "CO") else "prismatic"
 
 
-def optima_lines(optima: pd.DataFrame) -> list[str]:
+def optima_lines(optima: pd.DataFrame, paper: dict[str, str]) -> list[str]:
     """Table 5, compact: one row per family, direction and component group, one column per DoF, each cell the
     values that differ between the family's models (with how many components chose each, and the kinds of
     their sources: ``paper``, ``tuned``, ``carmkin``); then, per family, the values every one of its models
-    shares (with their sources) and the paper's reported optima."""
+    shares (with their sources) and what the paper reports (``paper``: family -> the sources of its
+    ``paper:`` entries in conf/model/)."""
     optima = optima.assign(
         group=[_group(d, c) for d, c in zip(optima["direction"], optima["component"])],
         chosen=optima["hyperparameters"].map(json.loads),
@@ -110,8 +102,8 @@ def optima_lines(optima: pd.DataFrame) -> list[str]:
         for k, v in values.items():
             by_source.setdefault(v["source"], []).append(f"{k} {v.get('value', v.get('search'))}")
         same = "; ".join(f"{', '.join(keys)} ({source})" for source, keys in by_source.items())
-        paper = PAPER_OPTIMA.get("mlp" if family.startswith("mlp") else family)
-        parts = [f"every model: {same}" if same else "", f"the paper (section 3.6): {paper}" if paper else ""]
+        reported = paper.get(family)
+        parts = [f"every model: {same}" if same else "", f"the paper: {reported}" if reported else ""]
         if any(parts):
             lines.append(f"- `{family}`: " + "; ".join(p for p in parts if p))
     return lines

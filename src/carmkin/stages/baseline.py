@@ -24,9 +24,6 @@ from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.tracking.runs import stage_run
 
-#: The hybrid seed must solve this share of the test poses (then the fastest such seed is chosen).
-HYBRID_MIN_SUCCESS = 0.999
-
 
 @dataclass(frozen=True)
 class BaselineStage:
@@ -128,10 +125,10 @@ def near_poses(samples: pd.DataFrame, n: int, seed: int) -> np.ndarray:
     return near.iloc[rows][list(POSE_COMPONENTS)].to_numpy()
 
 
-def choose_seed(rows: list[dict]) -> str:
-    """The hybrid seed family: the fastest (p50) of those reaching HYBRID_MIN_SUCCESS of the test poses,
-    else the most successful (then the fastest)."""
-    passing = [r for r in rows if r["success"] >= HYBRID_MIN_SUCCESS]
+def choose_seed(rows: list[dict], min_success: float) -> str:
+    """The hybrid seed family: the fastest (p50) of those solving ``min_success`` of the test poses
+    (``baseline.hybrid_min_success``), else the most successful (then the fastest)."""
+    passing = [r for r in rows if r["success"] >= min_success]
     if passing:
         return min(passing, key=lambda r: r["time_us_p50"])["model_family"]
     return min(rows, key=lambda r: (-r["success"], r["time_us_p50"]))["model_family"]
@@ -168,17 +165,23 @@ def learned_rows(robot, models: dict, poses_in: pd.DataFrame, solver: NumericIk,
 
 
 def summary_of(
-    dof: int, rows: list[dict], seed_rows: list[dict], errors: list[dict], best: str, fk: dict
+    dof: int,
+    rows: list[dict],
+    seed_rows: list[dict],
+    errors: list[dict],
+    best: str,
+    fk: dict,
+    min_success: float,
 ) -> dict:
     """``reports/metrics/baseline/dof<N>.json``: the headline methods (ML: the registered family; hybrid:
     the chosen seed family), the near-table poses, every hybrid seed, ML joint errors, FK latencies."""
-    chosen = choose_seed(seed_rows)
+    hybrid_seed = choose_seed(seed_rows, min_success)
     by_key = {(r["poses"], r["method"], r["model_family"]): r for r in rows}
     headline = {
         "analytic": by_key[("test", "analytic", "")],
         "ml": by_key[("test", "ml", best)],
         "numeric": by_key[("test", "numeric", "")],
-        "hybrid": by_key[("test", "hybrid", chosen)],
+        "hybrid": by_key[("test", "hybrid", hybrid_seed)],
     }
     drop = ("dof", "method", "poses")
     numeric_p50 = headline["numeric"]["time_us_p50"]
@@ -188,7 +191,7 @@ def summary_of(
         "near": {
             r["method"]: {k: v for k, v in r.items() if k not in drop} for r in rows if r["poses"] == "near"
         },
-        "hybrid_seed": chosen,
+        "hybrid_seed": hybrid_seed,
         "hybrid_seeds": {
             r["model_family"]: {k: r[k] for k in ("seed_us", "success", "time_us_p50", "iterations_mean")}
             for r in seed_rows
@@ -229,7 +232,7 @@ def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
             table, f"{dof}-DoF IK: success against time per solve", PATHS.figure("baseline", dof)
         )
         fk = {**fk_latency(robot, samples, stage.baseline.fk_latency_samples, seed), **learned_fk(dof)}
-        summary = summary_of(dof, rows, seed_rows, errors, best, fk)
+        summary = summary_of(dof, rows, seed_rows, errors, best, fk, stage.baseline.hybrid_min_success)
         write_json(PATHS.metrics("baseline", dof), summary)
         for name, r in summary["ik"].items():
             mlflow.log_metrics({f"{name}.{k}": float(v) for k, v in r.items() if isinstance(v, float)})

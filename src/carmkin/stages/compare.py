@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import pandas as pd
 
 from carmkin import settings
+from carmkin.config import compose
 from carmkin.files import write_atomic
 from carmkin.learning.settings import families
 from carmkin.paths import PATHS
@@ -29,13 +30,29 @@ class CompareStage:
     labels: dict[str, str]
     dofs: tuple[int, ...]
     interpret_dofs: tuple[int, ...]
+    paper_optima: dict[
+        str, str
+    ]  # family -> what the paper reports of its hyperparameters (its `paper:` entries)
+    paper_sizes: dict[int, int]  # DoF -> the paper's collision-free samples (conf/profile/paper.yaml)
 
 
 def configure(params: settings.Params) -> CompareStage:
-    labels = {name: family.label for name, family in families(params).items()}
+    declared = families(params)
+    labels = {name: family.label for name, family in declared.items()}
+    optima = {
+        name: "; ".join(dict.fromkeys(entry.source for entry in family.paper))
+        for name, family in declared.items()
+        if family.paper
+    }
     pipeline = settings.dofs(params)
+    paper = compose(["profile=paper"])["generate"]["n_free"]
     return CompareStage(
-        params.integer("headline.dof"), labels, tuple(pipeline), settings.interpret_dofs(params, pipeline)
+        params.integer("headline.dof"),
+        labels,
+        tuple(pipeline),
+        settings.interpret_dofs(params, pipeline),
+        optima,
+        {int(key[3:]): int(n) for key, n in paper.items()},
     )
 
 
@@ -57,6 +74,7 @@ def evidence(stage: CompareStage, results: pd.DataFrame) -> Evidence:
         baseline={d: json.loads(PATHS.metrics("baseline", d).read_text()) for d in stage.dofs},
         assess={d: json.loads(PATHS.metrics("assess", d).read_text()) for d in stage.dofs},
         sizes={d: int(m["counts"]["free"]) for d, m in metrics.items()},
+        paper_sizes=stage.paper_sizes,
     )
 
 
@@ -66,6 +84,7 @@ def run(stage: CompareStage) -> str:
         "cells": pd.read_csv(PATHS.headline("cells")),
         "gbm_trees": pd.read_csv(PATHS.headline("gbm_trees")),
         "optima": pd.read_csv(PATHS.tuning_table("optima")),
+        "paper_optima": stage.paper_optima,
     }
     split_summary = json.loads(PATHS.metrics("split", stage.headline_dof).read_text())
     plots.mae_against_dof(mae_by_dof(results), PATHS.figures / MAE_FIGURE)

@@ -19,7 +19,7 @@ from carmkin.files import write_csv
 from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, tidy
 from carmkin.learning.models import load_model
-from carmkin.learning.refit import network_pool, refitted
+from carmkin.learning.refit import Refits
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import log_table, stage_run
 
@@ -42,39 +42,30 @@ def configure(params: settings.Params, dof: int) -> DomainStage:
 
 
 def run(stage: DomainStage, dof: int) -> pd.DataFrame:
-    chosen, seed, threads = stage.domain, stage.train.seed, stage.train.fit_threads
+    domain, seed, threads = stage.domain, stage.train.seed, stage.train.fit_threads
     samples, index = learning_data(PATHS, dof)
     torch.set_num_threads(stage.train.torch_threads)
-    networks = any(spec.network for spec in stage.families.values())
-    refits = {}
-    with stage_run(stage.tracking, "domain", dof):
-        workers = network_pool(stage.train) if networks else None
-        try:
-            for direction in stage.train.directions:
-                frames = {
-                    s: learning_frames(samples, index, direction, s, column="domain_split")
-                    for s in ("train", "val", "test")
-                }
-                train = subsample(frames["train"], chosen.max_train_rows, seed)
-                evaluated = {
-                    f"domain_{s}": subsample(frames[s], chosen.max_rows, seed) for s in ("val", "test")
-                }
-                rows = {"train": train, "val": evaluated["domain_val"]}
-                refits.update({(direction, family): None for family in stage.families})  # the table's order
-                # the networks first, onto the workers; forests and boosters meanwhile here
-                for family, spec in sorted(stage.families.items(), key=lambda item: not item[1].network):
-                    tuned = load_model(PATHS.model(dof, direction, family))
-                    model = refitted(workers, tuned, spec, tuned.encoding, rows, seed, threads=threads)
-                    refits[direction, family] = (tuned.task, model, evaluated)
-            tables = []
-            for (direction, family), (task, model_of, evaluated) in refits.items():
-                predict = partial(model_of().predict, threads=threads)
-                metrics = {s: evaluate_split(task, predict, *f) for s, f in evaluated.items()}
-                keys = {"direction": direction, "family": family}
-                tables.append(tidy(metrics, profile=stage.tracking.profile, dof=dof, **keys))
-        finally:
-            if workers is not None:
-                workers.terminate()
+    with stage_run(stage.tracking, "domain", dof), Refits(stage.train) as refits:
+        cells, jobs = [], []
+        for direction in stage.train.directions:
+            frames = {
+                s: learning_frames(samples, index, direction, s, column="domain_split")
+                for s in ("train", "val", "test")
+            }
+            evaluated = {f"domain_{s}": subsample(frames[s], domain.max_rows, seed) for s in ("val", "test")}
+            rows = {
+                "train": subsample(frames["train"], domain.max_train_rows, seed),
+                "val": evaluated["domain_val"],
+            }
+            for family, spec in stage.families.items():
+                tuned = load_model(PATHS.model(dof, direction, family))
+                jobs.append(refits.job(tuned, spec, rows, seed))
+                cells.append(({"direction": direction, "family": family}, tuned.task, evaluated))
+        tables = []
+        for (keys, task, evaluated), futures in zip(cells, refits.submit_all(jobs), strict=True):
+            predict = partial(futures[keys["family"]].result().predict, threads=threads)
+            metrics = {s: evaluate_split(task, predict, *f) for s, f in evaluated.items()}
+            tables.append(tidy(metrics, profile=stage.tracking.profile, dof=dof, **keys))
         table = pd.concat(tables, ignore_index=True)
         write_csv(PATHS.table("domain", dof), table)
         log_table(table[table["component"] == "overall"])

@@ -17,7 +17,7 @@ from carmkin.data.splits import SUBSETS
 from carmkin.files import write_csv, write_json
 from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, runtime, tidy
-from carmkin.learning.models import load_model
+from carmkin.learning.models import ComponentRecord, load_model
 from carmkin.paths import PATHS
 from carmkin.tracking.pyfunc import log_kinematics_model
 from carmkin.tracking.runs import stage_run
@@ -32,19 +32,19 @@ class EvaluateStage:
     families: tuple[str, ...]
 
 
-def model_params(family: str, details: dict[str, dict]) -> dict[str, str]:
+def model_params(family: str, details: dict[str, ComponentRecord]) -> dict[str, str]:
     """MLflow params of one model's evaluate run: its family and chosen hyperparameters, ``hp.<name>``
     where every component chose the same value, else ``hp.<name>.<component>`` (so the UI compares
     families by their settings)."""
     params = {"family": family}
-    names = sorted({k for d in details.values() for k in d["hyperparameters"]})
+    names = sorted({k for record in details.values() for k in record.hyperparameters})
     for name in names:
-        values = {c: d["hyperparameters"].get(name) for c, d in details.items()}
+        values = {c: record.hyperparameters.get(name) for c, record in details.items()}
         if len({json.dumps(v, sort_keys=True) for v in values.values()}) == 1:
             params[f"hp.{name}"] = str(next(iter(values.values())))
         else:
             params.update({f"hp.{name}.{c}": str(v) for c, v in values.items()})
-    sources = {d.get("source", "tuned") for d in details.values()}
+    sources = {record.source for record in details.values()}
     params["hp.source"] = sources.pop() if len(sources) == 1 else "mixed"
     return params
 
@@ -66,7 +66,7 @@ def evaluate_family(stage: EvaluateStage, dof: int, direction: str, family: str,
     model = load_model(path)
     batch = partial(model.predict, threads=stage.evaluate.threads)
     metrics = {s: evaluate_split(model.task, batch, *frames[s]) for s in SUBSETS}
-    fit_s = sum(d["fit_s"] for d in model.details.values())
+    fit_s = sum(record.fit.fit_s for record in model.details.values())
     metrics["test"]["runtime"] = runtime(
         model.predict, frames["test"][0], fit_s, stage.evaluate.latency_samples
     )

@@ -36,20 +36,19 @@ from sklearn.decomposition import PCA
 from sklearn.preprocessing import StandardScaler
 
 from carmkin import settings
-from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS, TRANSLATION_COMPONENTS
+from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS
 from carmkin.data import splits
 from carmkin.data.generation import generate
 from carmkin.data.samples import learning_data, learning_frames, subsample
-from carmkin.data.splits import stratified_split
+from carmkin.data.splits import resplit
 from carmkin.files import write_csv, write_json
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning import settings as learning
 from carmkin.learning.boosters import booster_errors, within_seed_spread
 from carmkin.learning.encoding import Task
-from carmkin.learning.families import make_estimator
 from carmkin.learning.metrics import evaluate_split
-from carmkin.learning.models import at_once, fit_estimator, load_model, staged_predictions
-from carmkin.learning.refit import refit_bundle
+from carmkin.learning.models import load_model, staged_predictions
+from carmkin.learning.refit import Refits
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.reporting.paper import PAPER_SPREADS
@@ -71,15 +70,15 @@ class ExplainStage:
 
 def configure(params: settings.Params) -> ExplainStage:
     families = learning.families(params)
-    chosen = learning.explain(params, families)
+    explain = learning.explain(params, families)
     return ExplainStage(
         settings.tracking(params),
-        chosen,
+        explain,
         learning.training(params),
-        families[chosen.family],
+        families[explain.family],
         tuple(settings.dofs(params)),
         params.integer("evaluate.max_rows"),
-        settings.generation(params, chosen.dof),
+        settings.generation(params, explain.dof),
         settings.split(params),
         families,
     )
@@ -152,11 +151,11 @@ def lattice(robot: CarmTable, levels: int, rows: int, seed: int) -> np.ndarray:
 
 def pca_counts(stage: ExplainStage) -> pd.DataFrame:
     """Per DoF and direction: input width and components kept on the training inputs and on lattice inputs."""
-    chosen, rows = stage.explain, []
+    explain, rows = stage.explain, []
     for dof in stage.dofs:
         robot = CarmTable(dof, pose_convention=stage.train.pose_convention)
         samples, index = learning_data(PATHS, dof)
-        q = lattice(robot, chosen.lattice_levels, chosen.lattice_rows, chosen.seed)
+        q = lattice(robot, explain.lattice_levels, explain.lattice_rows, explain.seed)
         on_lattice = {
             "fk": pd.DataFrame(robot.from_si(q), columns=list(robot.codes)),
             "ik": pd.DataFrame(robot.fk(q).as_components(), columns=list(POSE_COMPONENTS)),
@@ -169,65 +168,48 @@ def pca_counts(stage: ExplainStage) -> pd.DataFrame:
                     "dof": dof,
                     "direction": direction,
                     "inputs": uniform.shape[1],
-                    "kept_uniform": kept_components(uniform, chosen.pca_variance),
+                    "kept_uniform": kept_components(uniform, explain.pca_variance),
                     "kept_lattice": kept_components(
-                        task.features(on_lattice[direction]), chosen.pca_variance
+                        task.features(on_lattice[direction]), explain.pca_variance
                     ),
                 }
             )
     return pd.DataFrame(rows)
 
 
-def tree_curve(stage: ExplainStage) -> pd.DataFrame:
+def tree_curve(stage: ExplainStage, refits: Refits) -> pd.DataFrame:
     """Train and test MAE per FK component of ``explain.tree_components`` of the first k trees of one refit
     with the most trees (``train.fit_threads`` components at once)."""
     dof, family, counts = stage.explain.dof, stage.family, list(stage.explain.trees)
-    model = load_model(PATHS.model(dof, "fk", family.name))
+    tuned = load_model(PATHS.model(dof, "fk", family.name))
     samples, index = learning_data(PATHS, dof)
-    frames = {s: learning_frames(samples, index, "fk", s) for s in ("train", "test")}
-    task, x = model.task, {s: model.task.features(f[0]) for s, f in frames.items()}
-
-    def component_rows(component) -> list[dict]:
-        hp = {**model.details[component.name]["hyperparameters"], family.staged: max(counts)}
-        y = task.targets(component, frames["train"][1])
-        estimator = make_estimator(family, hp, y.shape[1], stage.train.seed)
-        fit_estimator(estimator, x["train"], y)
-        rows = []
-        for subset, (_, outputs) in frames.items():
+    frames = {s: learning_frames(samples, index, "fk", s) for s in ("train", "val", "test")}
+    curved, task = stage.explain.tree_components, tuned.task
+    overrides = {family.staged: max(counts)}
+    model = refits.retrain(tuned, family, frames, stage.train.seed, overrides=overrides, components=curved)
+    model = model.result()
+    rows = []
+    for component in (c for c in task.components if c.name in model.estimators):
+        for subset in ("train", "test"):
+            inputs, outputs = frames[subset]
             true = outputs[component.name].to_numpy(dtype=float)
-            for k, predicted in staged_predictions(estimator, x[subset], counts).items():
+            staged = staged_predictions(model.estimators[component.name], task.features(inputs), counts)
+            for k, predicted in staged.items():
                 error = task.error(component, task.decode(component, predicted), true)
-                rows.append(
-                    {
-                        "component": component.name,
-                        "subset": subset,
-                        "trees": k,
-                        "mae": float(np.mean(np.abs(error))),
-                    }
-                )
-        return rows
-
-    curved = [c for c in task.components if c.name in stage.explain.tree_components]
-    per_component = at_once(component_rows, curved, stage.train.fit_threads)
-    return pd.DataFrame([row for rows in per_component for row in rows]).assign(dof=dof, family=family.name)
+                mae = float(np.mean(np.abs(error)))
+                rows.append({"component": component.name, "subset": subset, "trees": k, "mae": mae})
+    return pd.DataFrame(rows).assign(dof=dof, family=family.name)
 
 
-def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
+def lattice_cells(stage: ExplainStage, refits: Refits) -> tuple[pd.DataFrame, dict]:
     """The lattice dataset's refits against the uniform models, per family, direction and component (test
     MAE), and the nearest-training-row distances of both datasets' test rows (FK inputs)."""
     dof, seed, threads = stage.explain.dof, stage.train.seed, stage.train.fit_threads  # fits, predictions
-    chosen = dataclasses.replace(stage.generation, lattice_levels=stage.explain.lattice_levels)
-    lattice = generate(chosen, progress=True).frame
+    generation = dataclasses.replace(stage.generation, lattice_levels=stage.explain.lattice_levels)
+    lattice = generate(generation, progress=True).frame
     free = lattice[lattice["label"] == "free"].reset_index(drop=True)
-    split = stage.split
-    _, subset = stratified_split(
-        free[list(TRANSLATION_COMPONENTS)].to_numpy(), dict(split.fractions), split.n_strata, split.seed
-    )
     datasets = {
-        "lattice": (
-            lattice,
-            pd.DataFrame({"sample": free["sample"].to_numpy(), "split": subset.astype(str)}),
-        ),
+        "lattice": (lattice, resplit(free, stage.split, stage.split.seed)),
         "uniform": learning_data(PATHS, dof),
     }
     rows, nearest = [], {}
@@ -238,12 +220,9 @@ def lattice_cells(stage: ExplainStage) -> tuple[pd.DataFrame, dict]:
             frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
             frames["test"] = subsample(frames["test"], stage.max_rows, seed)
             for name in stage.explain.lattice_families:
-                tuned = load_model(PATHS.model(dof, direction, name))
-                family = stage.families[name]
-                model = tuned
+                model = load_model(PATHS.model(dof, direction, name))
                 if sampling == "lattice":
-                    train, val = frames["train"], frames["val"]
-                    model = refit_bundle(tuned, family, tuned.task, train, val, seed, threads=threads)
+                    model = refits.retrain(model, stage.families[name], frames, seed).result()
                 metrics = evaluate_split(model.task, partial(model.predict, threads=threads), *frames["test"])
                 keys = {"sampling": sampling, "direction": direction, "family": name}
                 rows += [
@@ -269,9 +248,11 @@ def booster_comparison(stage: ExplainStage) -> pd.DataFrame:
         tuned = load_model(PATHS.model(dof, direction, family.name))
         train, test = (learning_frames(samples, index, direction, s) for s in ("train", "test"))
         test = subsample(test, stage.max_rows, stage.train.seed)
-        chosen = {name: d["hyperparameters"] for name, d in tuned.details.items()}
+        hyperparameters = {name: record.hyperparameters for name, record in tuned.details.items()}
         frames_of = lambda seed: (subsample(train, explain.booster_rows, seed), test)  # noqa: B023, E731
-        tables.append(booster_errors(tuned.task, family, chosen, boosters, frames_of, seeds, threads))
+        tables.append(
+            booster_errors(tuned.task, family, hyperparameters, boosters, frames_of, seeds, threads)
+        )
     return pd.concat(tables, ignore_index=True).assign(dof=dof, family=family.name)
 
 
@@ -282,9 +263,10 @@ def run(stage: ExplainStage) -> dict:
             "units": units,
             "implied_sd": implied_sd(units),
             "pca": pca_counts(stage),
-            "trees": tree_curve(stage),
         }
-        tables["lattice"], on_lattice = lattice_cells(stage)
+        with Refits(stage.train) as refits:
+            tables["trees"] = tree_curve(stage, refits)
+            tables["lattice"], on_lattice = lattice_cells(stage, refits)
         tables["booster_seeds"] = booster_comparison(stage)
         tables["boosters"] = within_seed_spread(tables["booster_seeds"])
         for name, table in tables.items():

@@ -8,7 +8,7 @@ beyond the one trained run, each refit with the hyperparameters the train stage 
 - ``epoch_cap``: every MLP family at ``headline.epoch_cap_dof`` refit with the epoch cap of
   ``headline.dof``, beside its trained (uncapped) model;
 - ``gbm_trees``: the trained tree models' (of a family with a ``staged`` tree count: gradient boosting in
-  ``headline.families``) test MAE per component against the number of trees.
+  ``headline.families``) test MAE per component against the number of trees (``headline.trees``).
 
 Writes ``reports/headline/cells.csv`` (test metrics with columns ``variant`` and ``seed``),
 ``reports/headline/gbm_trees.csv``, ``reports/metrics/headline/dof<N>.json`` and a figure of the trees.
@@ -16,6 +16,7 @@ Writes ``reports/headline/cells.csv`` (test metrics with columns ``variant`` and
 
 from __future__ import annotations
 
+from concurrent.futures import Future
 from dataclasses import dataclass
 
 import mlflow
@@ -25,19 +26,16 @@ import torch
 from tqdm import tqdm
 
 from carmkin import settings
-from carmkin.choices import TRANSLATION_COMPONENTS
 from carmkin.data.samples import learning_data, learning_frames, subsample
-from carmkin.data.splits import stratified_split
+from carmkin.data.splits import resplit
 from carmkin.files import write_csv, write_json
 from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, tidy
 from carmkin.learning.models import KinematicsModel, load_model, staged_predictions
-from carmkin.learning.refit import network_pool, refitted
+from carmkin.learning.refit import Refits, done
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.tracking.runs import log_table, stage_run
-
-TREE_COUNTS = (10, 25, 50, 100, 150, 200, 250, 300, 400, 500)
 
 
 @dataclass(frozen=True)
@@ -54,48 +52,59 @@ class HeadlineStage:
 def configure(params: settings.Params) -> HeadlineStage:
     families = learning.families(params)
     tuning = learning.tuning(params)
-    chosen = learning.headline(params, tuple(families))
-    for dof in (chosen.dof, chosen.epoch_cap_dof):
+    headline = learning.headline(params, tuple(families))
+    for dof in (headline.dof, headline.epoch_cap_dof):
         learning.refit_cap(tuning, dof)
     return HeadlineStage(
         settings.tracking(params),
         learning.training(params),
         settings.split(params),
         tuning,
-        chosen,
+        headline,
         families,
         params.integer("evaluate.max_rows"),
     )
 
 
-def split_index(samples: pd.DataFrame, index: pd.DataFrame, chosen: settings.SplitSettings, seed: int):
+@dataclass(frozen=True)
+class Cell:
+    """One headline cell: its variant, the future of its model, its frames (train, val, test), its seed and
+    its keys (profile, dof, direction, family)."""
+
+    variant: str
+    model: Future
+    frames: dict
+    seed: int
+    keys: dict
+
+
+def split_index(samples: pd.DataFrame, index: pd.DataFrame, split: settings.SplitSettings, seed: int):
     """The split stage's stratified split of the free samples with ``split.seed`` = ``seed`` (the
     committed index itself for the configured seed)."""
-    if seed == chosen.seed:
+    if seed == split.seed:
         return index
-    free = samples[samples["label"] == "free"].reset_index(drop=True)
-    _, subset = stratified_split(
-        free[list(TRANSLATION_COMPONENTS)].to_numpy(), dict(chosen.fractions), chosen.n_strata, seed
-    )
-    return pd.DataFrame({"sample": free["sample"].to_numpy(), "split": subset.astype(str)})
+    return resplit(samples[samples["label"] == "free"].reset_index(drop=True), split, seed)
 
 
-def test_rows(model: KinematicsModel, frames, variant: str, seed: int, **keys) -> pd.DataFrame:
-    """Test metrics of ``model``, as result rows with ``keys`` and the columns ``variant`` and ``seed``."""
-    rows = tidy({"test": evaluate_split(model.task, model.predict, *frames["test"])}, **keys)
-    return rows.assign(variant=variant, seed=seed)
+def test_rows(cell: Cell, model: KinematicsModel) -> pd.DataFrame:
+    """Test metrics of the cell's ``model``, as result rows with its keys and the columns ``variant`` and
+    ``seed``; a network's with the most epochs any of its components ran."""
+    rows = tidy({"test": evaluate_split(model.task, model.predict, *cell.frames["test"])}, **cell.keys)
+    rows = rows.assign(variant=cell.variant, seed=cell.seed)
+    epochs = [r.fit.epochs for r in model.details.values() if r.fit is not None and r.fit.epochs is not None]
+    return rows.assign(epochs_max=max(epochs)) if epochs else rows
 
 
 def tree_curve(
-    model: KinematicsModel, tree_count: str, test: tuple[pd.DataFrame, pd.DataFrame]
+    model: KinematicsModel, tree_count: str, test: tuple[pd.DataFrame, pd.DataFrame], trees: tuple[int, ...]
 ) -> list[dict]:
-    """Test MAE per component (mm or deg) of the model made of its first k trees, for each k of
-    :data:`TREE_COUNTS` up to the component's tree count (hyperparameter ``tree_count``)."""
+    """Test MAE per component (mm or deg) of the model made of its first k trees, for each k of ``trees``
+    up to the component's tree count (hyperparameter ``tree_count``)."""
     task, rows = model.task, []
     x = task.features(test[0])
     for component in task.components:
-        trees = int(model.details[component.name]["hyperparameters"][tree_count])
-        counts = [k for k in TREE_COUNTS if k < trees] + [trees]
+        most = int(model.details[component.name].hyperparameters[tree_count])
+        counts = [k for k in trees if k < most] + [most]
         staged = staged_predictions(model.estimators[component.name], x, counts)
         true = test[1][component.name].to_numpy(dtype=float)
         unit = "deg" if component.is_angle else "mm"
@@ -107,67 +116,58 @@ def tree_curve(
     return rows
 
 
-def seed_cells(stage: HeadlineStage, workers, bar) -> tuple[list[tuple], list[dict]]:
-    """The ``seed`` and ``own_encoding`` models of every headline family (each as (variant, what returns
-    it, frames, seed, keys)), and the tree curves of the trained models of the families with a staged tree
-    count."""
+def frames_of(stage: HeadlineStage, samples, index, direction: str, seed: int) -> dict:
+    """A direction's train, val and test frames of ``index``, the test rows subsampled (``max_rows``)."""
+    frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
+    frames["test"] = subsample(frames["test"], stage.max_rows, seed)
+    return frames
+
+
+def seed_cells(stage: HeadlineStage, refits: Refits, bar) -> tuple[list[Cell], list[dict]]:
+    """The ``seed`` and ``own_encoding`` cells of every headline family, and the tree curves of the trained
+    models of the families with a staged tree count."""
     h, profile = stage.headline, stage.tracking.profile
     samples, main_index = learning_data(PATHS, h.dof)
     trained = {
         (d, f): load_model(PATHS.model(h.dof, d, f)) for d in stage.train.directions for f in h.families
     }
-    models, trees, threads = [], [], stage.train.fit_threads
+    cells, trees = [], []
     for seed in (stage.train.seed, *h.seeds):
         index = split_index(samples, main_index, stage.split, seed)
         for direction in stage.train.directions:
-            frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
-            frames["test"] = subsample(frames["test"], stage.max_rows, seed)
+            frames = frames_of(stage, samples, index, direction, seed)
             for name in h.families:
                 tuned, family = trained[direction, name], stage.families[name]
                 keys = {"profile": profile, "dof": h.dof, "direction": direction, "family": name}
                 bar.set_postfix_str(f"{seed} {direction} {name}")
                 if seed != stage.train.seed:
-                    refit = refitted(workers, tuned, family, tuned.encoding, frames, seed, threads=threads)
-                    variants = {"seed": refit}
+                    variants = {"seed": refits.retrain(tuned, family, frames, seed)}
                 else:
-                    own = refitted(workers, tuned, family, h.own_encoding, frames, seed, threads=threads)
-                    variants = {"seed": lambda tuned=tuned: tuned, "own_encoding": own}
-                    if family.staged in next(iter(tuned.details.values()))["hyperparameters"]:
-                        trees += [{**keys, **r} for r in tree_curve(tuned, family.staged, frames["test"])]
-                models += [(variant, model, frames, seed, keys) for variant, model in variants.items()]
-    return models, trees
+                    own = refits.retrain(tuned, family, frames, seed, encoding=h.own_encoding)
+                    variants = {"seed": done(tuned), "own_encoding": own}
+                    if family.staged in next(iter(tuned.details.values())).hyperparameters:
+                        curve = tree_curve(tuned, family.staged, frames["test"], h.trees)
+                        trees += [{**keys, **r} for r in curve]
+                cells += [Cell(variant, model, frames, seed, keys) for variant, model in variants.items()]
+    return cells, trees
 
 
-def epoch_cap_cells(stage: HeadlineStage, networks: list[str], workers) -> list[tuple]:
+def epoch_cap_cells(stage: HeadlineStage, networks: list[str], refits: Refits) -> list[Cell]:
     """Each network family at ``headline.epoch_cap_dof``: its trained (uncapped) model and its refit with the
-    epoch cap of ``headline.dof`` (as (variant, what returns it, frames, seed, keys))."""
+    epoch cap of ``headline.dof``."""
     h, seed = stage.headline, stage.train.seed
-    capped_epochs = learning.refit_cap(stage.tuning, h.dof)
     samples, index = learning_data(PATHS, h.epoch_cap_dof)
-    models = []
+    cells = []
     for direction in stage.train.directions:
-        frames = {s: learning_frames(samples, index, direction, s) for s in ("train", "val", "test")}
-        frames["test"] = subsample(frames["test"], stage.max_rows, seed)
+        frames = frames_of(stage, samples, index, direction, seed)
         for name in networks:
             tuned, family = load_model(PATHS.model(h.epoch_cap_dof, direction, name)), stage.families[name]
-            capped = refitted(workers, tuned, family, tuned.encoding, frames, seed, capped_epochs)
+            cap = learning.epoch_cap(family, stage.tuning, h.dof, "refit")["value"]
+            capped = refits.retrain(tuned, family, frames, seed, overrides={"max_epochs": cap})
             keys = {"profile": stage.tracking.profile, "dof": h.epoch_cap_dof, "direction": direction}
-            models.append(("uncapped", lambda tuned=tuned: tuned, frames, seed, {**keys, "family": name}))
-            models.append((f"epochs{capped_epochs}", capped, frames, seed, {**keys, "family": name}))
-    return models
-
-
-def cell_rows(models: list[tuple], bar) -> list[pd.DataFrame]:
-    """Every model's test rows (waiting for the refits on the workers); a network's with the most epochs any
-    of its components ran."""
-    tables = []
-    for variant, model_of, frames, seed, keys in models:
-        model = model_of()
-        rows = test_rows(model, frames, variant, seed, **keys)
-        epochs = [d.get("epochs") for d in model.details.values() if d.get("epochs") is not None]
-        tables.append(rows.assign(epochs_max=max(epochs)) if epochs else rows)
-        bar.update()
-    return tables
+            cells.append(Cell("uncapped", done(tuned), frames, seed, {**keys, "family": name}))
+            cells.append(Cell(f"epochs{cap}", capped, frames, seed, {**keys, "family": name}))
+    return cells
 
 
 def run(stage: HeadlineStage) -> pd.DataFrame:
@@ -177,16 +177,14 @@ def run(stage: HeadlineStage) -> pd.DataFrame:
     fits = len(stage.train.directions) * (len(h.families) * (len(h.seeds) + 2) + 2 * len(networks))
     bar = tqdm(total=fits, desc="headline", unit="model")
     with stage_run(stage.tracking, "headline", h.dof):
-        refits_networks = networks or any(stage.families[name].network for name in h.families)
-        workers = network_pool(stage.train) if refits_networks else None
-        try:
-            models, trees = seed_cells(stage, workers, bar)
-            models += epoch_cap_cells(stage, networks, workers)
+        with Refits(stage.train) as refits:
+            cells, trees = seed_cells(stage, refits, bar)
+            cells += epoch_cap_cells(stage, networks, refits)
             bar.set_postfix_str("test rows")
-            tables = cell_rows(models, bar)
-        finally:
-            if workers is not None:
-                workers.terminate()
+            tables = []
+            for cell in cells:
+                tables.append(test_rows(cell, cell.model.result()))
+                bar.update()
         bar.close()
         cells = pd.concat(tables, ignore_index=True)
         write_csv(PATHS.headline("cells"), cells)

@@ -35,28 +35,18 @@ def pose_features(free: pd.DataFrame) -> np.ndarray:
     return np.column_stack([free[list(TRANSLATION_COMPONENTS)].to_numpy(), np.sin(angles), np.cos(angles)])
 
 
-def split_table(free: pd.DataFrame, chosen: settings.SplitSettings) -> pd.DataFrame:
+def split_table(free: pd.DataFrame, split: settings.SplitSettings) -> pd.DataFrame:
     """Per free sample: its stratum and subset of the stratified split, its workspace cluster and subset of
     the domain split."""
-    translation = free[list(TRANSLATION_COMPONENTS)].to_numpy()
-    strata, subset = splits.stratified_split(
-        translation, dict(chosen.fractions), chosen.n_strata, chosen.seed
-    )
     clusters, domain = splits.domain_split(
-        translation,
-        chosen.domain_clusters,
-        chosen.domain_test_fraction,
-        chosen.domain_val_fraction,
-        chosen.seed,
+        free[list(TRANSLATION_COMPONENTS)].to_numpy(),
+        split.domain_clusters,
+        split.domain_test_fraction,
+        split.domain_val_fraction,
+        split.seed,
     )
-    return pd.DataFrame(
-        {
-            "sample": free["sample"].to_numpy(),
-            "stratum": strata.astype(np.int64),
-            "split": subset.astype(str),
-            "domain_cluster": clusters.astype(np.int64),
-            "domain_split": domain.astype(str),
-        }
+    return splits.resplit(free, split, split.seed).assign(
+        domain_cluster=clusters.astype(np.int64), domain_split=domain.astype(str)
     )
 
 

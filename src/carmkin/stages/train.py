@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import functools
 import json
 import time
-from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import joblib
@@ -22,8 +20,8 @@ from carmkin.kinematics.robot import CarmTable
 from carmkin.learning import settings as learning
 from carmkin.learning.encoding import Component, Task
 from carmkin.learning.families import check_family
-from carmkin.learning.models import KinematicsModel
-from carmkin.learning.refit import network_pool, refit_groups, refit_job
+from carmkin.learning.models import ComponentRecord, KinematicsModel
+from carmkin.learning.refit import RefitJob, Refits, Rows, network_first, trained_together
 from carmkin.learning.tuning import cv_row_index, optuna_storage, run_study, study_counts, study_spec
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import flatten, stage_run
@@ -51,22 +49,16 @@ class TaskRows:
     """One direction's encoded training and validation rows, and the seeded rows of its cross-validation."""
 
     task: Task
-    x: np.ndarray
-    train_out: pd.DataFrame
-    x_val: np.ndarray
-    val_out: pd.DataFrame
+    rows: Rows
     cv_rows: np.ndarray
 
 
 def task_rows(
     task: Task, samples: pd.DataFrame, index: pd.DataFrame, train: learning.TrainSettings
 ) -> TaskRows:
-    train_in, train_out = learning_frames(samples, index, task.direction, "train")
-    val_in, val_out = learning_frames(samples, index, task.direction, "val")
-    x = task.features(train_in)
-    return TaskRows(
-        task, x, train_out, task.features(val_in), val_out, cv_row_index(len(x), train.cv_rows, train.seed)
-    )
+    frames = {s: learning_frames(samples, index, task.direction, s) for s in ("train", "val")}
+    rows = Rows.of(task, frames["train"], frames["val"])
+    return TaskRows(task, rows, cv_row_index(len(rows.x), train.cv_rows, train.seed))
 
 
 def choose(
@@ -76,13 +68,14 @@ def choose(
     family: learning.FamilySettings,
     component: Component,
     storage,
-) -> dict:
+) -> ComponentRecord:
     """One component's hyperparameters (a study where anything is left to tune) and where they come from."""
     direction, profile = rows.task.direction, stage.tracking.profile
     spec = study_spec(
         profile, dof, direction, family.name, component.name, stage.families, stage.tuning, stage.train
     )
-    x, y = rows.x[rows.cv_rows], rows.task.targets(component, rows.train_out)[rows.cv_rows]
+    x = rows.rows.x[rows.cv_rows]
+    y = rows.task.targets(component, rows.rows.train_out)[rows.cv_rows]
     if spec.tunes:
         tags = {"stage": "train", "dof": str(dof), "direction": direction, "family": family.name}
         best, best_mse, n_trials = run_study(
@@ -93,95 +86,61 @@ def choose(
         best, best_mse, n_trials = dict(spec.model_config["fixed"]), None, 0
         counts = {"complete": 0, "pruned": 0}
     sources = dict(spec.sources)
-    if family.network and family.epoch_cap:
-        best["max_epochs"] = learning.refit_cap(stage.tuning, dof)
-        sources["max_epochs"] = {"value": best["max_epochs"], "source": epoch_source(best["max_epochs"], dof)}
-    return {
-        "hyperparameters": best,
-        "sources": sources,
-        "cv_mse": best_mse,
-        "n_trials": n_trials,
-        "trials_complete": counts["complete"],
-        "trials_pruned": counts["pruned"],
-        "source": spec.source,
-        "n_train": len(rows.x),
-    }
+    cap = learning.epoch_cap(family, stage.tuning, dof, "refit")
+    if cap is not None:
+        best["max_epochs"] = cap["value"]
+        sources["max_epochs"] = cap
+    return ComponentRecord(
+        best, sources, best_mse, n_trials, counts["complete"], counts["pruned"], spec.source, len(rows.rows.x)
+    )
 
 
 def choose_family(
     stage: TrainStage, dof: int, rows: TaskRows, family: learning.FamilySettings, storage, bar
-) -> dict:
+) -> dict[str, ComponentRecord]:
     """Every component's hyperparameters of one family (its studies) and where they come from."""
-    details = {}
+    records = {}
     for component in rows.task.components:
         bar.set_postfix_str(f"{rows.task.direction} {family.name} {component.name}")
-        details[component.name] = choose(stage, dof, rows, family, component, storage)
+        records[component.name] = choose(stage, dof, rows, family, component, storage)
         bar.update()
-    return details
+    return records
 
 
-def refit_families(
-    stage: TrainStage, dof: int, rows: TaskRows, group: list, details: dict, workers
-) -> dict[str, Callable[[], dict]]:
-    """Start the refit of ``group`` (one family, or ``outputs: multi`` networks trained together) on the
-    training rows, on one of the ``workers`` processes for networks when there are any; return per family what
-    completes it: waits for the refit, writes the bundle, returns the details per component."""
+def refit_job(
+    stage: TrainStage, rows: TaskRows, group: list[learning.FamilySettings], records: dict
+) -> RefitJob:
+    """The refit of ``group`` (one family, or ``outputs: multi`` networks trained together) on the training
+    rows with the records' hyperparameters."""
     task, train = rows.task, stage.train
-    chosen = {f.name: {c: d["hyperparameters"] for c, d in details[f.name].items()} for f in group}
-    job = (dof, task.direction, train.encoding, train.pose_convention, group, chosen)
-    job += (rows.x, rows.train_out, rows.x_val, rows.val_out, train.seed, train.fit_threads)
-    if group[0].network and workers is not None:
-        fitted_of = workers.apply_async(refit_job, job).get
-    else:
-        fitted = refit_job(*job)
-        fitted_of = lambda: fitted  # noqa: E731
-
-    def complete(name: str) -> dict:
-        fitted = fitted_of()[name]
-        for component, (_, fit) in fitted.items():
-            details[name][component].update(fit)
-        estimators = {component: estimator for component, (estimator, _) in fitted.items()}
-        bundle = KinematicsModel(
-            dof, task.direction, train.encoding, name, estimators, details[name], train.pose_convention
-        )
-        write_atomic(PATHS.model(dof, task.direction, name), lambda tmp: joblib.dump(bundle, tmp))
-        return details[name]
-
-    return {f.name: functools.partial(complete, f.name) for f in group}
+    return RefitJob(
+        task.robot.dof,
+        task.direction,
+        train.encoding,
+        train.pose_convention,
+        tuple(group),
+        {f.name: records[f.name] for f in group},
+        rows.rows,
+        train.seed,
+        train.fit_threads,
+    )
 
 
-def train_direction(stage: TrainStage, dof: int, rows: TaskRows, storage, bar, workers) -> dict:
+def train_direction(stage: TrainStage, dof: int, rows: TaskRows, storage, bar, refits: Refits) -> dict:
     """Tune and refit every family of one direction, the networks first (their refits, the longest, start
-    on the workers while the stage fits the others); return per family what completes it."""
-    ordered = training_order(stage.families)
+    on the workers while the stage fits the others); return per family the future of its model."""
+    ordered = network_first(list(stage.families.values()))
     networks, others = [f for f in ordered if f.network], [f for f in ordered if not f.network]
-    details = {f.name: choose_family(stage, dof, rows, f, storage, bar) for f in networks}
-    chosen = {name: {c: d["hyperparameters"] for c, d in per.items()} for name, per in details.items()}
-    completions = {}
-    for group in refit_groups(networks, chosen):
-        completions |= refit_families(stage, dof, rows, group, details, workers)
+    records = {f.name: choose_family(stage, dof, rows, f, storage, bar) for f in networks}
+    hyperparameters = {name: {c: r.hyperparameters for c, r in per.items()} for name, per in records.items()}
+    futures = {}
+    for group in trained_together(networks, hyperparameters):
+        futures |= refits.submit(refit_job(stage, rows, group, records))
     for family in others:
-        details[family.name] = choose_family(stage, dof, rows, family, storage, bar)
+        records[family.name] = choose_family(stage, dof, rows, family, storage, bar)
         bar.set_postfix_str(f"{rows.task.direction} {family.name} refit")
-        completions |= refit_families(stage, dof, rows, [family], details, workers)
-    return completions
-
-
-def training_order(families: dict[str, learning.FamilySettings]) -> list[learning.FamilySettings]:
-    """The networks first, uncapped ones first among them, so that their refits (the longest) start while the
-    stage fits the other families; otherwise in the order of ``model``."""
-    return sorted(families.values(), key=lambda family: (not family.network, family.epoch_cap))
-
-
-#: The paper's epoch budget of the MLP recipe (sections 3.5.5 and 3.6: up to 300 epochs, early stopping).
-PAPER_EPOCHS = 300
-
-
-def epoch_source(epochs: int, dof: int) -> str:
-    """Where a network's refit epoch cap comes from: the paper's recipe, or carmkin's cap for the budget."""
-    if epochs == PAPER_EPOCHS:
-        return "paper: sections 3.5.5 and 3.6: up to 300 epochs, early stopping"
-    return f"carmkin: tuning.mlp_max_epochs.refit.dof{dof} caps the paper's 300 epochs (the run's budget)"
+        futures |= refits.submit(refit_job(stage, rows, [family], records))
+    return futures
 
 
 OPTIMA_COLUMNS = ("source", "trials_complete", "trials_pruned", "cv_mse", "sources", "hyperparameters")
@@ -216,6 +175,13 @@ def record_tables(profile: str, dof: int, studies: dict) -> dict[str, pd.DataFra
     return {name: pd.DataFrame(rows) for name, rows in tables.items()}
 
 
+def write_model(model: KinematicsModel) -> dict[str, dict]:
+    """Write a refit model's bundle; its records per component, as the summary holds them."""
+    path = PATHS.model(model.dof, model.direction, model.family)
+    write_atomic(path, lambda tmp: joblib.dump(model, tmp))
+    return {component: record.as_dict() for component, record in model.details.items()}
+
+
 def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
     train = stage.train
     storage = optuna_storage(stage.tuning.storage, stage.tuning.heartbeat)  # one that cannot open stops here
@@ -233,20 +199,15 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
         )
         total = sum(len(t.components) for t in tasks) * len(stage.families)
         bar = tqdm(total=total, desc=f"train {dof}-DoF", unit="study", disable=not progress)
-        networks = any(family.network for family in stage.families.values())
-        workers = network_pool(train) if networks else None
-        try:
-            completions = {}
+        with Refits(train) as refits:
+            futures = {}
             for task in tasks:
                 rows = task_rows(task, samples, index, train)
-                for name, complete in train_direction(stage, dof, rows, storage, bar, workers).items():
-                    completions[f"{task.direction}/{name}"] = complete
+                for name, future in train_direction(stage, dof, rows, storage, bar, refits).items():
+                    futures[f"{task.direction}/{name}"] = future
             bar.set_postfix_str("network refits")
             for key in (f"{t.direction}/{name}" for t in tasks for name in stage.families):
-                summary["studies"][key] = completions[key]()
-        finally:
-            if workers is not None:
-                workers.terminate()
+                summary["studies"][key] = write_model(futures[key].result())
         bar.close()
         summary["duration_s"] = time.perf_counter() - start
         mlflow.log_metric("duration_s", summary["duration_s"])
