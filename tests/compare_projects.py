@@ -2,44 +2,112 @@
 
     python -m tests.compare_projects BEFORE AFTER
 
-prints how many data and split files are byte-identical and the largest relative difference over
-every cell of ``reports/results.csv`` (runtime cells excluded: they are measured, not computed).
-Exits 1 when a file differs or a cell differs by more than 1e-9 relative.
+- every data and split file (``data/**/*.parquet``): byte-identical?
+- every metric file (``reports/metrics/**/*.json``): the same values, key by key, but measured times;
+- every table (``reports/**/*.csv``): the same cells, column by column, but measured times.
+
+Measured times (stage durations, fit seconds, latencies, the planner's seconds) and the paths of a run's own
+folder differ between any two runs and are left out; everything else must be equal (floats bit for bit).
+Prints one line per file that differs and a summary; exits 1 when anything differs.
 """
 
 from __future__ import annotations
 
+import json
+import math
+import re
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from carmkin.files import sha256_file
 
-KEYS = ["profile", "dof", "direction", "family", "component", "split", "metric"]
+#: Keys and columns that hold a measured time (or a machine's own path), not a computed result.
+MEASURED = re.compile(
+    r"(^|[._/])(duration_s|fit_s|seconds|time_s|wall_s|elapsed_s|file|started|finished)$"
+    r"|_s$|_s_|_us($|_)|_us_p\d+|latency|runtime|per_s$|_per_s|planning_s|solve_s|time_"
+)
 
 
-def compare(before: Path, after: Path, rtol: float = 1e-9) -> bool:
-    files = sorted(p.relative_to(before) for p in before.glob("data/**/*.parquet"))
-    differ = [
-        f for f in files if not (after / f).is_file() or sha256_file(before / f) != sha256_file(after / f)
-    ]
-    print(f"data and split files: {len(files) - len(differ)} of {len(files)} byte-identical")
-    for name in differ:
-        print(f"  differs: {name}")
-    tables = [pd.read_csv(p / "reports/results.csv") for p in (before, after)]
-    merged = tables[0].merge(tables[1], on=KEYS, how="outer", suffixes=("_before", "_after"), indicator=True)
-    matched = merged[merged["_merge"] == "both"]
-    print(f"results.csv: {len(tables[0])} rows before, {len(tables[1])} after, {len(matched)} matched")
-    cells = matched[matched["component"] != "runtime"]
-    x, y = cells["value_before"].to_numpy(float), cells["value_after"].to_numpy(float)
-    relative = np.where(x == y, 0.0, np.abs(x - y) / np.maximum(np.abs(x), 1e-300))
+def measured(key: str) -> bool:
+    return bool(MEASURED.search(key))
+
+
+def flat(value, prefix: str = "") -> dict[str, object]:
+    """A JSON value as {dotted key: leaf}."""
+    if isinstance(value, dict):
+        out = {}
+        for k, v in value.items():
+            out |= flat(v, f"{prefix}.{k}" if prefix else str(k))
+        return out
+    if isinstance(value, list):
+        out = {}
+        for i, v in enumerate(value):
+            out |= flat(v, f"{prefix}[{i}]")
+        return out
+    return {prefix: value}
+
+
+def same(a, b) -> bool:
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
+
+
+def json_differences(before: Path, after: Path) -> list[str]:
+    a, b = (flat(json.loads(p.read_text())) for p in (before, after))
+    keys = {k for k in a.keys() | b.keys() if not measured(k)}
+    return sorted(k for k in keys if k not in a or k not in b or not same(a[k], b[k]))
+
+
+def csv_differences(before: Path, after: Path) -> list[str]:
+    a, b = (pd.read_csv(p) for p in (before, after))
+    if list(a.columns) != list(b.columns) or len(a) != len(b):
+        return [f"shape {a.shape} {list(a.columns)} -> {b.shape} {list(b.columns)}"]
+    kept = [c for c in a.columns if not measured(str(c))]
+    if "component" in a.columns:  # a tidy results table: its runtime rows are measured
+        rows = ~a["component"].astype(str).str.contains("runtime|latency") & ~a.get(
+            "metric", pd.Series([""] * len(a))
+        ).astype(str).str.contains("_s$|_us|latency|time")
+    else:
+        rows = pd.Series(True, index=a.index)
+    out = []
+    for column in kept:
+        x, y = a.loc[rows, column], b.loc[rows, column]
+        equal = (x == y) | (x.isna() & y.isna())
+        if not equal.all():
+            out.append(f"{column}: {int((~equal).sum())} cells")
+    return out
+
+
+def compare(before: Path, after: Path) -> bool:
+    report: list[str] = []
+    counts = {}
+    for kind, pattern in (("data", "data/**/*.parquet"), ("metrics", "reports/metrics/**/*.json")):
+        files = sorted(p.relative_to(before) for p in before.glob(pattern))
+        counts[kind] = len(files)
+        for rel in files:
+            if not (after / rel).is_file():
+                report.append(f"missing after: {rel}")
+            elif kind == "data" and sha256_file(before / rel) != sha256_file(after / rel):
+                report.append(f"differs: {rel}")
+            elif kind == "metrics" and (keys := json_differences(before / rel, after / rel)):
+                report.append(f"differs: {rel}: {', '.join(keys[:8])}{' ...' if len(keys) > 8 else ''}")
+    tables = sorted(p.relative_to(before) for p in before.glob("reports/**/*.csv"))
+    counts["tables"] = len(tables)
+    for rel in tables:
+        if not (after / rel).is_file():
+            report.append(f"missing after: {rel}")
+        elif columns := csv_differences(before / rel, after / rel):
+            report.append(f"differs: {rel}: {'; '.join(columns)}")
+    for line in report:
+        print(line)
     print(
-        f"metric cells compared: {len(cells)}; largest relative difference {relative.max():.3g}; "
-        f"over {rtol:g}: {int((relative > rtol).sum())}"
+        f"compared {counts['data']} data and split files (bytes), {counts['metrics']} metric files and "
+        f"{counts['tables']} tables (every value but measured times): {len(report)} differ"
     )
-    return not differ and len(matched) == len(tables[0]) == len(tables[1]) and not (relative > rtol).any()
+    return not report
 
 
 if __name__ == "__main__":

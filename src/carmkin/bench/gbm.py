@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> None:
         index = resplit(free, split, seed)
         return tuple(learning_frames(samples, index, "fk", s) for s in ("train", "test"))
 
-    chosen = {"learning_rate": args.learning_rate, "n_estimators": args.trees, "max_depth": args.depth}
+    values = {"learning_rate": args.learning_rate, "n_estimators": args.trees, "max_depth": args.depth}
     max_bin = args.max_bin or family.fixed.get("max_bin")
     if max_bin is None:
         parser.error(
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> None:
         "lightgbm": {"booster": "lightgbm", "max_bin": max_bin, "n_jobs": 2},
     }
     seeds = list(range(split.seed, split.seed + args.seeds))
-    hyperparameters = {c.name: chosen for c in task.components}
+    hyperparameters = {c.name: values for c in task.components}
     errors = booster_errors(task, family, hyperparameters, boosters, frames_of, seeds)
     stats = errors.groupby(["component", "booster"], sort=False)
     for (component, booster), group in stats:

@@ -28,10 +28,10 @@ def _rate(n: int, fn) -> float:
     return n / (time.perf_counter() - start)
 
 
-def step_rates(chosen: settings.GenerationSettings, n: int, seed: int = 0) -> dict[str, float]:
+def step_rates(generation: settings.GenerationSettings, n: int, seed: int = 0) -> dict[str, float]:
     """Samples per second of FK, contact test, clearance and IK labelling (closed form, label check and
-    search where the rule's solution is not free; one process, the DoF of ``chosen``)."""
-    labeller = Labeller(chosen)
+    search where the rule's solution is not free; one process, the DoF of ``generation``)."""
+    labeller = Labeller(generation)
     robot, checker = labeller.robot, labeller.checker
     q = robot.sample_uniform(np.random.default_rng(seed), n)
     free = q[~np.array([checker.collides(qi) for qi in q])]
@@ -59,14 +59,14 @@ def main() -> None:
     total_start = time.perf_counter()
     validate(params.raw)
     for dof in settings.dofs(params):
-        chosen = settings.generation(params, dof)
+        generation = settings.generation(params, dof)
         if args.workers:
-            chosen = dataclasses.replace(chosen, workers=args.workers)
-        result = generate(chosen)
+            generation = dataclasses.replace(generation, workers=args.workers)
+        result = generate(generation)
         n = len(result.frame)
         print(
-            f"  {dof}-DoF: {chosen.n_free:>7,} free of {n:>7,} drawn in {result.duration_s:6.1f} s "
-            f"({n / result.duration_s:,.0f} samples/s, {chosen.workers} workers)"
+            f"  {dof}-DoF: {generation.n_free:>7,} free of {n:>7,} drawn in {result.duration_s:6.1f} s "
+            f"({n / result.duration_s:,.0f} samples/s, {generation.workers} workers)"
         )
     print(f"all datasets of profile {args.profile}: {time.perf_counter() - total_start:.1f} s wall time")
 

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from tqdm import tqdm
 
 from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
+from carmkin.cli.arguments import file_arguments, params_argument
 from carmkin.cli.csvfiles import FK_EXTRAS, check_limits, chosen_convention, read_checked, say_convention
 from carmkin.files import atomic_path
 from carmkin.kinematics.collision import CollisionChecker
@@ -50,3 +52,36 @@ def fk_command(
             rows += len(chunk)
             bar.update(len(chunk))
     return rows
+
+
+DESCRIPTION = (
+    "Read joint columns by code (CL CV CW CH CT CO TV TL TT; prismatic in m, "
+    "revolute in deg) and write the same rows plus tx ty tz (m), rx ry rz (deg; C-arm isocentre "
+    "in the table-top frame; params.yaml robot.pose_convention: zyx, the default, is "
+    "R = Rz(rz) Ry(ry) Rx(rx), xyz is R = Rx(rx) Ry(ry) Rz(rz), the paper's), collides "
+    "and clearance_mm (empty when colliding)."
+)
+
+
+def arguments(verb: argparse.ArgumentParser) -> None:
+    file_arguments(verb, "CSV with exactly the DoF's joint columns")
+    params_argument(verb, " for robot.pose_convention (zyx without one)")
+    verb.add_argument(
+        "--convention",
+        default=None,
+        help="rx ry rz as zyx (R = Rz Ry Rx) or xyz (R = Rx Ry Rz, the paper's); default: "
+        "robot.pose_convention of --params, zyx without one. Recorded in the output's pose_convention column",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    rows = fk_command(
+        args.dof,
+        args.input,
+        args.output,
+        progress=not args.no_progress,
+        params_path=args.params,
+        convention=args.convention,
+    )
+    print(f"wrote {rows} rows to {args.output}")
+    return 0

@@ -3,6 +3,7 @@ carmkin.kinematics.ik)."""
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from dataclasses import replace
@@ -13,6 +14,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from carmkin.choices import CONVENTION_COLUMN, JOINT_CODES, POSE_COMPONENTS, check_dof
+from carmkin.cli.arguments import PATIENT_HELP, file_arguments, params_argument
 from carmkin.cli.csvfiles import (
     FK_EXTRAS,
     IK_CHUNK_ROWS,
@@ -143,22 +145,15 @@ def ik_command(
     one). A file with a ``view`` column is read as ``carmkin plan`` reads one (named views, an optional
     ``target`` in the patient, optional table positions; analytic only): :func:`solve_views`."""
     dof, method = check_dof(dof), check_method(method)
-    if continuity and method != "analytic":
-        raise CarmkinError(f"--continuity needs --method analytic (got --method {method})")
-    for flag, value in (("--tol-mm", tol_mm), ("--tol-deg", tol_deg)):
-        if value is not None and method != "analytic":
-            raise CarmkinError(f"{flag} needs --method analytic (got --method {method})")
-        if value is not None and not (np.isfinite(value) and value > 0):
-            raise CarmkinError(f"{flag} must be a number > 0 (got {value})")
+    check_flags(method, continuity, tol_mm, tol_deg)
     convention, why = chosen_convention(convention, params_path)
     if VIEW_COLUMN in header(input_path):
         if method != "analytic":
             raise CarmkinError(f"a view file needs --method analytic (got --method {method})")
         return solve_views(dof, input_path, output_path, params_path, convention, why, patient, continuity)
-    expected, what, units = list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg"
     optional = (CONVENTION_COLUMN, *JOINT_CODES, *FK_EXTRAS)  # a carmkin fk file is read as it is
     n_rows = 0
-    for first_row, chunk, _ in read_checked(input_path, expected, what, units, optional=optional):
+    for first_row, chunk, _ in read_checked(input_path, *POSE_FILE, optional=optional):
         check_recorded_convention(chunk, first_row, str(input_path), convention, why)
         n_rows += len(chunk)  # every row checked before any work
     say_convention("ik", convention, why)
@@ -169,45 +164,150 @@ def ik_command(
             f"the model learned poses in the {model.pose_convention!r} convention; the poses are read in "
             f"{convention!r} ({why}): pass --convention {model.pose_convention} or use another model"
         )
-    settings = solver_settings(params)
-    settings = replace(
-        settings,
-        tol_mm=settings.tol_mm if tol_mm is None else tol_mm,
-        tol_deg=settings.tol_deg if tol_deg is None else tol_deg,
-    )
-    robot = CarmTable(dof, pose_convention=convention)
-    body, _ = chosen_patient(patient, params)
-    solver = NumericIk(robot, settings, checker_for(robot, body))
-    analytic = (
-        AnalyticSolver(robot, ik_rule(params), solver.checker, settings) if method == "analytic" else None
-    )
-    rows, previous = 0, None
+    solve = PoseSolver(dof, method, model, params, convention, patient, tol_mm, tol_deg, continuity)
+    rows = 0
     with (
         atomic_path(output_path) as tmp,
         tqdm(total=n_rows, desc=f"carmkin ik ({method})", unit="poses", disable=not progress) as bar,
     ):
         for _, chunk, poses in read_checked(
-            input_path, expected, what, units, chunk_rows=IK_CHUNK_ROWS, optional=optional
+            input_path, *POSE_FILE, chunk_rows=IK_CHUNK_ROWS, optional=optional
         ):
-            seeds, seed_us = None, None
-            if model is not None:
-                start = time.perf_counter()
-                predicted = model.predict(pd.DataFrame(poses, columns=expected))
-                seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
-                seeds = robot.to_si(predicted[list(robot.codes)].to_numpy())
-            if analytic is not None:
-                solved = analytic.solve(poses, continuity, previous)
-                found = np.flatnonzero(solved.converged)
-                previous = solved.q[found[-1]] if len(found) else previous
-            elif method == "ml":
-                solved = solver.assess(poses, seeds, seed_us)
-            else:
-                solved = solver.solve(poses, seeds, seed_time_us=seed_us)
-            out = pd.DataFrame(robot.from_si(solved.q), columns=list(robot.codes))
-            for column in OUTPUT_EXTRAS:
-                out[column] = getattr(solved, column)
-            out["table_clearance_mm"], out["patient_clearance_mm"] = clearances(solver.checker, solved.q)
-            out.to_csv(tmp, mode="a", header=rows == 0, index=False, float_format="%.10g")
+            solve(poses).to_csv(tmp, mode="a", header=rows == 0, index=False, float_format="%.10g")
             rows += len(chunk)
             bar.update(len(chunk))
     return rows
+
+
+#: What ``carmkin ik`` reads: the pose columns, what the file is, its units.
+POSE_FILE = (list(POSE_COMPONENTS), "a pose file", "tx ty tz in m, rx ry rz in deg")
+
+
+def check_flags(method: str, continuity: bool, tol_mm: float | None, tol_deg: float | None) -> None:
+    """Refuse flags the method does not take, and tolerances that are not numbers > 0."""
+    if continuity and method != "analytic":
+        raise CarmkinError(f"--continuity needs --method analytic (got --method {method})")
+    for flag, value in (("--tol-mm", tol_mm), ("--tol-deg", tol_deg)):
+        if value is not None and method != "analytic":
+            raise CarmkinError(f"{flag} needs --method analytic (got --method {method})")
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise CarmkinError(f"{flag} must be a number > 0 (got {value})")
+
+
+class PoseSolver:
+    """One method's solutions of chunks of poses, as the output rows (joints, flags, clearances); the
+    analytic solver's ``continuity`` carries the last solution from one chunk to the next."""
+
+    def __init__(self, dof, method, model, params, convention, patient, tol_mm, tol_deg, continuity):
+        settings = solver_settings(params)
+        settings = replace(
+            settings,
+            tol_mm=settings.tol_mm if tol_mm is None else tol_mm,
+            tol_deg=settings.tol_deg if tol_deg is None else tol_deg,
+        )
+        self.robot = robot = CarmTable(dof, pose_convention=convention)
+        body, _ = chosen_patient(patient, params)
+        self.solver = NumericIk(robot, settings, checker_for(robot, body))
+        self.analytic = (
+            AnalyticSolver(robot, ik_rule(params), self.solver.checker, settings)
+            if method == "analytic"
+            else None
+        )
+        self.method, self.model, self.continuity, self.previous = method, model, continuity, None
+
+    def __call__(self, poses: np.ndarray) -> pd.DataFrame:
+        robot, seeds, seed_us = self.robot, None, None
+        if self.model is not None:
+            start = time.perf_counter()
+            predicted = self.model.predict(pd.DataFrame(poses, columns=list(POSE_COMPONENTS)))
+            seed_us = np.full(len(poses), (time.perf_counter() - start) * 1e6 / len(poses))
+            seeds = robot.to_si(predicted[list(robot.codes)].to_numpy())
+        if self.analytic is not None:
+            solved = self.analytic.solve(poses, self.continuity, self.previous)
+            found = np.flatnonzero(solved.converged)
+            self.previous = solved.q[found[-1]] if len(found) else self.previous
+        elif self.method == "ml":
+            solved = self.solver.assess(poses, seeds, seed_us)
+        else:
+            solved = self.solver.solve(poses, seeds, seed_time_us=seed_us)
+        out = pd.DataFrame(robot.from_si(solved.q), columns=list(robot.codes))
+        for column in OUTPUT_EXTRAS:
+            out[column] = getattr(solved, column)
+        out["table_clearance_mm"], out["patient_clearance_mm"] = clearances(self.solver.checker, solved.q)
+        return out
+
+
+DESCRIPTION = (
+    "Read tx ty tz (m) and rx ry rz (deg; the table-top frame; in params.yaml's "
+    "robot.pose_convention: zyx, the default, R = Rz(rz) Ry(ry) Rx(rx); xyz, R = Rx(rx) Ry(ry) Rz(rz)) "
+    "per row and write the DoF's joint codes (m, deg) plus pos_err_mm, rot_err_deg (FK of the "
+    "joints against the pose), converged, within_limits, collides, iterations, time_us and "
+    "status (ok, collides, unreachable, missed). analytic (default): the closed form, revolute "
+    "joints from the rotation and the redundancy rule (params.yaml robot.ik) for the prismatic "
+    "ones, exact; a pose is solved where a configuration within the limits reaches it within --tol-mm "
+    "and --tol-deg (pos_err_mm, rot_err_deg: the residual); unreachable beyond them, its errors then the "
+    "distance to the nearest configuration within the limits; clearance_mm: measured where the rule's "
+    "solution collided and another was searched. ml: the "
+    "registered model's prediction (clipped to the limits); numeric: Levenberg-Marquardt on "
+    "Pinocchio Jacobians from mid-range; hybrid: the prediction as its seed. numeric and "
+    "hybrid retry from further seeds when a solution collides or misses the pose (missed). "
+    "--continuity (analytic): the rows are a path, each row's solution the collision-free one "
+    "closest to the previous row's (weighted as the rule), the first row the rule's. A file with a "
+    "'view' column is read as carmkin plan reads one: named views, an optional target (a structure "
+    "of the patient's label map or x y z in the CT's mm: the isocentre is put there), optional table "
+    "positions; a view without either is placed where it is free (docs/planning.md)."
+)
+
+
+def arguments(verb: argparse.ArgumentParser) -> None:
+    file_arguments(verb, "CSV with the columns tx ty tz rx ry rz (and those carmkin fk writes beside them)")
+    verb.add_argument(
+        "--method", default="analytic", help="analytic (closed form; the default), ml, numeric or hybrid"
+    )
+    verb.add_argument(
+        "--continuity",
+        action="store_true",
+        help="analytic: treat the rows as a path (each solution closest to the previous one)",
+    )
+    verb.add_argument(
+        "--convention",
+        default=None,
+        help="rx ry rz as zyx or xyz (default: robot.pose_convention of --params, zyx without one); a "
+        "pose_convention column in the file must name the same",
+    )
+    verb.add_argument(
+        "--tol-mm",
+        type=float,
+        default=None,
+        help="analytic: a pose is solved when FK is within this many mm of it (default ik_solver.tol_mm)",
+    )
+    verb.add_argument(
+        "--tol-deg",
+        type=float,
+        default=None,
+        help="analytic: ... and within this many deg (default ik_solver.tol_deg)",
+    )
+    verb.add_argument(
+        "--model", default=None, help="MLflow model URI (default models:/carmkin-ik-<dof>dof@best)"
+    )
+    params_argument(verb, " for the MLflow store, ik_solver settings and robot.pose_convention")
+    verb.add_argument("--patient", default=None, help=PATIENT_HELP)
+
+
+def run(args: argparse.Namespace) -> int:
+    rows = ik_command(
+        args.dof,
+        args.input,
+        args.output,
+        args.method,
+        args.model,
+        args.params,
+        progress=not args.no_progress,
+        continuity=args.continuity,
+        tol_mm=args.tol_mm,
+        tol_deg=args.tol_deg,
+        convention=args.convention,
+        patient=args.patient,
+    )
+    print(f"wrote {rows} rows to {args.output}")
+    return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -45,3 +46,21 @@ def params_command(overrides: Sequence[str], output: Path, check: bool) -> int:
     write_atomic(output, lambda tmp: tmp.write_text(dump(composed)))
     print(f"wrote {output}")
     return 0
+
+
+DESCRIPTION = (
+    "Compose conf/config.yaml with Hydra (plus optional overrides such "
+    "as profile=smoke) and write it to params.yaml, or --check it."
+)
+
+
+def arguments(verb: argparse.ArgumentParser) -> None:
+    verb.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. profile=smoke generate.seed=7")
+    verb.add_argument(
+        "--output", type=Path, default=Path("params.yaml"), help="file to write (default params.yaml)"
+    )
+    verb.add_argument("--check", action="store_true", help="exit 1 if the file differs from the composition")
+
+
+def run(args: argparse.Namespace) -> int:
+    return params_command(args.overrides, args.output, args.check)

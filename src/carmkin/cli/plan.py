@@ -3,6 +3,7 @@ configurations), time-parametrised; writes the trajectory's rows and a summary p
 
 from __future__ import annotations
 
+import argparse
 from dataclasses import replace
 from pathlib import Path
 
@@ -10,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
+from carmkin.cli.arguments import PATIENT_HELP, file_arguments, params_argument
 from carmkin.cli.csvfiles import (
     check_limits,
     check_recorded_convention,
@@ -327,3 +329,57 @@ def plan_command(
         f"to {summary_path}"
     )
     return lines
+
+
+DESCRIPTION = (
+    "Read waypoints: a 'view' column (named views of params.yaml planning.views, e.g. "
+    "AP, LAO30, lateral; optional prismatic joint columns give the table position in m), or the DoF's "
+    "joint columns (m, deg), or the pose columns tx ty tz (m) rx ry rz (deg). Each waypoint's "
+    "configuration is the exact IK's collision-free solution closest to the current one (other solutions "
+    "tried where it cannot be reached); each segment the direct joint motion where it is certified free "
+    "of the table along its whole length (planning.near_margin_mm), else an OMPL RRT-Connect path around "
+    "it, shortcut; then timed under the joint limits of planning (--profile). Writes one row per time "
+    "step (segment, t_s, joints, v_*, a_*, pose, pose_convention, clearance_mm) and a summary per "
+    "segment (status direct, planned or failed, with the reason). See docs/planning.md."
+)
+
+
+def arguments(verb: argparse.ArgumentParser) -> None:
+    file_arguments(verb, "CSV of waypoints: a view column, the DoF's joint columns, or tx..rz")
+    verb.add_argument(
+        "--summary", type=Path, default=None, help="CSV of the segments (default: OUTPUT with .segments.csv)"
+    )
+    verb.add_argument(
+        "--start",
+        default=None,
+        help="start configuration, the DoF's joints in column order (m, deg), e.g. 0.1,0,0.05,0,0 "
+        "(default: the first waypoint's)",
+    )
+    verb.add_argument(
+        "--profile",
+        default=None,
+        help="time_optimal (TOPP-RA), jerk_limited (Ruckig), trapezoidal or minimum_jerk "
+        "(default: planning.profile)",
+    )
+    verb.add_argument(
+        "--convention", default=None, help="rx ry rz of pose waypoints as zyx or xyz (as carmkin ik)"
+    )
+    params_argument(verb)
+    verb.add_argument("--patient", default=None, help=PATIENT_HELP)
+
+
+def run(args: argparse.Namespace) -> int:
+    for line in plan_command(
+        args.dof,
+        args.input,
+        args.output,
+        args.summary,
+        args.start,
+        args.profile,
+        args.params,
+        args.convention,
+        progress=not args.no_progress,
+        patient=args.patient,
+    ):
+        print(line)
+    return 0

@@ -10,6 +10,7 @@ another profile's run, and DVC re-reads and rewrites the whole lock file after e
 
 from __future__ import annotations
 
+import argparse
 import shutil
 import subprocess
 from collections.abc import Mapping, Sequence
@@ -73,3 +74,21 @@ def sandbox_command(dest: Path, overrides: Sequence[str]) -> Path:
         f"run `dvc repro` there (MLflow store: {made / 'mlflow.db'})"
     )
     return made
+
+
+DESCRIPTION = (
+    "Copy the project (git-tracked and unignored files) to DEST as a new "
+    "git repository with params.yaml composed from the overrides, e.g. "
+    "`carmkin sandbox build/smoke profile=smoke`; then run `dvc repro` in DEST. "
+    "The working copy, its outputs and its MLflow store are not touched."
+)
+
+
+def arguments(verb: argparse.ArgumentParser) -> None:
+    verb.add_argument("dest", type=Path, help="folder to create (replaced if it exists)")
+    verb.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. profile=smoke")
+
+
+def run(args: argparse.Namespace) -> int:
+    sandbox_command(args.dest, args.overrides)
+    return 0

@@ -3,12 +3,14 @@ self-contained interactive 3D page (and optionally a PNG), colliding shapes high
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof
+from carmkin.cli.arguments import PATIENT_HELP, params_argument
 from carmkin.cli.csvfiles import check_columns, check_limits, header, numeric_column, read_text
 from carmkin.cli.patient import chosen_patient
 from carmkin.config import user_params
@@ -160,3 +162,31 @@ def show_command(
             shown = ", ".join(map(str, numbers)) if len(numbers) <= 6 else f"{len(numbers)} rows"
             scene_png(robot, q, tmp, title=f"{dof}-DoF, {input_path.name}, row {shown}", clinic=clinic)
     return describe(robot, numbers, q, clinic)
+
+
+DESCRIPTION = (
+    "Read the DoF's joint columns (m, deg; other columns, such as those `carmkin ik` "
+    "writes, are ignored; rows with every joint empty are skipped) and write a self-contained "
+    "interactive 3D page of the robot's collision shapes at each configuration (meshcat, opens "
+    "offline; at most 50 configurations, choose with --rows), shapes in a colliding C-arm/table "
+    "pair in red. --png also writes a static rendering (matplotlib). Prints each row's contacts."
+)
+
+
+def arguments(verb: argparse.ArgumentParser) -> None:
+    verb.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+    verb.add_argument("--input", required=True, type=Path, help="CSV with at least the DoF's joint columns")
+    verb.add_argument("--output", required=True, type=Path, help="the page to write (.html)")
+    verb.add_argument("--png", type=Path, default=None, help="also write a static rendering (.png)")
+    verb.add_argument("--rows", default=None, help="data rows to show, 1-based, e.g. 1,5,9 (default: all)")
+    verb.add_argument("--patient", default=None, help=PATIENT_HELP + "; drawn with the X-ray cone")
+    params_argument(verb)
+
+
+def run(args: argparse.Namespace) -> int:
+    for line in show_command(
+        args.dof, args.input, args.output, args.png, args.rows, args.patient, args.params
+    ):
+        print(line)
+    print(f"wrote {args.output}" + (f" and {args.png}" if args.png else ""))
+    return 0

@@ -17,6 +17,7 @@ not race to create it.
 from __future__ import annotations
 
 import argparse
+import json
 from dataclasses import dataclass
 
 import mlflow
@@ -25,6 +26,7 @@ import optuna
 
 from carmkin import settings
 from carmkin.choices import check_dof
+from carmkin.cli.arguments import params_argument
 from carmkin.config import load_params
 from carmkin.data.samples import learning_data, learning_frames
 from carmkin.errors import CarmkinError, ConfigError, UnknownChoiceError
@@ -182,3 +184,41 @@ def tune_main(args: argparse.Namespace) -> dict:
     return tune_command(
         stage, args.storage or stage.tuning.storage, args.n_trials, args.until, args.study, target
     )
+
+
+DESCRIPTION = (
+    "Run trials of one of the train stage's studies in the Optuna storage "
+    "--storage (default: params.yaml tuning.storage) until the study holds its budget "
+    "(the family's model.NAME.n_trials in params.yaml, or --until N) of finished trials, "
+    "counting every worker's; or exactly --n-trials K more. Start the same command on "
+    "several processes or machines to share the study. On a server database (postgresql://) "
+    "a worker that dies mid-trial is noticed by its missing heartbeat (tuning.heartbeat) and "
+    "the trial is run again by another worker. Name the study (--study, as in `optuna "
+    "studies` or MLflow's optuna_study tag) or give --dof --direction --family --component; "
+    "--n-trials 0 only creates it and prints its name."
+)
+
+
+def arguments(verb: argparse.ArgumentParser) -> None:
+    verb.add_argument(
+        "--study", default=None, help="study name <profile>-dof<N>-<direction>-<family>-<component>-<hash>"
+    )
+    verb.add_argument(
+        "--dof", default=None, help="with --direction, --family, --component instead of --study"
+    )
+    verb.add_argument("--direction", default=None, help="fk or ik")
+    verb.add_argument("--family", default=None, help="model family, e.g. gbm")
+    verb.add_argument("--component", default=None, help="pose component (fk) or joint code (ik)")
+    verb.add_argument(
+        "--n-trials", type=int, default=None, help="trials this worker adds (0: create the study only)"
+    )
+    verb.add_argument(
+        "--until", type=int, default=None, help="finished trials the study must hold (default: its budget)"
+    )
+    verb.add_argument("--storage", default=None, help="Optuna storage URL (sqlite:///..., postgresql://...)")
+    params_argument(verb)
+
+
+def run(args: argparse.Namespace) -> int:
+    print(json.dumps(tune_main(args), sort_keys=True))
+    return 0

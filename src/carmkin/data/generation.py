@@ -112,13 +112,13 @@ class Labeller:
         if self._lattice is None:
             total = s.lattice_levels**self.robot.nq
             self._lattice = np.random.default_rng([s.seed, s.dof, s.lattice_levels]).permutation(total)
-        chosen = self._lattice[index * s.batch_size : (index + 1) * s.batch_size]
-        if not len(chosen):
+        points = self._lattice[index * s.batch_size : (index + 1) * s.batch_size]
+        if not len(points):
             raise CarmkinError(
                 f"the {s.dof}-DoF lattice of {s.lattice_levels} values per joint ({len(self._lattice):,} "
                 f"points) holds fewer than {s.n_free:,} free samples: raise the lattice's levels"
             )
-        return self.robot.lattice_points(chosen, s.lattice_levels)
+        return self.robot.lattice_points(points, s.lattice_levels)
 
     def batch(self, index: int) -> pd.DataFrame:
         self.checker.reset()  # a batch's results must not depend on the batch before it

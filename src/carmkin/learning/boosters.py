@@ -42,10 +42,10 @@ def booster_errors(
 
     def score(job) -> dict:
         seed, component, booster, overrides, x, y, x_test, true = job
-        chosen = {**hyperparameters[component.name], **overrides}
-        read = BOOSTER_HYPERPARAMETERS[chosen["booster"]]
-        chosen = {k: v for k, v in chosen.items() if k == "booster" or k in read}
-        estimator = make_estimator(family, chosen, y.shape[1], seed)
+        values = {**hyperparameters[component.name], **overrides}
+        read = BOOSTER_HYPERPARAMETERS[values["booster"]]
+        values = {k: v for k, v in values.items() if k == "booster" or k in read}
+        estimator = make_estimator(family, values, y.shape[1], seed)
         seconds = fit_estimator(estimator, x, y)
         error = task.error(component, task.decode(component, predict(estimator, x_test)), true)
         return {

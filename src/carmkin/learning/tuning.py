@@ -192,16 +192,18 @@ def study_spec(
     it."""
     if family not in families:
         raise UnknownChoiceError("model family (params.yaml model)", family, families)
-    chosen = families[family]
-    fixed, search, sources = study_space(chosen, dof, direction, component)
-    cap = epoch_cap(chosen, tuning, dof, "cv")
+    declared = families[family]
+    fixed, search, sources = study_space(declared, dof, direction, component)
+    cap = epoch_cap(declared, tuning, dof, "cv")
     if cap is not None and search:  # the CV folds' epochs
         fixed["max_epochs"] = cap["value"]
         sources["max_epochs"] = cap
     config: dict = {"fixed": fixed, "search": search}
-    budget = chosen.n_trials if tuning.max_trials is None else min(chosen.n_trials, tuning.max_trials)
+    budget = declared.n_trials if tuning.max_trials is None else min(declared.n_trials, tuning.max_trials)
     n_trials = budget if search else 0
-    if chosen.sampler == "grid" and search:  # the budget is the grid (a profile may cap it: its first points)
+    if (
+        declared.sampler == "grid" and search
+    ):  # the budget is the grid (a profile may cap it: its first points)
         config["sampler"] = "grid"
         n_trials = int(np.prod([len(v) for v in grid_values(search).values()]))
         n_trials = n_trials if tuning.max_grid_points is None else min(n_trials, tuning.max_grid_points)
@@ -209,7 +211,7 @@ def study_spec(
     source = "tuned" if search else ("paper" if from_paper else "fixed")
     return StudySpec(
         f"{profile}-dof{dof}-{direction}-{family}-{component}",
-        chosen,
+        declared,
         config,
         n_trials,
         tuning.timeout_s,
@@ -367,6 +369,13 @@ def study_counts(spec: StudySpec, x: np.ndarray, y: np.ndarray, storage) -> dict
     return {state: states.count(state) for state in ("complete", "pruned", "fail")}
 
 
+def _sampler(spec: StudySpec, space: dict) -> optuna.samplers.BaseSampler:
+    """The study's seeded sampler: its grid, or TPE."""
+    if spec.model_config.get("sampler") == "grid":
+        return optuna.samplers.GridSampler(grid_values(space), seed=spec.seed)
+    return optuna.samplers.TPESampler(seed=spec.seed)
+
+
 def run_study(
     spec: StudySpec,
     x: np.ndarray,
@@ -406,9 +415,7 @@ def run_study(
         storage=storage,
         direction="minimize",
         load_if_exists=True,
-        sampler=optuna.samplers.GridSampler(grid_values(space), seed=spec.seed)
-        if spec.model_config.get("sampler") == "grid"
-        else optuna.samplers.TPESampler(seed=spec.seed),
+        sampler=_sampler(spec, space),
         pruner=optuna.pruners.MedianPruner(n_startup_trials=1, n_warmup_steps=0),
     )
     if add_trials is None and until is None:

@@ -134,6 +134,29 @@ def task_space_lines(results: pd.DataFrame) -> list[str]:
     ]
 
 
+def _hypothesis_section(explained: dict[str, pd.DataFrame], explain_summary: dict | None) -> list[str]:
+    """The headline gap's hypotheses (with the explain stage's tree figure) and the paper's implied SDs."""
+    figure = []
+    if explain_summary:
+        figure = [
+            f"![one boosting fit: train and test MAE of its first k trees](figures/explain_trees_dof"
+            f"{explain_summary['dof']}.png)",
+            "",
+        ]
+    return [
+        "## The headline gap's hypotheses, measured",
+        "",
+        *hypothesis_lines(explained, explain_summary or {}),
+        "",
+        *figure,
+        "Where the paper gives a cell's test RMSE and R2, the two fix its test target's standard "
+        "deviation (R2 = 1 - MSE / Var, stage explain):",
+        "",
+        *implied_sd_lines(explained["implied_sd"]),
+        "",
+    ]
+
+
 def comparison_markdown(
     results: pd.DataFrame,
     labels: dict[str, str],
@@ -147,7 +170,8 @@ def comparison_markdown(
     explain_summary: dict | None = None,
 ) -> str:
     """The comparison report as Markdown text: the claims checked, the deviations from the paper with their
-    measured costs, the hypotheses, and with ``headline`` (``cells``, ``gbm_trees`` and ``optima`` tables) the
+    measured costs, the hypotheses, and with ``headline`` (``cells``, ``gbm_trees`` and ``optima`` tables and
+    ``paper_optima``, what the paper reports per family) the
     headline cells three ways, the test MAE against DoF (``figure``, relative to reports/), Table 5 compact
     and the measured explanations; the per-model tables are in report.md."""
     profile = ", ".join(sorted(set(results["profile"])))
@@ -170,26 +194,7 @@ def comparison_markdown(
                 "",
             ]
     if explained is not None:
-        lines += [
-            "## The headline gap's hypotheses, measured",
-            "",
-            *hypothesis_lines(explained, explain_summary or {}),
-            "",
-            *(
-                [
-                    f"![one boosting fit: train and test MAE of its first k trees](figures/explain_trees_dof"
-                    f"{explain_summary['dof']}.png)",
-                    "",
-                ]
-                if explain_summary
-                else []
-            ),
-            "Where the paper gives a cell's test RMSE and R2, the two fix its test target's standard "
-            "deviation (R2 = 1 - MSE / Var, stage explain):",
-            "",
-            *implied_sd_lines(explained["implied_sd"]),
-            "",
-        ]
+        lines += _hypothesis_section(explained, explain_summary)
     if headline is not None:
         lines += [
             "## The headline cells three ways: the paper, carmkin with its protocol, carmkin's encodings",

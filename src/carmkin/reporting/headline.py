@@ -1,6 +1,6 @@
 """``reports/results.md`` sections from the ``headline`` stage and the tuning record: the paper's headline
 cells three ways (the paper; carmkin under the paper's protocol, mean +- std over seeds; carmkin's own
-encodings), the chosen hyperparameters beside the paper's reported ones, and measured explanations."""
+encodings), the values hyperparameters beside the paper's reported ones, and measured explanations."""
 
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ def optima_lines(optima: pd.DataFrame, paper: dict[str, str]) -> list[str]:
     ``paper:`` entries in conf/model/)."""
     optima = optima.assign(
         group=[_group(d, c) for d, c in zip(optima["direction"], optima["component"])],
-        chosen=optima["hyperparameters"].map(json.loads),
+        values=optima["hyperparameters"].map(json.loads),
         given=optima["sources"].map(json.loads),
     )
     dofs = sorted(optima["dof"].unique())
@@ -76,8 +76,8 @@ def optima_lines(optima: pd.DataFrame, paper: dict[str, str]) -> list[str]:
     shared = {}
     for family, models in optima.groupby("family", sort=False):
         values = {
-            k: {json.dumps(c.get(k), sort_keys=True) for c in models["chosen"]}
-            for k in models["chosen"].iloc[0]
+            k: {json.dumps(c.get(k), sort_keys=True) for c in models["values"]}
+            for k in models["values"].iloc[0]
         }
         varying = {k for k, seen in values.items() if len(seen) > 1 or len(models) == 1}
         shared[family] = {k: models["given"].iloc[0][k] for k in sorted(set(values) - varying)}
@@ -89,10 +89,10 @@ def optima_lines(optima: pd.DataFrame, paper: dict[str, str]) -> list[str]:
                 part = rows[rows["dof"] == dof]
                 shown: dict[str, int] = {}
                 kinds = set()
-                for chosen, given in zip(part["chosen"], part["given"]):
-                    key = ", ".join(f"{k} {chosen[k]}" for k in sorted(chosen) if k in varying)
+                for values, given in zip(part["values"], part["given"]):
+                    key = ", ".join(f"{k} {values[k]}" for k in sorted(values) if k in varying)
                     shown[key] = shown.get(key, 0) + 1
-                    kinds |= {given[k]["source"].split(":")[0] for k in chosen if k in varying}
+                    kinds |= {given[k]["source"].split(":")[0] for k in values if k in varying}
                 text = "; ".join(f"{key} (x{n})" for key, n in shown.items())
                 cells.append(f"{text} [{', '.join(sorted(kinds))}]" if shown else "")
             lines.append(f"| {family} | {direction} | {group} | " + " | ".join(cells) + " |")

@@ -67,18 +67,18 @@ class AssessStage:
 
 
 def configure(params: settings.Params, dof: int) -> AssessStage:
-    chosen = settings.assess(params)
+    assessment = settings.assess(params)
     views = named_views(params)
-    unknown = [v for v in chosen.views if v not in views]
+    unknown = [v for v in assessment.views if v not in views]
     if unknown:
-        raise ConfigError("assess.views", list(chosen.views), f"names of planning.views {list(views)}")
+        raise ConfigError("assess.views", list(assessment.views), f"names of planning.views {list(views)}")
     return AssessStage(
         settings.tracking(params),
-        chosen,
+        assessment,
         tuple(learning.families(params)),
         learning.directions(params),
         imaging(params),
-        {name: dict(views[name]) for name in chosen.views},
+        {name: dict(views[name]) for name in assessment.views},
         settings.ik_rule(params),
         settings.solver(params),
         settings.pose_convention(params),

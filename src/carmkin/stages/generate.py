@@ -29,7 +29,7 @@ def configure(params: settings.Params, dof: int) -> GenerateStage:
 
 
 def run(stage: GenerateStage, dof: int, progress: bool = True) -> dict:
-    chosen = stage.generation
+    generation = stage.generation
     with stage_run(stage.tracking, "generate", dof):
         mlflow.log_params(
             {
@@ -37,25 +37,25 @@ def run(stage: GenerateStage, dof: int, progress: bool = True) -> dict:
                 **flatten(
                     {
                         "generate": {
-                            "seed": chosen.seed,
-                            "batch_size": chosen.batch_size,
-                            "n_free": chosen.n_free,
-                            "workers": chosen.workers,
+                            "seed": generation.seed,
+                            "batch_size": generation.batch_size,
+                            "n_free": generation.n_free,
+                            "workers": generation.workers,
                         },
                         "robot": {
-                            "near_margin_mm": chosen.near_margin_mm,
+                            "near_margin_mm": generation.near_margin_mm,
                             "ik": {
-                                "preferred": dict(chosen.ik_preferred),
-                                "weights": dict(chosen.ik_weights),
+                                "preferred": dict(generation.ik_preferred),
+                                "weights": dict(generation.ik_weights),
                             },
                         },
                     }
                 ),
             }
         )
-        result = generate(chosen, progress=progress)
+        result = generate(generation, progress=progress)
         out = write_parquet(PATHS.samples(dof), result.frame)
-        summary = summarise(result, chosen)
+        summary = summarise(result, generation)
         summary.update(file=str(out), sha256=sha256_file(out))
         summary_file = write_json(PATHS.metrics("generate", dof), summary)
         figure = plots.scatter_groups(

@@ -31,22 +31,22 @@ class InterpretStage:
 
 
 def configure(params: settings.Params, dof: int) -> InterpretStage:
-    chosen = settings.interpret(params)
-    if dof not in chosen.dofs:
+    interpret = settings.interpret(params)
+    if dof not in interpret.dofs:
         raise ConfigError(
-            "interpret.dofs", list(chosen.dofs), f"a list that includes the requested DoF {dof}"
+            "interpret.dofs", list(interpret.dofs), f"a list that includes the requested DoF {dof}"
         )
     return InterpretStage(
-        settings.tracking(params), chosen, learning.seed(params), tuple(learning.families(params))
+        settings.tracking(params), interpret, learning.seed(params), tuple(learning.families(params))
     )
 
 
-def importances(model: KinematicsModel, test_in, test_out, chosen: settings.InterpretSettings, seed: int):
+def importances(model: KinematicsModel, test_in, test_out, interpret: settings.InterpretSettings, seed: int):
     """One FK model's permutation importances per joint and component, and its trees' impurity importances
     summed per joint (where it has trees)."""
     task, family = model.task, model.family
     parts = [
-        permutation_importances(model, test_in, test_out, chosen.repeats, seed).assign(
+        permutation_importances(model, test_in, test_out, interpret.repeats, seed).assign(
             family=family, kind="permutation"
         )
     ]
@@ -70,28 +70,30 @@ def importances(model: KinematicsModel, test_in, test_out, chosen: settings.Inte
     return parts
 
 
-def draw_first_tree(model: KinematicsModel, chosen: settings.InterpretSettings, dof: int) -> None:
+def draw_first_tree(model: KinematicsModel, interpret: settings.InterpretSettings, dof: int) -> None:
     """The first tree of the model of ``tree_component`` (of a tree family), logged to MLflow."""
-    pipeline = model.estimators[chosen.tree_component]
+    pipeline = model.estimators[interpret.tree_component]
     tree = plots.first_tree(pipeline)
     if tree is not None:
-        title = f"{dof}-DoF FK {chosen.tree_component}: first tree of {model.family} "
-        title += f"(depth <= {chosen.tree_depth})"
+        title = f"{dof}-DoF FK {interpret.tree_component}: first tree of {model.family} "
+        title += f"(depth <= {interpret.tree_depth})"
         figure = PATHS.stage_figure("interpret", dof, f"tree_{model.family}")
-        path = plots.draw_tree(pipeline, tree, model.task.feature_names(), chosen.tree_depth, title, figure)
+        path = plots.draw_tree(
+            pipeline, tree, model.task.feature_names(), interpret.tree_depth, title, figure
+        )
         mlflow.log_artifact(str(path))
 
 
 def run(stage: InterpretStage, dof: int) -> pd.DataFrame:
-    chosen, seed = stage.interpret, stage.seed
+    interpret, seed = stage.interpret, stage.seed
     samples, index = learning_data(PATHS, dof)
-    test_in, test_out = subsample(learning_frames(samples, index, "fk", "test"), chosen.max_rows, seed)
+    test_in, test_out = subsample(learning_frames(samples, index, "fk", "test"), interpret.max_rows, seed)
     parts = []
     with stage_run(stage.tracking, "interpret", dof):
         for family in stage.families:
             model = load_model(PATHS.model(dof, "fk", family))
-            parts += importances(model, test_in, test_out, chosen, seed)
-            draw_first_tree(model, chosen, dof)
+            parts += importances(model, test_in, test_out, interpret, seed)
+            draw_first_tree(model, interpret, dof)
         table = pd.concat(parts, ignore_index=True)[COLUMNS]
         write_csv(PATHS.table("interpret", dof), table)
         for kind, part in table.groupby("kind"):

@@ -5,7 +5,7 @@ Two sets of waypoints: seeded sequences of collision-free configurations from th
 ``planning.stage.positions`` (each view placed where it is free nearest the position; a view no reachable
 position of which is free fails with the measured reason). Per segment (``reports/plan/dof<N>.csv``): whether
 the direct joint interpolation (the authors' approach) touches the table (certified check with a 1 um floor),
-whether it keeps the near margin, the planner's status, durations in the chosen profile against the
+whether it keeps the near margin, the planner's status, durations in the drawn profile against the
 time-optimal bound, the smallest clearance of the trajectory's rows, planning time. Summary in
 ``reports/metrics/plan/dof<N>.json``, figure ``reports/figures/plan_dof<N>.png``, all logged to MLflow.
 """
@@ -60,8 +60,8 @@ def sequences(robot: CarmTable, stage: PlanStage, dof: int) -> list[list[Waypoin
     samples, index = learning_data(PATHS, dof)
     joints = robot.to_si(learning_frames(samples, index, "fk", "test")[0][list(robot.codes)].to_numpy())
     rng = np.random.default_rng([stage.planning.seed, dof])
-    chosen = rng.choice(len(joints), size=(stage.stage.sequences, stage.stage.length))
-    return [[Waypoint(f"test {i}", q=joints[i]) for i in row] for row in chosen]
+    drawn = rng.choice(len(joints), size=(stage.stage.sequences, stage.stage.length))
+    return [[Waypoint(f"test {i}", q=joints[i]) for i in row] for row in drawn]
 
 
 def tour(robot: CarmTable, stage: PlanStage, checker: CollisionChecker) -> list[Waypoint]:

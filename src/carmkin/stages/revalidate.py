@@ -96,13 +96,13 @@ def revalidated(
 
 
 def run(stage: RevalidateStage, dof: int) -> pd.DataFrame:
-    chosen = stage.revalidate
+    revalidate = stage.revalidate
     samples, index = learning_data(PATHS, dof)
     poses, _ = learning_frames(samples, index, "ik", "test")
     engine = FclCarmTable(dof)
     tables = []
     with stage_run(stage.tracking, "revalidate", dof):
-        summary, disagreements = crosscheck(dof, chosen.crosscheck_samples, chosen.seed)
+        summary, disagreements = crosscheck(dof, revalidate.crosscheck_samples, revalidate.seed)
         write_csv(PATHS.crosscheck(dof), disagreements)
         for family in stage.families:
             model = load_model(PATHS.model(dof, "ik", family))

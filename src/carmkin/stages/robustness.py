@@ -74,7 +74,9 @@ def _noisy_metrics(
     return cells
 
 
-def noise_cells(model: KinematicsModel, train_in, test, chosen, sigmas: list[float], key: list[int]) -> tuple:
+def noise_cells(
+    model: KinematicsModel, train_in, test, robustness, sigmas: list[float], key: list[int]
+) -> tuple:
     """One model's test metrics at every noise level (``rng([*key, level])``): (metrics per component, the
     curve rows of every component and ``overall``)."""
     spread, x = model.task.features(train_in).std(axis=0), model.task.features(test[0])
@@ -82,7 +84,7 @@ def noise_cells(model: KinematicsModel, train_in, test, chosen, sigmas: list[flo
     curves = []
     for s, sigma in enumerate(sigmas):
         for component, values in _noisy_metrics(
-            model, x, spread, test, sigma, chosen.repeats, [*key, s]
+            model, x, spread, test, sigma, robustness.repeats, [*key, s]
         ).items():
             rows.setdefault(component, {}).update(values)
         curves += [
@@ -100,17 +102,19 @@ def noise_cells(model: KinematicsModel, train_in, test, chosen, sigmas: list[flo
 
 
 def run(stage: RobustnessStage, dof: int) -> pd.DataFrame:
-    chosen, profile = stage.robustness, stage.tracking.profile
+    robustness, profile = stage.robustness, stage.tracking.profile
     samples, index = learning_data(PATHS, dof)
     tables, curves = [], []
     with stage_run(stage.tracking, "robustness", dof):
         for d, direction in enumerate(stage.directions):
             train_in, _ = learning_frames(samples, index, direction, "train")
-            test = subsample(learning_frames(samples, index, direction, "test"), chosen.max_rows, chosen.seed)
+            test = subsample(
+                learning_frames(samples, index, direction, "test"), robustness.max_rows, robustness.seed
+            )
             for family in stage.families:
                 model = load_model(PATHS.model(dof, direction, family))
                 rows, curve = noise_cells(
-                    model, train_in, test, chosen, [0.0, *chosen.sigmas], [chosen.seed, dof, d]
+                    model, train_in, test, robustness, [0.0, *robustness.sigmas], [robustness.seed, dof, d]
                 )
                 curves += curve
                 tables.append(

@@ -1,0 +1,28 @@
+"""The arguments several verbs share (imported by each verb's module as it declares its own)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+PATIENT_HELP = (
+    "the CT on the table top: none, example (DiffDRR's chest CT), a NIfTI file or a DICOM series folder "
+    "(default: robot.patient of --params); the C-arm is kept off it, its clearance in patient_clearance_mm"
+)
+
+
+def file_arguments(verb: argparse.ArgumentParser, input_help: str) -> None:
+    """--dof, --input, --output and --no-progress of the file-to-file verbs."""
+    verb.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+    verb.add_argument("--input", required=True, type=Path, help=input_help)
+    verb.add_argument(
+        "--output", required=True, type=Path, help="CSV to write (only written if every row is valid)"
+    )
+    verb.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def params_argument(verb: argparse.ArgumentParser, what: str = "") -> None:
+    """--params (default params.yaml), ``what`` saying what the verb reads from it."""
+    verb.add_argument(
+        "--params", type=Path, default=Path("params.yaml"), help=f"params file{what} (default params.yaml)"
+    )
