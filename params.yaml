@@ -425,11 +425,11 @@ model:
       n_jobs: 1
     sources:
       booster: 'carmkin: LightGBM grown as the paper''s GradientBoostingRegressor
-        (exact splits), 10x faster'
+        (exact splits), faster (docs/benchmarks.md)'
       max_bin: 'carmkin: 65,535 bins per feature, so that splits are as fine as exact
         ones'
-      n_jobs: 'carmkin: one thread, the same trees as two (tested); a 3,000-row cross-validation
-        beside the two network workers 4.5 s against 9.5-19 s on two (python -m carmkin.bench.openmp)'
+      n_jobs: 'carmkin: one thread, the same trees as two (tested), faster beside
+        the network workers (docs/benchmarks.md)'
     search:
       learning_rate:
         type: categorical

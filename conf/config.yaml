@@ -55,7 +55,7 @@ evaluate:
   max_rows: 20000        # rows per split used for the metrics (seeded subsample)
   latency_samples: 100   # single-sample predictions timed
   threads: 2             # a model's estimators (one per component) predicting the metrics' rows at once:
-  #   the same predictions (tested); 9-DoF FK neighbours 243 s on one. Latency and throughput: one thread
+  #   the same predictions (tested; its cost: docs/benchmarks.md). Latency and throughput: one thread
 
 tracking:
   uri: sqlite:///mlflow.db   # MLFLOW_TRACKING_URI in the environment takes precedence
@@ -86,7 +86,7 @@ revalidate:
 assess:                        # stage assess: every learned model judged by the image it would give
   cube_mm: 100.0               # landmarks: each test pose's isocentre and the corners of a cube this wide around it
   drr_views: 4                 # DRRs: views aimed at the example patient's structures (each IK family asked for
-  drr_pixels: 128              #   their poses), drawn from views x targets; 128 pixels: 0.2 s an image
+  drr_pixels: 128              #   their poses), drawn from views x targets (the cost: docs/benchmarks.md)
   views: [AP, LAO30, lateral, cranial20]   # names of planning.views
   targets: [vertebrae_T8, heart, aorta, vertebrae_L1]   # structures of DiffDRR's example (structures.csv)
   seed: 2026
@@ -107,8 +107,8 @@ ik_solver:                     # carmkin ik and the baseline stage
 headline:                      # stage headline: the headline cells beyond one run (results.md)
   dof: 9
   families: [gbm, mlp_pca]
-  seeds: [2027]                # more split and model seeds besides train.seed (one: the run's budget;
-                               #   each more costs about 7 minutes at 9-DoF)
+  seeds: [2027]                # more split and model seeds besides train.seed (one: the run's budget,
+                               #   docs/benchmarks.md)
   own_encoding: {revolute: sincos, rotation: matrix}   # carmkin's encodings, same data, split, hyperparameters
   epoch_cap_dof: 5             # its MLPs refit with the epoch cap of `dof`, beside the uncapped ones
   trees: [10, 25, 50, 100, 150, 200, 250, 300, 400, 500]   # the trained boosters' test MAE of their first k trees
@@ -117,18 +117,17 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   dof: 9                       # the DoF of the tree curve
   family: gbm                  # its boosting family, refit once with the most trees below
   trees: [100, 200, 300, 500, 1000, 2000]   # test and train MAE of the first k trees of that one fit
-  tree_components: [tx, ty, tz]  # of these FK components (the headline gap is in mm): all six took 8.6 min at
-  #   9-DoF, the rotations' depth-5 fits most of it; their error against trees up to their tuned count: headline
+  tree_components: [tx, ty, tz]  # of these FK components (the headline gap is in mm; all six: docs/benchmarks.md);
+  #   the rotations' error against trees up to their tuned count: stage headline
   lattice_levels: 5            # a regular lattice of this many values per joint (5^9 = 1,953,125 points at 9-DoF):
   lattice_families: [gbm, knn] # a lattice dataset of the profile's size, same split, these families refit on it
-  #   (boosting against neighbours, the cheapest contrast: the forest would cost 8 more minutes at 9-DoF)
+  #   (boosting against neighbours, the cheapest contrast; the forest's cost: docs/benchmarks.md)
   lattice_rows: 20000          # and PCA's kept components on this many lattice configurations (all DoFs)
   pca_variance: 0.99           # the variance share PCA keeps (the paper protocol's mlp_pca)
   seed: 2026
   # the family's FK and IK models at explain.dof refit with the paper's exact-split GradientBoostingRegressor
   # and with its own booster (its chosen hyperparameters), each on this many training rows drawn with each
-  # seed: the same model within the seed spread? (the exact booster on every row: 71 min at 9-DoF; on 5,000
-  # rows about 4 min, to fit the run's budget)
+  # seed: the same model within the seed spread? (every row is beyond the run's budget: docs/benchmarks.md)
   booster_rows: 5000
   booster_seeds: 3
 

@@ -7,12 +7,12 @@ estimator: {_target_: carmkin.learning.families.gbm}
 staged: n_estimators
 sampler: grid
 # LightGBM grown as scikit-learn's GradientBoostingRegressor (the paper's), on 65,535 bins per
-# feature: the same test errors within the seed spread, 10x faster (`python -m carmkin.bench.gbm`).
+# feature: the same test errors within the seed spread, faster (docs/benchmarks.md).
 fixed: {booster: lightgbm, max_bin: 65535, n_jobs: 1}
 sources:
-  booster: "carmkin: LightGBM grown as the paper's GradientBoostingRegressor (exact splits), 10x faster"
+  booster: "carmkin: LightGBM grown as the paper's GradientBoostingRegressor (exact splits), faster (docs/benchmarks.md)"
   max_bin: "carmkin: 65,535 bins per feature, so that splits are as fine as exact ones"
-  n_jobs: "carmkin: one thread, the same trees as two (tested); a 3,000-row cross-validation beside the two network workers 4.5 s against 9.5-19 s on two (python -m carmkin.bench.openmp)"
+  n_jobs: "carmkin: one thread, the same trees as two (tested), faster beside the network workers (docs/benchmarks.md)"
 search:
   learning_rate: {type: categorical, choices: [0.1, 0.2]}
   n_estimators: {type: categorical, choices: [100, 200, 300]}
