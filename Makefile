@@ -53,7 +53,7 @@ test-fast: lint browser  ## lint, then every test but the end-to-end pipelines (
 	$(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not e2e"
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
-	carmkin sandbox build/smoke profile=smoke
+	carmkin sandbox --force build/smoke profile=smoke
 	cd build/smoke && dvc repro
 
 bench: setup  ## dataset-generation benchmark (paper sizes)

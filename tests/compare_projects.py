@@ -23,10 +23,13 @@ import pandas as pd
 
 from carmkin.files import sha256_file
 
-#: Keys and columns that hold a measured time (or a machine's own path), not a computed result.
+#: Keys and columns that hold a measured time, a ratio of times, a choice made by speed (the baseline's hybrid
+#: seed: the fastest family reaching its success share; every family's hybrid results are still compared) or a
+#: run's own path or MLflow id, not a computed result.
 MEASURED = re.compile(
-    r"(^|[._/])(duration_s|fit_s|seconds|time_s|wall_s|elapsed_s|file|started|finished)$"
-    r"|_s$|_s_|_us($|_)|_us_p\d+|latency|runtime|per_s$|_per_s|planning_s|solve_s|time_"
+    r"(^|[._/])(duration_s|fit_s|seconds|time_s|wall_s|elapsed_s|file|started|finished|model_uri)($|[./])"
+    r"|_s$|_s_|_us($|_)|_us_p\d+|latency|runtime|per_s$|_per_s|planning_s|planning_ms|solve_s|time_|speedup"
+    r"|^hybrid_seed$|^ik\.hybrid\."
 )
 
 

@@ -90,20 +90,72 @@ def tool_env() -> dict[str, str]:
     return env
 
 
+def kill_tree(pid: int) -> None:
+    """Kill process ``pid`` and every process below it (a ``dvc repro`` and its stages), and reap them."""
+    import psutil
+
+    try:
+        root = psutil.Process(pid)
+        family = [root, *root.children(recursive=True)]
+    except psutil.NoSuchProcess:
+        return
+    for process in family:
+        try:
+            process.kill()
+        except psutil.NoSuchProcess:
+            pass
+    psutil.wait_procs(family, timeout=30)
+
+
+#: How long one command of a test may run (the smoke pipeline's fixture passes its own, longer deadline).
+TOOL_TIMEOUT_S = 900
+#: The smoke pipeline's deadline: about 13 minutes on a quiet 2-core machine, 16-20 beside the other tests.
+SMOKE_TIMEOUT_S = 2400
+
+
 def run_tool(
-    args: list[str], cwd: Path, timeout: float = 1800, env: dict[str, str] | None = None
+    args: list[str], cwd: Path, timeout: float = TOOL_TIMEOUT_S, env: dict[str, str] | None = None
 ) -> subprocess.CompletedProcess:
     """Run a command (environment: :func:`tool_env` plus ``env``), failing the test with its output if it
-    exits non-zero."""
-    proc = subprocess.run(
-        args, cwd=cwd, env={**tool_env(), **(env or {})}, capture_output=True, text=True, timeout=timeout
+    exits non-zero, or, killed with every process below it, if it runs past ``timeout`` s."""
+    process = subprocess.Popen(
+        args,
+        cwd=cwd,
+        env={**tool_env(), **(env or {})},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
-    if proc.returncode != 0:
+    try:
+        stdout, stderr = process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        kill_tree(process.pid)
+        stdout, stderr = process.communicate()
+        pytest.fail(f"{' '.join(args)} ran past {timeout} s (killed)\nstderr:\n{stderr[-4000:]}")
+    except BaseException:  # the test's own timeout, Ctrl-C: nothing left running
+        kill_tree(process.pid)
+        raise
+    if process.returncode != 0:
         pytest.fail(
-            f"{' '.join(args)} exited {proc.returncode}\nstdout:\n{proc.stdout[-4000:]}\n"
-            f"stderr:\n{proc.stderr[-4000:]}"
+            f"{' '.join(args)} exited {process.returncode}\nstdout:\n{stdout[-4000:]}\n"
+            f"stderr:\n{stderr[-4000:]}"
         )
-    return proc
+    return subprocess.CompletedProcess(args, process.returncode, stdout, stderr)
+
+
+@pytest.fixture(autouse=True)
+def nothing_left_running():
+    """After every test, passed or failed, every process it started (a child of this worker that was not
+    there before it, with everything below it) is killed: a failing or timed-out test leaves nothing running.
+    Processes of module and session fixtures (servers, the background pipeline) started before it."""
+    import psutil
+
+    me = psutil.Process()
+    before = {child.pid for child in me.children()}
+    yield
+    for child in me.children():
+        if child.pid not in before:
+            kill_tree(child.pid)
 
 
 @pytest.fixture(scope="session")
@@ -219,9 +271,7 @@ def second_run(tmp_path_factory) -> dict:
             stderr=subprocess.STDOUT,
         )
     yield {"project": project, "process": process, "log": log}
-    if process.poll() is None:
-        process.kill()
-        process.wait()
+    kill_tree(process.pid)
 
 
 @pytest.fixture(scope="session")
@@ -237,5 +287,5 @@ def smoke_project(tmp_path_factory, second_run) -> Path:
         return Path(os.environ["CARMKIN_SMOKE_PROJECT"]).resolve()
 
     dest = make_sandbox(tmp_path_factory.mktemp("smoke") / "project", ["profile=smoke"], root=ROOT)
-    run_tool(["dvc", "repro"], cwd=dest)
+    run_tool(["dvc", "repro"], cwd=dest, timeout=SMOKE_TIMEOUT_S)
     return dest

@@ -62,6 +62,18 @@ def _server_user() -> str:
         return ensure_user_exists("embedded_postgres").pw_name
 
 
+def on_free_port(start, attempts: int = 3) -> int:
+    """``start(port)`` on a free port (its return value); again on another where it fails: a port found free
+    can be taken by another process before the server binds it (the probe cannot hold it for the server)."""
+    for attempt in range(attempts):
+        try:
+            return start(free_port())
+        except RuntimeError:
+            if attempt == attempts - 1:
+                raise
+    raise AssertionError("unreachable")
+
+
 class PostgresCluster:
     """A running throw-away cluster; :meth:`url` gives SQLAlchemy URLs of its databases."""
 
@@ -72,15 +84,18 @@ class PostgresCluster:
         if self.user:
             shutil.chown(self.folder, self.user)
             _open_to(self.bindir)
-        self.port = free_port()
         self.data = self.folder / "data"
         self._run(
             "initdb", "-D", self.data, "-U", "postgres", "--auth-local=trust", "--auth-host=scram-sha-256",
             "--no-sync", "-E", "UTF8",
         )  # fmt: skip
-        options = f"-h 127.0.0.1 -p {self.port} -k {self.folder} -F"
-        self._run("pg_ctl", "-D", self.data, "-o", options, "-l", self.folder / "server.log", "-w", "start")
+        self.port = on_free_port(self._start)
         self.sql(f"CREATE ROLE {USER} LOGIN PASSWORD '{PASSWORD}'")
+
+    def _start(self, port: int) -> int:
+        options = f"-h 127.0.0.1 -p {port} -k {self.folder} -F"
+        self._run("pg_ctl", "-D", self.data, "-o", options, "-l", self.folder / "server.log", "-w", "start")
+        return port
 
     def _run(self, program: str, *args) -> str:
         command = [str(self.bindir / program), *map(str, args)]
@@ -127,8 +142,12 @@ class MlflowServer:
     """``mlflow server`` with a PostgreSQL backend store and a local artifact folder, on 127.0.0.1."""
 
     def __init__(self, backend: str, artifacts: Path, env: dict[str, str], log: Path) -> None:
-        self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
+        self.backend, self.artifacts, self.env, self.log = backend, artifacts, env, log
+        self.port = on_free_port(self._start)
+
+    def _start(self, port: int) -> int:
+        backend, artifacts, env, log = self.backend, self.artifacts, self.env, self.log
+        self.port, self.url = port, f"http://127.0.0.1:{port}"
         command = [
             "mlflow",
             "server",
@@ -146,6 +165,7 @@ class MlflowServer:
         except RuntimeError as exc:
             self.stop()
             raise RuntimeError(f"{exc}:\n{log.read_text()[-3000:]}") from None
+        return port
 
     def stop(self) -> None:
         if self.process.poll() is None:

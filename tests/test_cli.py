@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import re
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from carmkin.choices import POSE_COMPONENTS
+from carmkin.cli.csvfiles import FK_CHUNK_ROWS, IK_CHUNK_ROWS
 from carmkin.cli.main import main
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
@@ -258,19 +260,40 @@ def test_ik_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, monkeypatch, 
     assert not (tmp_path / "joints.csv").exists()
 
 
-def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path):
-    from carmkin.bench.stream import measure, write_inputs
+def free_inputs(folder: Path, rows: int) -> tuple[Path, Path]:
+    """A joint file of ``rows`` seeded collision-free 9-DoF configurations, a pose file of their FK (zyx)."""
+    robot, rng = CarmTable(9), np.random.default_rng(rows)
+    q = robot.sample_uniform(rng, 2 * rows)
+    q = q[~CollisionChecker(robot).check(q).collides][:rows]
+    assert len(q) == rows
+    joints, poses = folder / "joints.csv", folder / "poses.csv"
+    pd.DataFrame(robot.from_si(q), columns=list(robot.codes)).to_csv(joints, index=False)
+    pd.DataFrame(robot.fk(q).as_components(), columns=list(POSE_COMPONENTS)).to_csv(poses, index=False)
+    return joints, poses
 
-    small, large = tmp_path / "small", tmp_path / "large"
+
+@pytest.mark.parametrize(
+    ("verb", "small", "large"),
+    [("fk", 2 * FK_CHUNK_ROWS, 4 * FK_CHUNK_ROWS), ("ik", IK_CHUNK_ROWS + 2_000, 3 * IK_CHUNK_ROWS)],
+)
+def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path, verb, small, large):
+    """Files of two chunks and of three or four (so that both hold a full one): the longer one's peak memory
+    stays within 30 MiB of the shorter's (chunks, not the whole file; ik: the analytic solver); every row is
+    written, every pose solved."""
+    from carmkin.bench.stream import measure
+
     peaks = {}
-    for folder, rows in ((small, 10_000), (large, 100_000)):
+    for rows in (small, large):
+        folder = tmp_path / str(rows)
         folder.mkdir()
-        joints, _ = write_inputs(folder, rows)
-        peaks[rows] = measure(
-            ["fk", "--dof", "9", "--input", str(joints), "--output", str(folder / "out.csv")]
-        )
-        assert sum(1 for _ in open(folder / "out.csv")) == rows + 1
-    assert peaks[100_000]["peak_rss_mib"] < peaks[10_000]["peak_rss_mib"] + 30  # chunks, not the whole file
+        joints, poses = free_inputs(folder, rows)
+        args = [verb, "--dof", "9", "--input", str(joints if verb == "fk" else poses)]
+        args += ["--output", str(folder / "out.csv")]
+        args += ["--patient", "none", "--convention", "zyx"] if verb == "ik" else []
+        peaks[rows] = measure(args)
+        written = pd.read_csv(folder / "out.csv")
+        assert len(written) == rows and (verb == "fk" or (written["status"] == "ok").all())
+    assert peaks[large]["peak_rss_mib"] < peaks[small]["peak_rss_mib"] + 30, peaks
 
 
 def test_sigterm_exits_143_even_when_cleanup_fails_on_the_way_out(capsys):

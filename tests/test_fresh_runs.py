@@ -10,9 +10,9 @@ import yaml
 
 from carmkin.cli.sandbox import make_sandbox
 from carmkin.config import compose
-from tests.conftest import ROOT, run_tool
+from tests.conftest import ROOT, TOOL_TIMEOUT_S, run_tool
 
-pytestmark = pytest.mark.e2e
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(TOOL_TIMEOUT_S + 300)]  # above its one command's deadline
 
 
 def test_exp_run_set_param_reaches_the_stage(tmp_path):

@@ -18,10 +18,11 @@ from carmkin.config import compose
 from carmkin.data.samples import sample_columns
 from carmkin.files import sha256_file
 from carmkin.kinematics.robot import CarmTable
-from tests.conftest import ADDED_FAMILY, ROOT, SECOND_RUN_FAMILIES, run_tool
+from tests.conftest import ADDED_FAMILY, ROOT, SECOND_RUN_FAMILIES, SMOKE_TIMEOUT_S, run_tool
 
 # every test here shares the one smoke sandbox; `make test` (--dist loadfile) runs a module on one worker
-pytestmark = [pytest.mark.e2e, pytest.mark.timeout(3600)]  # the first test builds the smoke pipeline
+# the first test builds the smoke pipeline (SMOKE_TIMEOUT_S); the second run's wait stays below the rest
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(SMOKE_TIMEOUT_S + 1200)]
 
 
 def smoke_params() -> dict:
@@ -832,9 +833,10 @@ def finished(second_run: dict) -> Path:
     """The second run's project, once its `dvc repro` has ended well."""
     process = second_run["process"]
     try:
-        process.wait(timeout=1800)
+        process.wait(timeout=SMOKE_TIMEOUT_S)
     except subprocess.TimeoutExpired:
-        pytest.fail(f"the second run did not finish in 30 min:\n{second_run['log'].read_text()[-4000:]}")
+        log = second_run["log"].read_text()[-4000:]
+        pytest.fail(f"the second run did not finish in {SMOKE_TIMEOUT_S} s:\n{log}")
     assert process.returncode == 0, second_run["log"].read_text()[-4000:]
     return second_run["project"]
 

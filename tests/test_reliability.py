@@ -20,9 +20,11 @@ from carmkin.files import sha256_file
 from carmkin.learning.tuning import optuna_storage, study_spec
 from carmkin.settings import Params
 from carmkin.stages.train import configure
-from tests.conftest import ROOT, output, run_tool, start, tool_env, wait_for
+from tests.conftest import ROOT, TOOL_TIMEOUT_S, output, run_tool, start, tool_env, wait_for
 
-pytestmark = pytest.mark.e2e
+#: The module's deadline per test: above its longest test's own waits (two commands of TOOL_TIMEOUT_S and the
+#: waits between), so that those fire first and say what they waited for.
+pytestmark = [pytest.mark.e2e, pytest.mark.timeout(3 * TOOL_TIMEOUT_S)]
 SMALL = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"]
 
 

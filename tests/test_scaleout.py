@@ -5,6 +5,7 @@ submitit launcher, and bad storage URLs. The README's "Scaling out" section runs
 from __future__ import annotations
 
 import json
+import signal
 import socket
 import sys
 
@@ -15,12 +16,18 @@ from mlflow import MlflowClient
 
 from carmkin.cli.sandbox import make_sandbox
 from carmkin.learning.tuning import optuna_storage
-from tests.conftest import ROOT, output, run_tool, start, wait_for
+from tests.conftest import ROOT, TOOL_TIMEOUT_S, output, run_tool, start, wait_for
 
-pytestmark = pytest.mark.filterwarnings("ignore::optuna.exceptions.ExperimentalWarning")
+#: The module's deadline per test: at least its fixture's pipeline (TOOL_TIMEOUT_S) and its longest test's
+#: own waits (two sweeps of 900 s), so that the deadlines inside can fire first.
+pytestmark = [
+    pytest.mark.filterwarnings("ignore::optuna.exceptions.ExperimentalWarning"),
+    pytest.mark.timeout(TOOL_TIMEOUT_S + 2 * 900 + 300),
+]
 ONE_DOF = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"]
-#: Heartbeats every second, a trial without one for 3 s is stale: a dead worker is noticed in seconds.
-FAST_HEARTBEAT = ["tuning.heartbeat.interval_s=1", "tuning.heartbeat.grace_period_s=3"]
+#: Heartbeats every second, a trial without one for 20 s is stale: a dead worker is noticed in 20 s, and a
+#: live one on oversubscribed cores (a heartbeat late by seconds) is not taken for dead.
+FAST_HEARTBEAT = ["tuning.heartbeat.interval_s=1", "tuning.heartbeat.grace_period_s=20"]
 SWEEP = ["dof=5,9", "model=ridge", "direction=fk,ik", "profile=smoke"]  # the sweep of docs/scaleout.md
 
 
@@ -146,7 +153,14 @@ def test_three_workers_one_killed_mid_trial_the_study_still_reaches_its_budget(
             for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))
         )
 
-    wait_for(victim_cross_validating, 300, "the first worker to be in the middle of a trial", workers[0])
+    # frozen (SIGSTOP) as soon as it is seen in a trial, then the trial checked still RUNNING while nothing
+    # can move it on: the kill lands mid-trial whatever the machine's speed
+    while True:
+        wait_for(victim_cross_validating, 300, "the first worker to be in the middle of a trial", workers[0])
+        workers[0].send_signal(signal.SIGSTOP)
+        if victim_cross_validating():
+            break
+        workers[0].send_signal(signal.SIGCONT)  # the trial ended in between: wait for its next one
     workers[0].kill()
     workers[0].wait(timeout=30)
     finish(workers[1:])

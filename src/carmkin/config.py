@@ -63,12 +63,18 @@ def compose(overrides: Sequence[str] = (), conf_dir: Path | None = None) -> dict
     """Compose ``conf/config.yaml`` with Hydra's compose API and optional overrides; return a plain dict."""
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
+    from hydra.errors import HydraException
     from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
 
     conf_dir = (conf_dir or project_root() / CONF_DIR).resolve()
-    with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir)):
-        cfg = hydra_compose("config", overrides=list(overrides))
-    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+    try:
+        with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir)):
+            cfg = hydra_compose("config", overrides=list(overrides))
+        return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+    except (HydraException, OmegaConfBaseException) as exc:
+        problem = " ".join(str(exc).split())
+        raise ConfigError(f"overrides of {conf_dir}", list(overrides), problem) from None
 
 
 def dump(params: dict) -> str:
@@ -79,9 +85,23 @@ def dump(params: dict) -> str:
 def load_params(path: str | Path = PARAMS_FILE) -> dict:
     """Read the composed ``params.yaml`` and check it; raise ConfigError naming the first bad key."""
     path = Path(path)
+    if path.is_dir():
+        raise ConfigError(str(path), None, "a folder; give the params file (params.yaml)")
     if not path.is_file():
         raise ConfigError(str(path), None, "file not found; compose it from conf/ with `carmkin params`")
-    params = yaml.safe_load(path.read_text())
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise ConfigError(
+            str(path), None, f"UTF-8 text (line {line} has the byte 0x{data[exc.start]:02x})"
+        ) from None
+    try:
+        params = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        problem = " ".join(str(exc).split())
+        raise ConfigError(str(path), None, f"YAML, as `carmkin params` writes it ({problem})") from None
     validate(params)
     return params
 

@@ -3,7 +3,10 @@ column."""
 
 from __future__ import annotations
 
+import csv
 import sys
+import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +14,7 @@ import pandas as pd
 
 from carmkin.choices import CONVENTION_COLUMN
 from carmkin.config import user_params
-from carmkin.errors import InputDataError
+from carmkin.errors import CarmkinError, InputDataError
 from carmkin.kinematics.robot import check_pose_convention
 from carmkin.settings import Params, pose_convention
 
@@ -19,6 +22,9 @@ FK_CHUNK_ROWS = 50_000
 #: The columns ``carmkin fk`` adds to a joint file beside the pose: ``carmkin ik`` reads such a file as it is.
 FK_EXTRAS = ("collides", "clearance_mm")
 IK_CHUNK_ROWS = 10_000
+#: A numeric cell of this magnitude or more is refused: no joint (m, deg) or pose value of a C-arm comes near
+#: it, and 1e308 in a pose is an export or unit error (it would overflow the solvers).
+ABSURD = 1e6
 
 
 def numeric_column(
@@ -28,15 +34,19 @@ def numeric_column(
     ``first_row`` + position, or ``row_numbers[position]``)."""
     text = chunk[column].astype(str).str.strip()
     values = pd.to_numeric(text, errors="coerce").to_numpy(dtype=float)
-    bad = ~np.isfinite(values)
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(values) | (np.abs(values) >= ABSURD)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         shown = text.iloc[i]
-        problem = (
-            "is empty"
-            if shown == ""
-            else ("is NaN" if shown.lower() in ("nan", "na") else f"{shown!r} is not a finite number")
-        )
+        if shown == "":
+            problem = "is empty"
+        elif shown.lower() in ("nan", "na"):
+            problem = "is NaN"
+        elif np.isfinite(values[i]):
+            problem = f"{shown} is absurd (a magnitude of {ABSURD:g} or more: a unit or export error?)"
+        else:
+            problem = f"{shown!r} is not a finite number"
         row = first_row + i if row_numbers is None else int(row_numbers[i])
         raise InputDataError(source, f"value {problem}", row=row, column=column)
     return values
@@ -61,6 +71,58 @@ def check_utf8(path: Path) -> None:
             line += block.count(b"\n")
 
 
+def check_input(path: Path) -> None:
+    """Before any work: ``path`` is a file, UTF-8 (:func:`check_utf8`), and its header names each column
+    once (a header that looks ';'-separated gets a hint); InputDataError naming the file and line."""
+    source = str(path)
+    if not path.is_file():
+        raise InputDataError(source, "file not found" if not path.exists() else "not a file (a folder?)")
+    check_utf8(path)
+    with open(path, encoding="utf-8-sig", newline="") as handle:
+        names = next(csv.reader([handle.readline()]), [])
+    names = [n.strip() for n in names]
+    repeated = [n for n in dict.fromkeys(names) if n and names.count(n) > 1]
+    if repeated:
+        raise InputDataError(
+            source,
+            f"line 1: the column {repeated[0]!r} appears {names.count(repeated[0])} times; name each once",
+        )
+    if len(names) == 1 and ";" in names[0]:
+        raise InputDataError(
+            source,
+            f"line 1: one column {names[0]!r}: the file looks ';'-separated (a spreadsheet's export in some "
+            "locales); save it comma-separated",
+        )
+
+
+def check_numbers(path: Path, columns: Sequence[str]) -> None:
+    """Before any work (a patient loaded, a plan started): every non-empty cell of those ``columns`` the file
+    has (a waypoint file's joints and pose) is a finite number below :data:`ABSURD`; InputDataError naming
+    the row and column. Empty cells and the other columns are left to the file's reader."""
+    frame = read_text(path)
+    for column in (c for c in columns if c in frame.columns):
+        filled = frame[column].astype(str).str.strip() != ""
+        numeric_column(frame[filled], column, 1, str(path), np.flatnonzero(filled.to_numpy()) + 1)
+
+
+def check_output(flag: str, path: Path, inputs: Sequence[Path] = ()) -> None:
+    """Before any work: ``path`` (the value of ``flag``) can be written as a file: not a folder, not one of
+    the ``inputs``, in a folder that exists and can be written (probed with a temporary file)."""
+    if path.is_dir():
+        raise CarmkinError(f"{flag} {path}: a folder; give a file name")
+    for given in inputs:
+        if path.resolve() == Path(given).resolve():
+            raise CarmkinError(f"{flag} {path}: the input file itself; it would be overwritten")
+    parent = path.parent
+    if not parent.is_dir():
+        raise CarmkinError(f"{flag} {path}: the folder {parent} does not exist; create it first")
+    try:
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".carmkin-probe-"):
+            pass
+    except OSError as exc:
+        raise CarmkinError(f"{flag} {path}: the folder {parent} cannot be written ({exc.strerror})") from None
+
+
 def header(path: Path) -> list[str]:
     """The column names of a CSV file (none where it cannot be read: its reader then says why)."""
     try:
@@ -72,9 +134,7 @@ def header(path: Path) -> list[str]:
 def read_text(path: Path) -> pd.DataFrame:
     """A whole CSV file with a header, every cell as text; InputDataError if it is missing or unreadable."""
     source = str(path)
-    if not path.is_file():
-        raise InputDataError(source, "file not found")
-    check_utf8(path)
+    check_input(path)
     try:
         return pd.read_csv(path, dtype=str, keep_default_na=False)
     except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
@@ -95,9 +155,7 @@ def read_checked(
     Raises InputDataError naming the file, row and column on the first bad header, cell or empty file.
     """
     source = str(path)
-    if not path.is_file():
-        raise InputDataError(source, "file not found")
-    check_utf8(path)
+    check_input(path)
     rows = 0
     try:
         for chunk in pd.read_csv(path, dtype=str, keep_default_na=False, chunksize=chunk_rows):

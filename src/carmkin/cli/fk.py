@@ -9,7 +9,15 @@ from tqdm import tqdm
 
 from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
 from carmkin.cli.arguments import file_arguments, params_argument
-from carmkin.cli.csvfiles import FK_EXTRAS, check_limits, chosen_convention, read_checked, say_convention
+from carmkin.cli.csvfiles import (
+    FK_EXTRAS,
+    check_input,
+    check_limits,
+    check_output,
+    chosen_convention,
+    read_checked,
+    say_convention,
+)
 from carmkin.files import atomic_path
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
@@ -27,6 +35,8 @@ def fk_command(
     zyx without one; recorded in a ``pose_convention`` column), collision status and clearance for the joint
     rows of a CSV file."""
     dof = check_dof(dof)
+    check_input(input_path)
+    check_output("--output", output_path, [input_path])
     source = str(input_path)
     convention, why = chosen_convention(convention, params_path)
     robot = CarmTable(dof, pose_convention=convention)

@@ -18,6 +18,9 @@ from carmkin.cli.arguments import PATIENT_HELP, file_arguments, params_argument
 from carmkin.cli.csvfiles import (
     FK_EXTRAS,
     IK_CHUNK_ROWS,
+    check_input,
+    check_numbers,
+    check_output,
     check_recorded_convention,
     chosen_convention,
     header,
@@ -91,6 +94,7 @@ def solve_views(
     position of which is free is written with empty joints, status ``collides``, and the reason on stderr."""
     params = Params(user_params(params_path)[0])
     robot = CarmTable(dof, pose_convention=convention)
+    check_numbers(input_path, [*JOINT_CODES, *POSE_COMPONENTS])
     body, _ = chosen_patient(patient, params)
     checker = checker_for(robot, body)
     rule = ik_rule(params)
@@ -146,6 +150,8 @@ def ik_command(
     ``target`` in the patient, optional table positions; analytic only): :func:`solve_views`."""
     dof, method = check_dof(dof), check_method(method)
     check_flags(method, continuity, tol_mm, tol_deg)
+    check_input(input_path)
+    check_output("--output", output_path, [input_path])
     convention, why = chosen_convention(convention, params_path)
     if VIEW_COLUMN in header(input_path):
         if method != "analytic":

@@ -10,6 +10,7 @@ from pathlib import Path
 import yaml
 
 from carmkin.choices import DOF_CONFIGURATIONS
+from carmkin.cli.csvfiles import check_output
 from carmkin.config import compose, dump, validate
 from carmkin.files import write_atomic
 from carmkin.kinematics.redundancy import check_ik_rule
@@ -31,6 +32,8 @@ def check_params(raw: object) -> None:
 
 def params_command(overrides: Sequence[str], output: Path, check: bool) -> int:
     """Write ``output`` composed from conf/ with ``overrides``, or (``check``) exit 1 if it differs."""
+    if not check:
+        check_output("--output", output)
     composed = compose(overrides)
     check_params(composed)
     if check:

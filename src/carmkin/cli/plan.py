@@ -10,10 +10,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
+from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, JOINT_CODES, POSE_COMPONENTS, check_dof
 from carmkin.cli.arguments import PATIENT_HELP, file_arguments, params_argument
 from carmkin.cli.csvfiles import (
+    check_input,
     check_limits,
+    check_numbers,
+    check_output,
     check_recorded_convention,
     chosen_convention,
     numeric_column,
@@ -289,6 +292,9 @@ def plan_command(
             raise CarmkinError(f"{option} {path}: expected a .csv file name")
     if output_path.resolve() == summary_path.resolve():
         raise CarmkinError(f"--summary {summary_path} is the --output file; name another")
+    check_input(input_path)
+    for path, option in ((output_path, "--output"), (summary_path, "--summary")):
+        check_output(option, path, [input_path])
     params = Params(user_params(params_path)[0])
     settings = planning(params)
     if profile is not None:
@@ -296,6 +302,7 @@ def plan_command(
     convention, why = chosen_convention(convention, params_path)
     robot = CarmTable(dof, pose_convention=convention)
     rule = ik_rule(params)
+    check_numbers(input_path, [*JOINT_CODES, *POSE_COMPONENTS])
     body, _ = chosen_patient(patient, params)
     solver_ = AnalyticSolver(robot, rule, checker_for(robot, body), solver(params))
     waypoints = read_waypoints(robot, input_path, settings, rule, convention, why, solver_.checker, body)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from carmkin.cli.params import check_params
 from carmkin.config import compose, dump, project_root
+from carmkin.errors import CarmkinError
 
 #: DVC's record of the project's last run (its profile's params and hashes), left out of a sandbox.
 LOCK_FILE = Path("dvc.lock")
@@ -40,13 +41,22 @@ def make_sandbox(
     overrides: Sequence[str] = (),
     root: Path | None = None,
     files: Mapping[str, str] | None = None,
+    force: bool = False,
 ) -> Path:
-    """Copy the project but its dvc.lock to ``dest`` (replaced if present), add ``files`` (path in the
-    project -> text, e.g. a new ``conf/model/NAME.yaml``), compose params.yaml with ``overrides``, commit."""
+    """Copy the project but its dvc.lock to ``dest``, add ``files`` (path in the project -> text, e.g. a new
+    ``conf/model/NAME.yaml``), compose params.yaml with ``overrides``, commit. An existing ``dest`` is
+    refused, or with ``force`` replaced; a ``dest`` inside the project but its build/ folder is refused."""
     root = (root or project_root()).resolve()
     dest = Path(dest).resolve()
     if dest == root or root in dest.parents and not dest.is_relative_to(root / "build"):
-        raise ValueError(f"sandbox {dest} must lie outside the project (or under its build/ folder)")
+        raise CarmkinError(
+            f"sandbox {dest}: inside the project {root}; choose a folder outside it (or under build/)"
+        )
+    if dest.exists() and not force:
+        raise CarmkinError(f"sandbox {dest}: exists; pass --force to replace it (its contents are deleted)")
+    if dest.is_file() or dest.is_symlink():
+        raise CarmkinError(f"sandbox {dest}: a file, not a folder")
+    compose(overrides, conf_dir=root / "conf")  # bad overrides are refused before anything is copied
     if dest.exists():
         shutil.rmtree(dest)
     for rel in project_files(root):
@@ -66,9 +76,9 @@ def make_sandbox(
     return dest
 
 
-def sandbox_command(dest: Path, overrides: Sequence[str]) -> Path:
+def sandbox_command(dest: Path, overrides: Sequence[str], force: bool = False) -> Path:
     """Make the sandbox and say where it is and how to run it."""
-    made = make_sandbox(dest, overrides)
+    made = make_sandbox(dest, overrides, force=force)
     print(
         f"project copied to {made} with params composed from {list(overrides)}; "
         f"run `dvc repro` there (MLflow store: {made / 'mlflow.db'})"
@@ -85,10 +95,13 @@ DESCRIPTION = (
 
 
 def arguments(verb: argparse.ArgumentParser) -> None:
-    verb.add_argument("dest", type=Path, help="folder to create (replaced if it exists)")
+    verb.add_argument("dest", type=Path, help="folder to create (outside the project, or under its build/)")
     verb.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. profile=smoke")
+    verb.add_argument(
+        "--force", action="store_true", help="replace DEST if it exists (deleting its contents)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    sandbox_command(args.dest, args.overrides)
+    sandbox_command(args.dest, args.overrides, args.force)
     return 0

@@ -11,7 +11,15 @@ import pandas as pd
 
 from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof
 from carmkin.cli.arguments import PATIENT_HELP, params_argument
-from carmkin.cli.csvfiles import check_columns, check_limits, header, numeric_column, read_text
+from carmkin.cli.csvfiles import (
+    check_columns,
+    check_input,
+    check_limits,
+    check_output,
+    header,
+    numeric_column,
+    read_text,
+)
 from carmkin.cli.patient import chosen_patient
 from carmkin.config import user_params
 from carmkin.errors import CarmkinError, InputDataError
@@ -139,6 +147,10 @@ def show_command(
     _check_suffix(output_path, ".html", "--output")
     if png_path is not None:
         _check_suffix(png_path, ".png", "--png")
+    check_input(input_path)
+    for path, option in ((output_path, "--output"), (png_path, "--png")):
+        if path is not None:
+            check_output(option, path, [input_path])
     robot = CarmTable(dof)
     trajectory = TIME_COLUMN in header(input_path)
     if trajectory and rows is not None:

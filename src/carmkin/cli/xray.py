@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from carmkin.choices import check_dof
+from carmkin.choices import JOINT_CODES, POSE_COMPONENTS, check_dof
 from carmkin.cli.arguments import PATIENT_HELP, file_arguments, params_argument
-from carmkin.cli.csvfiles import chosen_convention
+from carmkin.cli.csvfiles import check_input, check_numbers, check_output, chosen_convention
 from carmkin.cli.patient import checker_for, chosen_patient
 from carmkin.cli.plan import read_waypoints
 from carmkin.cli.show import parse_rows
@@ -52,10 +52,15 @@ def xray_command(
         raise CarmkinError(f"--output {output_path}: expected a .png file name (not a folder)")
     if geometry_path is not None and geometry_path.suffix.lower() != ".json":
         raise CarmkinError(f"--geometry {geometry_path}: expected a .json file name")
+    check_input(input_path)
+    for path, option in ((output_path, "--output"), (geometry_path, "--geometry")):
+        if path is not None:
+            check_output(option, path, [input_path])
     params = Params(user_params(params_path)[0])
     convention, why = chosen_convention(convention, params_path)
     robot = CarmTable(dof, pose_convention=convention)
     rule = ik_rule(params)
+    check_numbers(input_path, [*JOINT_CODES, *POSE_COMPONENTS])
     patient, settings = chosen_patient(patient_flag, params)
     if patient is None:
         raise CarmkinError("carmkin xray needs a patient: --patient example, a NIfTI file or a DICOM folder")
