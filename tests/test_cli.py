@@ -274,11 +274,11 @@ def free_inputs(folder: Path, rows: int) -> tuple[Path, Path]:
 
 @pytest.mark.parametrize(
     ("verb", "small", "large"),
-    [("fk", 2 * FK_CHUNK_ROWS, 4 * FK_CHUNK_ROWS), ("ik", IK_CHUNK_ROWS + 2_000, 3 * IK_CHUNK_ROWS)],
+    [("fk", FK_CHUNK_ROWS + 2_000, 3 * FK_CHUNK_ROWS), ("ik", IK_CHUNK_ROWS + 2_000, 3 * IK_CHUNK_ROWS)],
 )
 def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path, verb, small, large):
-    """Files of two chunks and of three or four (so that both hold a full one): the longer one's peak memory
-    stays within 30 MiB of the shorter's (chunks, not the whole file; ik: the analytic solver); every row is
+    """Files of two chunks and of three (so that both hold a full one): the longer one's peak memory stays
+    within 30 MiB of the shorter's (chunks, not the whole file; ik: the analytic solver); every row is
     written, every pose solved."""
     from carmkin.bench.stream import measure
 

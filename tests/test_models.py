@@ -326,10 +326,18 @@ def test_the_budget_benchmark_prices_every_family_and_direction(capsys):
         assert r["refit_min"] == pytest.approx(per_model * r["units"] * r["s_per_unit"] / 60)
 
 
+#: LightGBM's bins per feature as the paper protocol's boosting family fixes them (conf/model/paper_gbm.yaml).
+MAX_BIN = declared_families("paper")["gbm"].fixed["max_bin"]
 STAGED_HYPER = {
     "rf": {**HYPER["rf"], "max_samples": 0.5, "max_leaf_nodes": 64},
     "gbm exact": {"booster": "exact", "learning_rate": 0.2, "max_depth": 3},
-    "gbm lightgbm": {"booster": "lightgbm", "learning_rate": 0.2, "max_depth": 3, "n_jobs": 2},
+    "gbm lightgbm": {
+        "booster": "lightgbm",
+        "learning_rate": 0.2,
+        "max_depth": 3,
+        "n_jobs": 2,
+        "max_bin": MAX_BIN,
+    },
 }
 
 
@@ -465,7 +473,10 @@ def test_the_booster_comparison_gives_the_same_errors_however_many_fits_run_at_o
 
     task, joints, pose = fk_data
     chosen = {c.name: {"learning_rate": 0.2, "n_estimators": 15, "max_depth": 3} for c in task.components}
-    boosters = {"exact": {"booster": "exact"}, "lightgbm": {"booster": "lightgbm", "n_jobs": 1}}
+    boosters = {
+        "exact": {"booster": "exact"},
+        "lightgbm": {"booster": "lightgbm", "n_jobs": 1, "max_bin": MAX_BIN},
+    }
     frames_of = lambda seed: ((joints[:1500], pose[:1500]), (joints[1500:], pose[1500:]))  # noqa: E731
     family = declared_families()["gbm"]
     one, two = (booster_errors(task, family, chosen, boosters, frames_of, [0, 1], n) for n in (1, 2))

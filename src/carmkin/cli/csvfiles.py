@@ -18,7 +18,7 @@ from carmkin.errors import CarmkinError, InputDataError
 from carmkin.kinematics.robot import check_pose_convention
 from carmkin.settings import Params, pose_convention
 
-FK_CHUNK_ROWS = 50_000
+FK_CHUNK_ROWS = 10_000  # rows read, solved and written at a time (the memory does not grow with the file)
 #: The columns ``carmkin fk`` adds to a joint file beside the pose: ``carmkin ik`` reads such a file as it is.
 FK_EXTRAS = ("collides", "clearance_mm")
 IK_CHUNK_ROWS = 10_000

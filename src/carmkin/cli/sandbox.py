@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import shutil
 import subprocess
+import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -44,8 +45,9 @@ def make_sandbox(
     force: bool = False,
 ) -> Path:
     """Copy the project but its dvc.lock to ``dest``, add ``files`` (path in the project -> text, e.g. a new
-    ``conf/model/NAME.yaml``), compose params.yaml with ``overrides``, commit. An existing ``dest`` is
-    refused, or with ``force`` replaced; a ``dest`` inside the project but its build/ folder is refused."""
+    ``conf/model/NAME.yaml``), compose params.yaml with ``overrides``, commit; built beside ``dest`` and moved
+    there only when all went well (bad overrides leave nothing). An existing ``dest`` is refused, or with
+    ``force`` replaced; a ``dest`` inside the project but its build/ folder is refused."""
     root = (root or project_root()).resolve()
     dest = Path(dest).resolve()
     if dest == root or root in dest.parents and not dest.is_relative_to(root / "build"):
@@ -56,24 +58,35 @@ def make_sandbox(
         raise CarmkinError(f"sandbox {dest}: exists; pass --force to replace it (its contents are deleted)")
     if dest.is_file() or dest.is_symlink():
         raise CarmkinError(f"sandbox {dest}: a file, not a folder")
-    compose(overrides, conf_dir=root / "conf")  # bad overrides are refused before anything is copied
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))  # dest only once all went well
+    try:
+        _fill(staging, root, overrides, files)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
     if dest.exists():
         shutil.rmtree(dest)
+    staging.rename(dest)
+    return dest
+
+
+def _fill(folder: Path, root: Path, overrides: Sequence[str], files: Mapping[str, str] | None) -> None:
+    """The project's files in ``folder``, ``files`` added, params.yaml composed there, one commit."""
     for rel in project_files(root):
         if rel == LOCK_FILE:
             continue
-        target = dest / rel
+        target = folder / rel
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(root / rel, target)
     for rel, text in (files or {}).items():
-        (dest / rel).parent.mkdir(parents=True, exist_ok=True)
-        (dest / rel).write_text(text)
-    params = compose(overrides, conf_dir=dest / "conf")
+        (folder / rel).parent.mkdir(parents=True, exist_ok=True)
+        (folder / rel).write_text(text)
+    params = compose(overrides, conf_dir=folder / "conf")
     check_params(params)
-    (dest / "params.yaml").write_text(dump(params))
+    (folder / "params.yaml").write_text(dump(params))
     for command in (["init", "-q"], ["add", "-A"], ["commit", "-q", "-m", f"sandbox: {' '.join(overrides)}"]):
-        subprocess.run(["git", *GIT_IDENTITY, *command], cwd=dest, check=True, capture_output=True)
-    return dest
+        subprocess.run(["git", *GIT_IDENTITY, *command], cwd=folder, check=True, capture_output=True)
 
 
 def sandbox_command(dest: Path, overrides: Sequence[str], force: bool = False) -> Path:

@@ -284,6 +284,10 @@ def scene_png(
             )
             cones.append(clinic.cone() @ ee[:3, :3].T + ee[:3, 3])
     edges = np.array([(0, 0, 0, 0.15) if len(f) == 4 else (0, 0, 0, 0.0) for f in faces])
+    # one vertex count for every face (a shorter one repeats its last vertex): matplotlib pads ragged faces
+    # with uninitialised values, which its autoscaling then reads (an infinite axis limit, now and then)
+    most = max(len(f) for f in faces)
+    faces = [np.vstack([f, np.repeat(np.asarray(f)[-1:], most - len(f), axis=0)]) for f in faces]
     axes.add_collection3d(
         Poly3DCollection(faces, facecolors=colours, edgecolors=edges, linewidths=0.3, shade=True)
     )
