@@ -193,7 +193,7 @@ def test_ik_analytic_is_the_default_and_says_what_it_could_not_solve(tmp_path, c
     assert result["status"].iloc[-1] == "unreachable" and result[list(robot.codes)].iloc[-1].isna().all()
     assert result["pos_err_mm"].iloc[-1] > 1000.0  # its distance: metres from anything reachable
     solved = result.iloc[:-1]
-    assert set(solved["status"]) <= {"ok", "collides"} and (solved["status"] == "ok").mean() >= 0.9
+    assert (solved["status"] == "ok").all(), solved["status"].value_counts()  # a free solution exists: q
     assert (solved["pos_err_mm"] < 1e-6).all() and (solved["rot_err_deg"] < 1e-6).all()
     assert solved["within_limits"].all() and (solved["iterations"] == 0).all()
 

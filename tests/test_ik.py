@@ -249,7 +249,11 @@ def test_ik_reads_poses_in_the_papers_xyz_convention(method):
         solved = analytic_for(robot).solve(poses)
     else:
         solved = NumericIk(robot, solver_settings()).solve(poses)
-    assert solved.reached.mean() >= 0.95 and np.all(solved.pos_err_mm[solved.reached] < SUCCESS_MM)
+    if method == "analytic":  # exact: every free pose reached
+        assert solved.reached.all(), np.flatnonzero(~solved.reached)
+    else:  # Levenberg-Marquardt from mid-range may stall in a local minimum (its retries bound how often)
+        assert solved.reached.mean() >= 0.95
+    assert np.all(solved.pos_err_mm[solved.reached] < SUCCESS_MM)
     assert np.allclose(
         robot.fk(solved.q[solved.reached]).as_components()[:, :3], poses[solved.reached, :3], atol=1e-6
     )

@@ -299,8 +299,14 @@ def test_headline_cells_cover_the_seeds_the_own_encodings_and_the_epoch_cap(smok
     capped = cells[cells["dof"] == h["epoch_cap_dof"]]
     assert set(capped["family"]) == {"mlp_small", "mlp", "mlp_pca"} and "uncapped" in set(capped["variant"])
     trees = pd.read_csv(smoke_project / "reports/headline/gbm_trees.csv")
-    for _, part in trees.groupby(["direction", "component"]):
-        assert part["trees"].is_monotonic_increasing and part["mae"].iloc[-1] < part["mae"].iloc[0]
+    tuned = pd.read_csv(smoke_project / "reports/tuning/optima.csv")
+    tuned = tuned[(tuned["dof"] == h["dof"]) & (tuned["family"] == "gbm")]
+    for (direction, component), part in trees.groupby(["direction", "component"]):
+        # the curve's tree counts: conf's headline.trees below the model's own tree count, then that count
+        row = tuned[(tuned["direction"] == direction) & (tuned["component"] == component)].iloc[0]
+        most = json.loads(row["hyperparameters"])["n_estimators"]
+        assert list(part["trees"]) == [k for k in h["trees"] if k < most] + [most]
+        assert part["mae"].iloc[-1] < part["mae"].iloc[0]
 
 
 def test_comparison_report_lists_every_paper_cell(smoke_project):
@@ -520,8 +526,18 @@ def test_interpretability_tables_and_trees(smoke_project):
     impurity = table[table["kind"] == "impurity"]
     # through public API only: RF publishes feature_importances_ and its trees, LightGBM its split gains
     assert set(impurity["family"]) == {"rf", "gbm"}
-    for _, part in impurity.groupby(["family", "component"]):
-        assert part["value"].sum() == pytest.approx(1.0) and (part["value"] >= 0).all()
+    # the forest's values are scikit-learn's own feature_importances_, summed over a joint's sin and cos
+    # (feature names from the encoding: "sin CW", "cos CW", "CL")
+    from carmkin.learning.models import load_model
+
+    forest = load_model(smoke_project / "models/dof9/fk-rf.joblib")
+    for component, estimator in forest.estimators.items():
+        final = estimator[-1] if hasattr(estimator, "steps") else estimator
+        names = forest.task.feature_names()
+        expected = pd.Series(final.feature_importances_, index=[n.split()[-1] for n in names])
+        expected = expected.groupby(level=0).sum()
+        ours = impurity[(impurity["family"] == "rf") & (impurity["component"] == component)]
+        assert np.allclose(ours.set_index("joint")["value"].loc[expected.index], expected, rtol=1e-8, atol=0)
     figures = {p.stem for p in (smoke_project / "reports/figures/interpret/dof9").glob("*.png")}
     assert figures == {"tree_rf", "importance_permutation", "importance_impurity"}
     for name in figures:
