@@ -34,12 +34,25 @@ def test_fk_writes_poses_collision_and_clearance(tmp_path, cli_robots):
     result = pd.read_csv(out)
     extras = ["pose_convention", "collides", "clearance_mm"]
     assert list(result.columns) == [*robot.codes, *POSE_COMPONENTS, *extras]
-    assert np.allclose(result[list(POSE_COMPONENTS)].to_numpy(), robot.fk(q).as_components(), atol=1e-9)
+    # against another engine: numpy FK from the URDF and python-fcl (crosscheck), rotations through scipy
+    from scipy.spatial.transform import Rotation
+
+    from carmkin.crosscheck.fcl_engine import FclCarmTable
+
+    engine = FclCarmTable(9)
+    translation, rotation = engine.pose(q)
+    assert np.allclose(result[["tx", "ty", "tz"]].to_numpy(), translation, atol=1e-9)
+    angles = result[["rx", "ry", "rz"]].to_numpy()
+    convention = result["pose_convention"].iloc[0]  # R = Rx Ry Rz (xyz) or Rz Ry Rx (zyx): intrinsic
+    written = Rotation.from_euler("XYZ" if convention == "xyz" else "ZYX", angles if convention == "xyz"
+                                  else angles[:, ::-1], degrees=True).as_matrix()  # fmt: skip
+    assert np.allclose(written, rotation, atol=1e-9)
     assert result.loc[0, ["tx", "ty", "tz"]].tolist() == pytest.approx([0.31, -0.075, 0.35])
-    report = CollisionChecker(robot).check(q)
-    assert result["collides"].tolist() == report.collides.tolist()
-    assert np.allclose(result["clearance_mm"], report.clearance_m * 1000, equal_nan=True)
-    assert result["collides"].any() and not result["collides"].all()
+    flags, _ = engine.collides(q)
+    assert result["collides"].tolist() == flags.tolist()
+    free = ~flags
+    assert np.abs(result["clearance_mm"][free] - engine.distance(q[free]) * 1000).max() < 0.1  # GJK: 0.1 mm
+    assert result["clearance_mm"][flags].isna().all() and flags.any() and not flags.all()
 
 
 @pytest.mark.parametrize(
