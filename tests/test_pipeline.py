@@ -227,7 +227,14 @@ def test_mlflow_holds_studies_trials_and_registered_models(smoke_project):
     model = mlflow.pyfunc.load_model("models:/carmkin-fk-9dof@best")
     samples = pd.read_parquet(smoke_project / "data/raw/dof9/samples.parquet").head(5)
     predicted = model.predict(samples[["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"]])
-    assert list(predicted.columns) == ["tx", "ty", "tz", "rx", "ry", "rz"] and predicted.notna().all().all()
+    assert list(predicted.columns) == ["tx", "ty", "tz", "rx", "ry", "rz"]
+    # the registry's model (MLflow's artifact) is the train stage's bundle (DVC's output), exactly
+    from carmkin.learning.models import load_model
+
+    family = registered["carmkin-fk-9dof"]["family"]
+    bundle = load_model(smoke_project / f"models/dof9/fk-{family}.joblib")
+    expected = bundle.predict(samples[list(bundle.task.robot.codes)])
+    assert np.array_equal(predicted.to_numpy(), expected.to_numpy())
     signature = model.metadata.get_input_schema().input_names()
     assert signature == ["CL", "CV", "CW", "CH", "CT", "CO", "TV", "TL", "TT"]
     evaluated = client.search_runs([experiment.experiment_id], "tags.stage = 'evaluate'", max_results=50000)

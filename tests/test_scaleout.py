@@ -9,6 +9,7 @@ import signal
 import socket
 import sys
 
+import numpy as np
 import optuna
 import pandas as pd
 import pytest
@@ -123,7 +124,16 @@ def test_the_pipeline_logs_to_an_mlflow_server_on_postgresql(cluster_project, ml
         mlflow.set_tracking_uri(before)
     samples = pd.read_parquet(cluster_project / "data/raw/dof5/samples.parquet").head(5)
     predicted = model.predict(samples[["CV", "CW", "CH", "CT", "CO"]])
-    assert list(predicted.columns) == ["tx", "ty", "tz", "rx", "ry", "rz"] and predicted.notna().all().all()
+    assert list(predicted.columns) == ["tx", "ty", "tz", "rx", "ry", "rz"]
+    # through the server's artifact proxy: the train stage's own bundle, prediction for prediction
+    from carmkin.learning.models import load_model
+
+    fk_best = call("/api/2.0/mlflow/registered-models/alias?name=carmkin-fk-5dof&alias=best")["model_version"]
+    family = next(t["value"] for t in fk_best["tags"] if t["key"] == "family")
+    bundle = load_model(cluster_project / f"models/dof5/fk-{family}.joblib")
+    assert np.array_equal(
+        predicted.to_numpy(), bundle.predict(samples[["CV", "CW", "CH", "CT", "CO"]]).to_numpy()
+    )
 
 
 @pytest.mark.e2e
