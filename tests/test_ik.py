@@ -163,7 +163,7 @@ def test_the_ik_benchmark_reports_both_methods_on_the_same_poses(capsys):
     row, *sets = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines()]
     assert row["dof"] == 7 and row["poses"] == 30 and sum(row["analytic_status"].values()) == 30
     assert row["analytic_status"]["unreachable"] == 0 and row["analytic_max_pos_err_mm"] < 1e-4
-    assert row["numeric_poses"] == 5 and row["numeric_success"] >= 0.8
+    assert row["numeric_poses"] == 5 and row["numeric_success"] >= 0.8  # LM, not exact: a seed may stall
     assert [(s["set"], s["noise"]) for s in sets] == [
         ("views", 0.0), ("views", 1e-9), ("views", 1e-7), ("views", 1e-5), ("near_table", 1e-8)
     ]

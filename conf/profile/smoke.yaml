@@ -45,7 +45,6 @@ baseline:
   max_poses: 100
   fk_latency_samples: 100
 planning:
-  planning_time_s: 1.0
   free_positions: 500    # a view without a free start position searches this many (the paper profile: 2,000)
   stage:
     sequences: 2
