@@ -132,9 +132,9 @@ def header(path: Path) -> list[str]:
 
 
 def read_text(path: Path) -> pd.DataFrame:
-    """A whole CSV file with a header, every cell as text; InputDataError if it is missing or unreadable."""
+    """A whole CSV file with a header, every cell as text; InputDataError if it is unreadable. The verb has
+    checked the file once on entry (:func:`check_input`: it exists, is UTF-8, names each column once)."""
     source = str(path)
-    check_input(path)
     try:
         return pd.read_csv(path, dtype=str, keep_default_na=False)
     except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
@@ -152,10 +152,11 @@ def read_checked(
     """Yield (first row number, chunk, (n, k) float values of ``expected``) of a CSV read in chunks; the
     ``optional`` columns may be there too (in the chunk, as text).
 
-    Raises InputDataError naming the file, row and column on the first bad header, cell or empty file.
+    Raises InputDataError naming the file, row and column on the first bad header, cell or empty file. The
+    verb has checked the file once on entry (:func:`check_input`); a large file is not scanned again on
+    every pass.
     """
     source = str(path)
-    check_input(path)
     rows = 0
     try:
         for chunk in pd.read_csv(path, dtype=str, keep_default_na=False, chunksize=chunk_rows):
