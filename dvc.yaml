@@ -193,7 +193,6 @@ stages:
       - src/carmkin/tracking/runs.py
       params:
       - evaluate
-      - model
       - train.directions
       - train.seed
       - profile.name
@@ -243,7 +242,6 @@ stages:
       - src/carmkin/tracking/runs.py
       params:
       - robustness
-      - model
       - train.directions
       - profile.name
       outs:
@@ -344,7 +342,6 @@ stages:
       - src/carmkin/tracking/runs.py
       params:
       - revalidate
-      - model
       - profile.name
       outs:
       - reports/revalidate/dof${item}.csv:
@@ -460,7 +457,6 @@ stages:
       - src/carmkin/tracking/runs.py
       params:
       - assess
-      - model
       - train.directions
       - imaging
       - planning.views
@@ -520,7 +516,6 @@ stages:
       params:
       - dofs
       - interpret
-      - model
       - train.seed
       - profile.name
       outs:
@@ -813,7 +808,6 @@ stages:
       - ik_solver
       - robot.ik
       - train.seed
-      - model
       - profile.name
       outs:
       - reports/baseline/dof${item}.csv:

@@ -78,7 +78,6 @@ stages:
       - models/dof${item}
       params:
       - evaluate
-      - model
       - train.directions
       - train.seed
       - profile.name
@@ -98,7 +97,6 @@ stages:
       - models/dof${item}
       params:
       - robustness
-      - model
       - train.directions
       - profile.name
       outs:
@@ -137,7 +135,6 @@ stages:
       - models/dof${item}
       params:
       - revalidate
-      - model
       - profile.name
       outs:
       - reports/revalidate/dof${item}.csv:
@@ -177,7 +174,6 @@ stages:
       - models/dof${item}
       params:
       - assess
-      - model
       - train.directions
       - imaging
       - planning.views
@@ -206,7 +202,6 @@ stages:
       params:
       - dofs
       - interpret
-      - model
       - train.seed
       - profile.name
       outs:
@@ -345,7 +340,6 @@ stages:
       - ik_solver
       - robot.ik
       - train.seed
-      - model
       - profile.name
       outs:
       - reports/baseline/dof${item}.csv:

@@ -901,7 +901,8 @@ def test_a_family_added_by_one_conf_file_is_tuned_refit_and_evaluated(second_run
     optima = pd.read_csv(project / "reports/train/optima_dof5.csv")
     added = optima[optima["family"] == ADDED_FAMILY]
     assert set(added["direction"]) == {"fk", "ik"} and len(added) == 6 + 5
-    assert (added["source"] == "tuned").all() and (added["trials_complete"] == 4).all()  # the 2 x 2 grid
+    grid = smoke_params()["tuning"]["max_grid_points"]  # of its 2 x 2 grid, the points the profile allows
+    assert (added["source"] == "tuned").all() and (added["trials_complete"] == min(grid, 4)).all()
     for chosen in added["hyperparameters"].map(json.loads):
         assert chosen["max_depth"] in (4, 8) and chosen["min_samples_leaf"] in (1, 4)
     model = load_model(project / f"models/dof5/fk-{ADDED_FAMILY}.joblib")

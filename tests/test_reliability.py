@@ -205,8 +205,10 @@ def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_pr
     assert mismatch.returncode == 2 and "was created from other settings or data" in mismatch.stderr
 
 
-def test_the_same_grid_through_the_dvc_queue(tmp_path):
-    project = make_sandbox(tmp_path / "queue", SMALL, root=ROOT)
+def test_the_same_grid_through_the_dvc_queue(small_project):
+    """Two experiments of one family each through `dvc queue` on the small project: its data and splits
+    (the same params) are not made again, each experiment trains and evaluates its family alone."""
+    project = small_project
     for family in ("ridge", "knn"):
         run_tool(
             [
@@ -244,3 +246,5 @@ def test_the_same_grid_through_the_dvc_queue(tmp_path):
         assert run["data"]["params"]["params.yaml"]["data"]["model"].keys() == {family}
         metrics = run["data"]["metrics"]["reports/metrics/evaluate/dof5.json"]["data"]
         assert {key.split("/")[1] for key in metrics["test"]} == {family}
+        log = run_tool(["dvc", "queue", "logs", f"grid-{family}"], cwd=project).stdout
+        assert "Stage 'split@5' didn't change, skipping" in log and "Running stage 'train@5'" in log, log

@@ -34,13 +34,14 @@ SWEEP = ["dof=5,9", "model=ridge", "direction=fk,ik", "profile=smoke"]  # the sw
 
 @pytest.fixture(scope="module")
 def cluster_project(tmp_path_factory, postgres, mlflow_server):
-    """A one-DoF, two-family smoke sandbox whose whole pipeline (`dvc repro results`) kept its studies in
-    PostgreSQL and logged to the MLflow server on PostgreSQL."""
+    """A one-DoF, two-family smoke sandbox whose pipeline up to its evaluation (`dvc repro evaluate@5`: the
+    stages that write data, studies, models and their registry) kept its studies in PostgreSQL and logged to
+    the MLflow server on PostgreSQL (every stage tracks through one `stage_run`: tests/test_pipeline.py)."""
     storage = postgres.url(postgres.createdb("optuna"))
     # two families (ridge: the load test's, gbm: the killed worker's): the pipeline's cost is not the point
     overrides = [*ONE_DOF, "model=[ridge,gbm]", *FAST_HEARTBEAT, f"tuning.storage='{storage}'"]
     project = make_sandbox(tmp_path_factory.mktemp("cluster") / "project", overrides, root=ROOT)
-    run_tool(["dvc", "repro", "results"], cwd=project, env={"MLFLOW_TRACKING_URI": mlflow_server.url})
+    run_tool(["dvc", "repro", "evaluate@5"], cwd=project, env={"MLFLOW_TRACKING_URI": mlflow_server.url})
     return project
 
 
@@ -90,16 +91,7 @@ def test_the_pipeline_logs_to_an_mlflow_server_on_postgresql(cluster_project, ml
     )["runs"]
     tags = [{t["key"]: t["value"] for t in r["data"].get("tags", [])} for r in found]
     stages = {t["stage"] for t in tags if "mlflow.parentRunId" not in t}
-    assert {
-        "generate",
-        "split",
-        "train",
-        "evaluate",
-        "robustness",
-        "domain",
-        "revalidate",
-        "results",
-    } <= stages
+    assert stages == {"generate", "split", "train", "evaluate"}
     assert all(r["info"]["status"] == "FINISHED" for r in found)
     evaluate = [(r, t) for r, t in zip(found, tags) if t.get("stage") == "evaluate"]
     ik_model = next(r for r, t in evaluate if t.get("family") == "gbm" and t.get("direction") == "ik")

@@ -19,7 +19,7 @@ train:
 tuning:
   timeout_s: 60
   max_trials: 1          # every TPE study one trial
-  max_grid_points: 4     # every grid study its first 4 points (GridSampler's seeded order; the paper profile: all)
+  max_grid_points: 2     # every grid study its first 2 points (GridSampler's seeded order; the paper profile: all)
   mlp_max_epochs: {cv: 3, refit: 6}
 evaluate:
   latency_samples: 10

@@ -234,6 +234,14 @@ class KinematicsModel:
         return state
 
 
+def trained_families(summary: Path) -> tuple[str, ...]:
+    """The families a ``train`` stage trained, in its conf order, read from its summary (``training.json``):
+    the later stages take every family the models folder holds, not the params' list."""
+    import json
+
+    return tuple(json.loads(summary.read_text())["families"])
+
+
 def load_model(path: Path) -> KinematicsModel:
     """A model bundle written by the ``train`` stage, set to predict in one thread."""
     import joblib  # a bundle of an MLP family imports carmkin.learning.mlp (and torch) as it unpickles

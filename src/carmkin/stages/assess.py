@@ -41,7 +41,7 @@ from carmkin.imaging.volume import load_ct
 from carmkin.kinematics.ik import AnalyticSolver
 from carmkin.kinematics.robot import CarmTable, euler_deg, rotation_matrices
 from carmkin.learning import settings as learning
-from carmkin.learning.models import load_model
+from carmkin.learning.models import load_model, trained_families
 from carmkin.paths import PATHS
 from carmkin.planning.settings import views as named_views
 from carmkin.reporting.radiograph import comparison_png
@@ -57,7 +57,6 @@ WITHIN_MM = (1.0, 5.0)
 class AssessStage:
     tracking: settings.TrackingSettings
     assess: settings.AssessSettings
-    families: tuple[str, ...]
     directions: tuple[str, ...]
     imaging: ImagingSettings
     views: dict
@@ -75,7 +74,6 @@ def configure(params: settings.Params, dof: int) -> AssessStage:
     return AssessStage(
         settings.tracking(params),
         assessment,
-        tuple(learning.families(params)),
         learning.directions(params),
         imaging(params),
         {name: dict(views[name]) for name in assessment.views},
@@ -137,7 +135,7 @@ class IkAnswers:
 
     def __init__(self, stage: AssessStage, dof: int, robot: CarmTable):
         self.robot = robot
-        families = stage.families if "ik" in stage.directions else ()
+        families = trained_families(PATHS.training_summary(dof)) if "ik" in stage.directions else ()
         self.models = {f: load_model(PATHS.model(dof, "ik", f)) for f in families}
         self.exact = AnalyticSolver(robot, stage.rule, None, stage.solver)
 
@@ -171,7 +169,7 @@ def image_rows(stage: AssessStage, dof: int, robot: CarmTable, answers: IkAnswer
         joints, true_poses = learning_frames(samples, index, "fk", "test")
         true_ee = pose_placements(true_poses, stage.convention)
         points = landmarks(true_ee[:, :3, 3], stage.assess.cube_mm)
-        for family in stage.families:
+        for family in trained_families(PATHS.training_summary(dof)):
             model = load_model(PATHS.model(dof, "fk", family))
             predicted = pose_placements(model.predict(joints), model.task.robot.pose_convention)
             numbers = summarise(*landmark_errors(true_ee, predicted, points, detector))

@@ -19,7 +19,7 @@ from carmkin.files import write_csv, write_json
 from carmkin.kinematics.ik import AnalyticSolver, IkSolutions, NumericIk
 from carmkin.kinematics.robot import CarmTable
 from carmkin.learning import settings as learning
-from carmkin.learning.models import load_model
+from carmkin.learning.models import load_model, trained_families
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.tracking.runs import stage_run
@@ -32,7 +32,6 @@ class BaselineStage:
     solver: settings.SolverSettings
     rule: settings.IkRule
     seed: int
-    families: tuple[str, ...]  # trained for IK by the train stage, in name order
 
 
 def configure(params: settings.Params, dof: int) -> BaselineStage:
@@ -42,7 +41,6 @@ def configure(params: settings.Params, dof: int) -> BaselineStage:
         settings.solver(params),
         settings.ik_rule(params),
         learning.seed(params),
-        tuple(sorted(learning.families(params))),
     )
 
 
@@ -213,7 +211,8 @@ def run(stage: BaselineStage, dof: int) -> pd.DataFrame:
     samples, index = learning_data(PATHS, dof)
     poses_in, _ = subsample(learning_frames(samples, index, "ik", "test"), stage.baseline.max_poses, seed)
     best = best_family("ik", dof)
-    models = {family: load_model(PATHS.model(dof, "ik", family)) for family in stage.families}
+    families = sorted(trained_families(PATHS.training_summary(dof)))  # in name order
+    models = {family: load_model(PATHS.model(dof, "ik", family)) for family in families}
     robot = models[best].task.robot
     solver = NumericIk(robot, stage.solver)
     analytic = AnalyticSolver(robot, stage.rule, solver.checker, stage.solver)

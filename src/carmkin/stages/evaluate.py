@@ -17,7 +17,7 @@ from carmkin.data.splits import SUBSETS
 from carmkin.files import write_csv, write_json
 from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, runtime, tidy
-from carmkin.learning.models import ComponentRecord, load_model
+from carmkin.learning.models import ComponentRecord, load_model, trained_families
 from carmkin.paths import PATHS
 from carmkin.tracking.pyfunc import log_kinematics_model
 from carmkin.tracking.runs import stage_run
@@ -29,7 +29,6 @@ class EvaluateStage:
     evaluate: settings.EvaluateSettings
     directions: tuple[str, ...]
     seed: int
-    families: tuple[str, ...]
 
 
 def model_params(family: str, details: dict[str, ComponentRecord]) -> dict[str, str]:
@@ -55,7 +54,6 @@ def configure(params: settings.Params, dof: int) -> EvaluateStage:
         settings.evaluate(params),
         learning.directions(params),
         learning.seed(params),
-        tuple(learning.families(params)),
     )
 
 
@@ -97,7 +95,7 @@ def run(stage: EvaluateStage, dof: int) -> pd.DataFrame:
                 )
                 for s in SUBSETS
             }
-            for family in stage.families:
+            for family in trained_families(PATHS.training_summary(dof)):
                 table, logged[f"{direction}/{family}"] = evaluate_family(
                     stage, dof, direction, family, frames
                 )

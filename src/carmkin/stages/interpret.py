@@ -14,7 +14,7 @@ from carmkin.errors import ConfigError
 from carmkin.files import write_csv
 from carmkin.learning import settings as learning
 from carmkin.learning.importance import impurity_importance, permutation_importances
-from carmkin.learning.models import KinematicsModel, load_model
+from carmkin.learning.models import KinematicsModel, load_model, trained_families
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.tracking.runs import stage_run
@@ -27,7 +27,6 @@ class InterpretStage:
     tracking: settings.TrackingSettings
     interpret: settings.InterpretSettings
     seed: int
-    families: tuple[str, ...]
 
 
 def configure(params: settings.Params, dof: int) -> InterpretStage:
@@ -37,7 +36,7 @@ def configure(params: settings.Params, dof: int) -> InterpretStage:
             "interpret.dofs", list(interpret.dofs), f"a list that includes the requested DoF {dof}"
         )
     return InterpretStage(
-        settings.tracking(params), interpret, learning.seed(params), tuple(learning.families(params))
+        settings.tracking(params), interpret, learning.seed(params)
     )
 
 
@@ -90,7 +89,7 @@ def run(stage: InterpretStage, dof: int) -> pd.DataFrame:
     test_in, test_out = subsample(learning_frames(samples, index, "fk", "test"), interpret.max_rows, seed)
     parts = []
     with stage_run(stage.tracking, "interpret", dof):
-        for family in stage.families:
+        for family in trained_families(PATHS.training_summary(dof)):
             model = load_model(PATHS.model(dof, "fk", family))
             parts += importances(model, test_in, test_out, interpret, seed)
             draw_first_tree(model, interpret, dof)

@@ -21,9 +21,8 @@ from carmkin.data.samples import learning_data, learning_frames
 from carmkin.files import write_csv, write_json
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable, rotation_matrices
-from carmkin.learning import settings as learning
 from carmkin.learning.metrics import geodesic_deg, tidy
-from carmkin.learning.models import load_model
+from carmkin.learning.models import load_model, trained_families
 from carmkin.paths import PATHS
 from carmkin.tracking.runs import log_table, stage_run
 
@@ -32,13 +31,10 @@ from carmkin.tracking.runs import log_table, stage_run
 class RevalidateStage:
     tracking: settings.TrackingSettings
     revalidate: settings.RevalidateSettings
-    families: tuple[str, ...]
 
 
 def configure(params: settings.Params, dof: int) -> RevalidateStage:
-    return RevalidateStage(
-        settings.tracking(params), settings.revalidate(params), tuple(learning.families(params))
-    )
+    return RevalidateStage(settings.tracking(params), settings.revalidate(params))
 
 
 def crosscheck(dof: int, n: int, seed: int) -> tuple[dict, pd.DataFrame]:
@@ -104,7 +100,7 @@ def run(stage: RevalidateStage, dof: int) -> pd.DataFrame:
     with stage_run(stage.tracking, "revalidate", dof):
         summary, disagreements = crosscheck(dof, revalidate.crosscheck_samples, revalidate.seed)
         write_csv(PATHS.crosscheck(dof), disagreements)
-        for family in stage.families:
+        for family in trained_families(PATHS.training_summary(dof)):
             model = load_model(PATHS.model(dof, "ik", family))
             robot = model.task.robot
             q = robot.to_si(model.predict(poses)[list(robot.codes)].to_numpy())

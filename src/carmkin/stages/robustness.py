@@ -19,7 +19,7 @@ from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.files import write_csv
 from carmkin.learning import settings as learning
 from carmkin.learning.metrics import evaluate_split, tidy
-from carmkin.learning.models import KinematicsModel, load_model
+from carmkin.learning.models import KinematicsModel, load_model, trained_families
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.tracking.runs import log_table, stage_run
@@ -32,7 +32,6 @@ class RobustnessStage:
     tracking: settings.TrackingSettings
     robustness: settings.RobustnessSettings
     directions: tuple[str, ...]
-    families: tuple[str, ...]
 
 
 def configure(params: settings.Params, dof: int) -> RobustnessStage:
@@ -40,7 +39,6 @@ def configure(params: settings.Params, dof: int) -> RobustnessStage:
         settings.tracking(params),
         settings.robustness(params),
         learning.directions(params),
-        tuple(learning.families(params)),
     )
 
 
@@ -111,7 +109,7 @@ def run(stage: RobustnessStage, dof: int) -> pd.DataFrame:
             test = subsample(
                 learning_frames(samples, index, direction, "test"), robustness.max_rows, robustness.seed
             )
-            for family in stage.families:
+            for family in trained_families(PATHS.training_summary(dof)):
                 model = load_model(PATHS.model(dof, direction, family))
                 rows, curve = noise_cells(
                     model, train_in, test, robustness, [0.0, *robustness.sigmas], [robustness.seed, dof, d]

@@ -191,7 +191,7 @@ def run(stage: TrainStage, dof: int, progress: bool = True) -> dict:
         Task(CarmTable(dof, pose_convention=train.pose_convention), d, train.encoding)
         for d in train.directions
     ]
-    summary: dict = {"dof": dof, "studies": {}}
+    summary: dict = {"dof": dof, "families": list(stage.families), "studies": {}}
     start = time.perf_counter()
     with stage_run(stage.tracking, "train", dof):
         mlflow.log_params(
