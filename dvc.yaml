@@ -43,6 +43,7 @@ stages:
       - generate.seed
       - generate.batch_size
       - generate.n_free.dof${item}
+      - robot.configurations.dof${item}
       - robot.near_margin_mm
       - robot.ik
       - robot.pose_convention
@@ -650,6 +651,13 @@ stages:
     - src/carmkin/data/samples.py
     - src/carmkin/data/splits.py
     - src/carmkin/errors.py
+    - src/carmkin/explain/__init__.py
+    - src/carmkin/explain/boosters.py
+    - src/carmkin/explain/inputs.py
+    - src/carmkin/explain/lattice.py
+    - src/carmkin/explain/pca.py
+    - src/carmkin/explain/trees.py
+    - src/carmkin/explain/units.py
     - src/carmkin/files.py
     - src/carmkin/kinematics/__init__.py
     - src/carmkin/kinematics/analytic.py
@@ -690,6 +698,7 @@ stages:
     - generate.seed
     - generate.batch_size
     - generate.n_free.dof${explain.dof}
+    - robot.configurations.dof${explain.dof}
     - robot.near_margin_mm
     - robot.ik
     - ik_solver.search_candidates

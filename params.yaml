@@ -231,6 +231,47 @@ planning:
 robot:
   pose_convention: xyz
   patient: example
+  configurations:
+    dof5:
+    - CV
+    - CW
+    - CH
+    - CT
+    - CO
+    dof6:
+    - CL
+    - CV
+    - CW
+    - CH
+    - CT
+    - CO
+    dof7:
+    - CL
+    - CV
+    - CW
+    - CH
+    - CT
+    - CO
+    - TT
+    dof8:
+    - CL
+    - CV
+    - CW
+    - CH
+    - CT
+    - CO
+    - TV
+    - TT
+    dof9:
+    - CL
+    - CV
+    - CW
+    - CH
+    - CT
+    - CO
+    - TV
+    - TL
+    - TT
   near_margin_mm: 20.0
   ik:
     preferred:

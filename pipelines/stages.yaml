@@ -13,6 +13,7 @@ stages:
       - generate.seed
       - generate.batch_size
       - generate.n_free.dof${item}
+      - robot.configurations.dof${item}
       - robot.near_margin_mm
       - robot.ik
       - robot.pose_convention
@@ -282,6 +283,7 @@ stages:
     - generate.seed             # the lattice dataset: generated, labelled and split as the pipeline's
     - generate.batch_size
     - generate.n_free.dof${explain.dof}
+    - robot.configurations.dof${explain.dof}
     - robot.near_margin_mm
     - robot.ik
     - ik_solver.search_candidates

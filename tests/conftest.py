@@ -109,7 +109,7 @@ def kill_tree(pid: int) -> None:
 
 #: How long one command of a test may run (the smoke pipeline's fixture passes its own, longer deadline).
 TOOL_TIMEOUT_S = 900
-#: The smoke pipeline's deadline: about 13 minutes on a quiet 2-core machine, 16-20 beside the other tests.
+#: The smoke pipeline's deadline (it took 9 to 15 minutes beside the other tests).
 SMOKE_TIMEOUT_S = 2400
 
 
@@ -225,8 +225,14 @@ def wait_for(condition, timeout: float, what: str, process=None) -> None:
         time.sleep(0.2)
 
 
+#: The smoke pipeline of the tests: the smoke profile at 9 DoF alone (the redundant configuration, and the
+#: headline's, explain's and interpret's), its headline's epoch-cap comparison there too. 5 DoF runs end to
+#: end in the suite's smaller projects: up to evaluate@5 on PostgreSQL (tests/test_scaleout.py), through DVC's
+#: queue and with SIGTERM mid-training (tests/test_reliability.py), `dvc exp run` (tests/test_fresh_runs.py);
+#: `make smoke` runs both DoFs.
+SMOKE_OVERRIDES = ["profile=smoke", "dofs=[9]", "headline.epoch_cap_dof=9"]
 #: What the second from-scratch run reproduces (tests/test_pipeline.py compares it with smoke_project).
-SECOND_RUN_TARGETS = ["evaluate@5", "split@9"]
+SECOND_RUN_TARGETS = ["evaluate@9"]
 #: The families the second run trains (each family's studies and refits do not depend on the others; checked
 #: with four: every metric of theirs identical to the full run's): the paper's headline boosting and the
 #: simplest, a fraction of the full list's training. Under the paper protocol: conf/model/paper_*.yaml.
@@ -260,7 +266,7 @@ def second_run(tmp_path_factory) -> dict:
     )
     folder = tmp_path_factory.mktemp("second") / "project"
     added = {f"conf/model/{ADDED_FAMILY}.yaml": ADDED_FAMILY_CONF}
-    project = make_sandbox(folder, ["profile=smoke", families], root=ROOT, files=added)
+    project = make_sandbox(folder, [*SMOKE_OVERRIDES, families], root=ROOT, files=added)
     log = project.parent / "dvc-repro.log"
     with open(log, "w") as sink:
         process = subprocess.Popen(
@@ -278,7 +284,7 @@ def second_run(tmp_path_factory) -> dict:
 def smoke_project(tmp_path_factory, second_run) -> Path:
     """A sandbox copy of the project on the smoke profile after a real `dvc repro`.
 
-    ``CARMKIN_SMOKE_PROJECT=/path`` reuses such a copy (made by `carmkin sandbox DEST profile=smoke`
+    ``CARMKIN_SMOKE_PROJECT=/path`` reuses such a copy (made by `carmkin sandbox DEST` with SMOKE_OVERRIDES
     and `dvc repro` there) instead of building one: for iterating on the end-to-end tests.
     """
     from carmkin.cli.sandbox import make_sandbox
@@ -286,6 +292,6 @@ def smoke_project(tmp_path_factory, second_run) -> Path:
     if os.environ.get("CARMKIN_SMOKE_PROJECT"):
         return Path(os.environ["CARMKIN_SMOKE_PROJECT"]).resolve()
 
-    dest = make_sandbox(tmp_path_factory.mktemp("smoke") / "project", ["profile=smoke"], root=ROOT)
+    dest = make_sandbox(tmp_path_factory.mktemp("smoke") / "project", SMOKE_OVERRIDES, root=ROOT)
     run_tool(["dvc", "repro"], cwd=dest, timeout=SMOKE_TIMEOUT_S)
     return dest

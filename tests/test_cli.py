@@ -273,9 +273,9 @@ def test_ik_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, monkeypatch, 
     assert not (tmp_path / "joints.csv").exists()
 
 
-def free_inputs(folder: Path, rows: int) -> tuple[Path, Path]:
-    """A joint file of ``rows`` seeded collision-free 9-DoF configurations, a pose file of their FK (zyx)."""
-    robot, rng = CarmTable(9), np.random.default_rng(rows)
+def free_inputs(folder: Path, rows: int, dof: int = 9) -> tuple[Path, Path]:
+    """A joint file of ``rows`` seeded collision-free configurations, a pose file of their FK (zyx)."""
+    robot, rng = CarmTable(dof), np.random.default_rng(rows)
     q = robot.sample_uniform(rng, 2 * rows)
     q = q[~CollisionChecker(robot).check(q).collides][:rows]
     assert len(q) == rows
@@ -286,21 +286,25 @@ def free_inputs(folder: Path, rows: int) -> tuple[Path, Path]:
 
 
 @pytest.mark.parametrize(
-    ("verb", "small", "large"),
-    [("fk", FK_CHUNK_ROWS + 2_000, 3 * FK_CHUNK_ROWS), ("ik", IK_CHUNK_ROWS + 2_000, 3 * IK_CHUNK_ROWS)],
+    ("verb", "dof", "small", "large"),
+    [
+        ("fk", 9, FK_CHUNK_ROWS + 2_000, 3 * FK_CHUNK_ROWS),
+        ("ik", 5, IK_CHUNK_ROWS + 2_000, 3 * IK_CHUNK_ROWS),
+    ],
 )
-def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path, verb, small, large):
+def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path, verb, dof, small, large):
     """Files of two chunks and of three (so that both hold a full one): the longer one's peak memory stays
-    within 30 MiB of the shorter's (chunks, not the whole file; ik: the analytic solver); every row is
-    written, every pose solved."""
+    within 30 MiB of the shorter's (chunks, not the whole file; ik: the analytic solver, at 5 DoF where it
+    needs no redundancy QP per pose: the reading and writing streamed are the verb's, not the DoF's); every
+    row is written, every pose solved."""
     from carmkin.bench.stream import measure
 
     peaks = {}
     for rows in (small, large):
         folder = tmp_path / str(rows)
         folder.mkdir()
-        joints, poses = free_inputs(folder, rows)
-        args = [verb, "--dof", "9", "--input", str(joints if verb == "fk" else poses)]
+        joints, poses = free_inputs(folder, rows, dof)
+        args = [verb, "--dof", str(dof), "--input", str(joints if verb == "fk" else poses)]
         args += ["--output", str(folder / "out.csv")]
         args += ["--patient", "none", "--convention", "zyx"] if verb == "ik" else []
         peaks[rows] = measure(args)

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from carmkin.choices import POSE_COMPONENTS
+from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS
 from carmkin.data.generation import generate, summarise
 from carmkin.data.samples import IK_LABELLED, ik_column, read_samples, sample_columns
 from carmkin.errors import CarmkinError, InputDataError
@@ -23,6 +23,7 @@ def settings(dof=9, n_free=250, seed=1, workers=1, batch_size=128):
     conf = solver_settings()  # the IK labels' analytic IK as conf/ sets it
     return GenerationSettings(
         dof=dof,
+        joints=DOF_CONFIGURATIONS[dof],
         n_free=n_free,
         seed=seed,
         batch_size=batch_size,

@@ -18,7 +18,7 @@ from carmkin.config import compose
 from carmkin.data.samples import sample_columns
 from carmkin.files import sha256_file
 from carmkin.kinematics.robot import CarmTable
-from tests.conftest import ADDED_FAMILY, ROOT, SECOND_RUN_FAMILIES, SMOKE_TIMEOUT_S, run_tool
+from tests.conftest import ADDED_FAMILY, ROOT, SECOND_RUN_FAMILIES, SMOKE_OVERRIDES, SMOKE_TIMEOUT_S, run_tool
 
 # every test here shares the one smoke sandbox; `make test` (--dist loadfile) runs a module on one worker
 # the first test builds the smoke pipeline (SMOKE_TIMEOUT_S); the second run's wait stays below the rest
@@ -26,7 +26,7 @@ pytestmark = [pytest.mark.e2e, pytest.mark.timeout(SMOKE_TIMEOUT_S + 1200)]
 
 
 def smoke_params() -> dict:
-    return compose(["profile=smoke"], conf_dir=ROOT / "conf")
+    return compose(SMOKE_OVERRIDES, conf_dir=ROOT / "conf")
 
 
 DOFS = tuple(smoke_params()["dofs"])
@@ -99,7 +99,7 @@ def test_mlflow_holds_every_stage_run(smoke_project):
 def test_metrics_are_visible_to_dvc_and_a_second_repro_does_nothing(smoke_project):
     shown = json.loads(run_tool(["dvc", "metrics", "show", "--json"], cwd=smoke_project).stdout)
     files = next(iter(shown.values()))["data"]
-    assert "reports/metrics/generate/dof9.json" in files and "reports/metrics/split/dof5.json" in files
+    assert {f"reports/metrics/{stage}/dof{DOFS[0]}.json" for stage in ("generate", "split")} <= set(files)
     # the sandbox left out the project's own lock (another profile's run): it records this run's stages only
     locked = yaml.safe_load((smoke_project / "dvc.lock").read_text())["stages"]
     assert {name.partition("@")[2] for name in locked if "@" in name} == {str(dof) for dof in DOFS}
@@ -288,7 +288,8 @@ def test_headline_cells_cover_the_seeds_the_own_encodings_and_the_epoch_cap(smok
     params = smoke_params()
     cells = pd.read_csv(smoke_project / "reports/headline/cells.csv")
     h = params["headline"]
-    main = cells[cells["dof"] == h["dof"]]
+    epoch_cap = cells["variant"].str.startswith("epochs") | (cells["variant"] == "uncapped")
+    main = cells[(cells["dof"] == h["dof"]) & ~epoch_cap]
     seeds = {params["train"]["seed"], *h["seeds"]}
     for (direction, family), part in main.groupby(["direction", "family"]):
         assert set(part.loc[part["variant"] == "seed", "seed"]) == seeds, (direction, family)
@@ -303,7 +304,7 @@ def test_headline_cells_cover_the_seeds_the_own_encodings_and_the_epoch_cap(smok
         others[others["metric"] == "mae"].groupby("seed")["value"].sum().to_numpy(),
         trained.loc[trained["metric"] == "mae", "value"].sum(),
     )
-    capped = cells[cells["dof"] == h["epoch_cap_dof"]]
+    capped = cells[(cells["dof"] == h["epoch_cap_dof"]) & epoch_cap]
     assert set(capped["family"]) == {"mlp_small", "mlp", "mlp_pca"} and "uncapped" in set(capped["variant"])
     trees = pd.read_csv(smoke_project / "reports/headline/gbm_trees.csv")
     tuned = pd.read_csv(smoke_project / "reports/tuning/optima.csv")
@@ -373,11 +374,11 @@ def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project)
 
     explain = smoke_params()["explain"]
     units = pd.read_csv(smoke_project / "reports/explain/units.csv")
-    samples, index = learning_data(Paths(smoke_project), 5)
+    samples, index = learning_data(Paths(smoke_project), DOFS[0])
     _, outputs = learning_frames(samples, index, "fk", "test")
     for component, scale in (("tx", 1000.0), ("rz", 1.0)):  # mm and deg
         recorded = units[
-            (units["dof"] == 5) & (units["direction"] == "fk") & (units["component"] == component)
+            (units["dof"] == DOFS[0]) & (units["direction"] == "fk") & (units["component"] == component)
         ]
         assert len(recorded) == len(smoke_params()["model"])
         assert np.allclose(recorded["sd"], scale * outputs[component].std(ddof=0), rtol=1e-9)
@@ -865,11 +866,11 @@ def finished(second_run: dict) -> Path:
 
 
 def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project, second_run):
-    """A second fresh sandbox with the same smoke params but fewer families (its `dvc repro evaluate@5
-    split@9` ran beside ``smoke_project``'s, itself from scratch): the same bytes for data and splits (5- and
-    9-DoF), and the same 5-DoF metrics for every family both trained."""
+    """A second fresh sandbox with the same smoke params but fewer families (its `dvc repro evaluate@9` ran
+    beside ``smoke_project``'s, itself from scratch): the same bytes for data and splits, and the same metrics
+    for every family both trained."""
     second = finished(second_run)
-    for dof in (5, 9):
+    for dof in DOFS:
         for stage, name in (
             ("generate", "data/raw/dof{}/samples.parquet"),
             ("split", "data/splits/dof{}/index.parquet"),
@@ -880,7 +881,7 @@ def test_a_second_run_from_scratch_gives_the_same_data_and_metrics(smoke_project
                 for p in (smoke_project, second)
             ]
             assert hashes[0] == hashes[1] and recorded == hashes
-    results = [pd.read_csv(p / "reports/results/dof5.csv") for p in (smoke_project, second)]
+    results = [pd.read_csv(p / f"reports/results/dof{DOFS[0]}.csv") for p in (smoke_project, second)]
     keys = ["direction", "family", "component", "split", "metric"]
     shared = results[1][results[1]["family"] != ADDED_FAMILY]
     merged = results[0].merge(shared, on=keys, suffixes=("_first", "_second"))
@@ -898,17 +899,18 @@ def test_a_family_added_by_one_conf_file_is_tuned_refit_and_evaluated(second_run
     from carmkin.learning.models import load_model
 
     project = finished(second_run)
-    optima = pd.read_csv(project / "reports/train/optima_dof5.csv")
+    dof = DOFS[0]
+    optima = pd.read_csv(project / f"reports/train/optima_dof{dof}.csv")
     added = optima[optima["family"] == ADDED_FAMILY]
-    assert set(added["direction"]) == {"fk", "ik"} and len(added) == 6 + 5
+    assert set(added["direction"]) == {"fk", "ik"} and len(added) == 6 + dof
     grid = smoke_params()["tuning"]["max_grid_points"]  # of its 2 x 2 grid, the points the profile allows
     assert (added["source"] == "tuned").all() and (added["trials_complete"] == min(grid, 4)).all()
     for chosen in added["hyperparameters"].map(json.loads):
         assert chosen["max_depth"] in (4, 8) and chosen["min_samples_leaf"] in (1, 4)
-    model = load_model(project / f"models/dof5/fk-{ADDED_FAMILY}.joblib")
+    model = load_model(project / f"models/dof{dof}/fk-{ADDED_FAMILY}.joblib")
     assert model.family == ADDED_FAMILY
     assert type(model.estimators["tx"][-1]).__name__ == "DecisionTreeRegressor"
-    results = pd.read_csv(project / "reports/results/dof5.csv")
+    results = pd.read_csv(project / f"reports/results/dof{dof}.csv")
     scored = results[results["family"] == ADDED_FAMILY]
     reference = results[results["family"] == SECOND_RUN_FAMILIES[0]]
     for direction in ("fk", "ik"):
@@ -924,7 +926,7 @@ def test_a_family_added_by_one_conf_file_is_tuned_refit_and_evaluated(second_run
 
 def test_the_booster_comparison_runs_on_the_projects_data(smoke_project):
     out = run_tool(
-        [sys.executable, "-m", "carmkin.bench.gbm", "--dof", "5", "--trees", "10", "--seeds", "2"],
+        [sys.executable, "-m", "carmkin.bench.gbm", "--dof", str(DOFS[0]), "--trees", "10", "--seeds", "2"],
         cwd=smoke_project,
     ).stdout
     rows = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
@@ -944,7 +946,7 @@ def test_trees_boosting_and_neighbours_predict_the_same_bits_under_another_cpus_
     """`carmkin.bench.machines`: refit under the BLAS, MKL and torch kernels of CPUs without AVX-512 or AVX2,
     the forest (predicting in tree order), LightGBM and KNN give the same bits."""
     families = ["knn", "rf", "gbm"]
-    bench = [sys.executable, "-m", "carmkin.bench.machines", "--dof", "5", "--seeds", "1"]
+    bench = [sys.executable, "-m", "carmkin.bench.machines", "--dof", str(DOFS[0]), "--seeds", "1"]
     out = run_tool([*bench, "--families", ",".join(families)], cwd=smoke_project).stdout
     rows = {r["model"]: r for r in (json.loads(line) for line in out.splitlines() if line.startswith("{"))}
     assert set(rows) == {f"{d}/{f}" for d in ("fk", "ik") for f in families}

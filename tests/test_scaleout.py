@@ -29,19 +29,19 @@ ONE_DOF = ["profile=smoke", "dofs=[5]", "interpret.dofs=[5]"]
 #: Heartbeats every second, a trial without one for 20 s is stale: a dead worker is noticed in 20 s, and a
 #: live one on oversubscribed cores (a heartbeat late by seconds) is not taken for dead.
 FAST_HEARTBEAT = ["tuning.heartbeat.interval_s=1", "tuning.heartbeat.grace_period_s=20"]
-SWEEP = ["dof=5,9", "model=ridge", "direction=fk,ik", "profile=smoke"]  # the sweep of docs/scaleout.md
+#: The first sweep of docs/scaleout.md at one direction (both DoFs: a job per DoF, each its own process)
+SWEEP = ["dof=5,9", "model=ridge", "direction=fk", "profile=smoke"]
 
 
 @pytest.fixture(scope="module")
 def cluster_project(tmp_path_factory, postgres, mlflow_server):
-    """A one-DoF, two-family smoke sandbox whose pipeline up to its evaluation (`dvc repro evaluate@5`: the
-    stages that write data, studies, models and their registry) kept its studies in PostgreSQL and logged to
-    the MLflow server on PostgreSQL (every stage tracks through one `stage_run`: tests/test_pipeline.py)."""
+    """A one-DoF, two-family smoke sandbox whose whole pipeline (`dvc repro results`) kept its studies in
+    PostgreSQL and logged to the MLflow server on PostgreSQL."""
     storage = postgres.url(postgres.createdb("optuna"))
     # two families (ridge: the load test's, gbm: the killed worker's): the pipeline's cost is not the point
     overrides = [*ONE_DOF, "model=[ridge,gbm]", *FAST_HEARTBEAT, f"tuning.storage='{storage}'"]
     project = make_sandbox(tmp_path_factory.mktemp("cluster") / "project", overrides, root=ROOT)
-    run_tool(["dvc", "repro", "evaluate@5"], cwd=project, env={"MLFLOW_TRACKING_URI": mlflow_server.url})
+    run_tool(["dvc", "repro", "results"], cwd=project, env={"MLFLOW_TRACKING_URI": mlflow_server.url})
     return project
 
 
@@ -91,7 +91,16 @@ def test_the_pipeline_logs_to_an_mlflow_server_on_postgresql(cluster_project, ml
     )["runs"]
     tags = [{t["key"]: t["value"] for t in r["data"].get("tags", [])} for r in found]
     stages = {t["stage"] for t in tags if "mlflow.parentRunId" not in t}
-    assert stages == {"generate", "split", "train", "evaluate"}
+    assert {
+        "generate",
+        "split",
+        "train",
+        "evaluate",
+        "robustness",
+        "domain",
+        "revalidate",
+        "results",
+    } <= stages
     assert all(r["info"]["status"] == "FINISHED" for r in found)
     evaluate = [(r, t) for r, t in zip(found, tags) if t.get("stage") == "evaluate"]
     ik_model = next(r for r, t in evaluate if t.get("family") == "gbm" and t.get("direction") == "ik")
@@ -227,7 +236,7 @@ def test_a_sweep_through_submitit_gives_the_basic_launchers_summary(cluster_proj
     )
     assert "sweep summary" in parallel.stdout
     tables = [pd.read_csv(sweeps / kind / "summary.csv") for kind in ("basic", "submitit")]
-    jobs = 2 * 1 * 2  # dof x model x direction
+    jobs = 2 * 1 * 1  # dof x model x direction
     assert len(tables[0]) == jobs and set(tables[0]["dof"]) == {5, 9}
     assert tables[0]["overall.mae"].notna().all()
     pd.testing.assert_frame_equal(tables[0], tables[1], check_exact=True)

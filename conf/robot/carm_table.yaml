@@ -6,6 +6,16 @@ pose_convention: zyx
 # (DiffDRR's chest CT, diffdrr/data/cxr.nii.gz, with its organ and vertebra labels) | a NIfTI file or a DICOM
 # series folder. The datasets keep none: the paper's labels are C-arm against table only.
 patient: example
+# Active joints of each DoF configuration (Jaheen et al. 2026, section 3.1); the others are locked at 0.
+# A new one is added here alone (with its generate.n_free and tuning.mlp_max_epochs.refit entries) where it
+# keeps what carmkin.choices.configurations checks: codes in file column order, CW CT CO and a prismatic joint
+# (the closed-form IK), and a largest configuration with every joint.
+configurations:
+  dof5: [CV, CW, CH, CT, CO]
+  dof6: [CL, CV, CW, CH, CT, CO]
+  dof7: [CL, CV, CW, CH, CT, CO, TT]
+  dof8: [CL, CV, CW, CH, CT, CO, TV, TT]
+  dof9: [CL, CV, CW, CH, CT, CO, TV, TL, TT]
 near_margin_mm: 20.0     # a collision-free sample closer than this to the table is labelled `near`
 ik:
   # Redundancy resolution (docs/pipeline.md, "IK labels"): q_ik minimises sum w_i (q_i - preferred_i)^2

@@ -8,6 +8,8 @@ turns it into typed settings (:mod:`carmkin.settings`).
 
 from __future__ import annotations
 
+import copy
+import functools
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -40,7 +42,18 @@ def installed_conf() -> Path | None:
 def user_params(params_path: Path) -> tuple[dict, str]:
     """The params of a command run by a user, and where they come from: ``params_path`` if it exists, else
     the composition of ``conf/`` of the project around the working directory, else of the checkout carmkin is
-    installed from (the same settings in every folder)."""
+    installed from (the same settings in every folder). Read once per process and source (a verb and the
+    command line both ask); each call makes their DoF configurations the registered ones."""
+    source = params_path.resolve()
+    stat = source.stat() if source.is_file() else None
+    key = (str(source), stat.st_mtime_ns, stat.st_size) if stat else (str(source), str(Path.cwd().resolve()))
+    params, where = _user_params(key, params_path)
+    settings.dof_configurations(settings.Params(params))
+    return copy.deepcopy(params), where
+
+
+@functools.lru_cache(maxsize=8)
+def _user_params(key: tuple, params_path: Path) -> tuple[dict, str]:
     if params_path.is_file():
         return load_params(params_path), str(params_path)
     try:
@@ -112,7 +125,9 @@ def validate(raw: object) -> None:
 
 
 def check_sections(params: settings.Params) -> None:
-    """:func:`validate` on ``params`` (whose ``read`` then holds every key the sections read)."""
+    """:func:`validate` on ``params`` (whose ``read`` then holds every key the sections read); first its DoF
+    configurations become the ones every layer uses."""
+    settings.dof_configurations(params)
     pipeline_dofs = settings.dofs(params)
     settings.solver(params)  # before generation, which reads two of its keys
     for dof in pipeline_dofs:

@@ -20,7 +20,13 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS, POSE_CONVENTIONS
+from carmkin.choices import (
+    CONFIGURATIONS_KEY,
+    DOF_CONFIGURATIONS,
+    POSE_COMPONENTS,
+    POSE_CONVENTIONS,
+    register_configurations,
+)
 from carmkin.errors import ConfigError
 
 SPLIT_NAMES = ("train", "val", "test")
@@ -94,6 +100,21 @@ class Params:
 # ---- the pipeline --------------------------------------------------------------------------------
 
 
+def dof_configurations(params: Params) -> dict[int, tuple[str, ...]]:
+    """``robot.configurations``: checked, then made the DoF configurations every layer uses."""
+    return register_configurations(params.get(CONFIGURATIONS_KEY))
+
+
+def configuration(params: Params, dof: int) -> tuple[str, ...]:
+    """``robot.configurations.dof<N>``: the active joints of one DoF configuration, as registered."""
+    key = f"{CONFIGURATIONS_KEY}.dof{dof}"
+    codes = params.get(key)
+    if dof not in DOF_CONFIGURATIONS or list(DOF_CONFIGURATIONS[dof]) != codes:
+        raise ConfigError(key, codes, f"the registered configuration {list(DOF_CONFIGURATIONS.get(dof, ()))} "
+                          "(load the params through carmkin.config, which registers them)")
+    return DOF_CONFIGURATIONS[dof]
+
+
 def dofs(params: Params) -> list[int]:
     """``dofs``: the DoF configurations the pipeline runs."""
     values = params.get("dofs")
@@ -148,6 +169,7 @@ class GenerationSettings:
     """What determines a dataset's bytes, plus how many processes compute it."""
 
     dof: int
+    joints: tuple[str, ...]  # robot.configurations.dof<N>: the active joints
     n_free: int
     seed: int
     batch_size: int
@@ -214,6 +236,7 @@ def generation(params: Params, dof: int) -> GenerationSettings:
     rule = ik_rule(params)
     return GenerationSettings(
         dof=dof,
+        joints=configuration(params, dof),
         n_free=params.integer(f"generate.n_free.dof{dof}"),
         seed=params.integer("generate.seed", minimum=0),
         batch_size=params.integer("generate.batch_size"),

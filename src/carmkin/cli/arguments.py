@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from carmkin.choices import dof_help
+
 PATIENT_HELP = (
     "the CT on the table top: none, example (DiffDRR's chest CT), a NIfTI file or a DICOM series folder "
     "(default: robot.patient of --params); the C-arm is kept off it, its clearance in patient_clearance_mm"
@@ -13,7 +15,7 @@ PATIENT_HELP = (
 
 def file_arguments(verb: argparse.ArgumentParser, input_help: str) -> None:
     """--dof, --input, --output and --no-progress of the file-to-file verbs."""
-    verb.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+    verb.add_argument("--dof", required=True, help=dof_help())
     verb.add_argument("--input", required=True, type=Path, help=input_help)
     verb.add_argument(
         "--output", required=True, type=Path, help="CSV to write (only written if every row is valid)"

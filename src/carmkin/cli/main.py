@@ -61,6 +61,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     def action() -> None:
         nonlocal status
+        if hasattr(args, "dof") and hasattr(args, "params"):  # --dof names a configuration of those params
+            from carmkin.config import user_params
+
+            user_params(args.params)
         status = args.run(args)
 
     run_guarded(action)

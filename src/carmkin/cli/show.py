@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof
+from carmkin.choices import DOF_CONFIGURATIONS, JOINT_CODES, check_dof, dof_help
 from carmkin.cli.arguments import PATIENT_HELP, params_argument
 from carmkin.cli.csvfiles import (
     check_columns,
@@ -186,7 +186,7 @@ DESCRIPTION = (
 
 
 def arguments(verb: argparse.ArgumentParser) -> None:
-    verb.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+    verb.add_argument("--dof", required=True, help=dof_help())
     verb.add_argument("--input", required=True, type=Path, help="CSV with at least the DoF's joint columns")
     verb.add_argument("--output", required=True, type=Path, help="the page to write (.html)")
     verb.add_argument("--png", type=Path, default=None, help="also write a static rendering (.png)")

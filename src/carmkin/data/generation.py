@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from carmkin.choices import DOF_CONFIGURATIONS, POSE_COMPONENTS
+from carmkin.choices import POSE_COMPONENTS
 from carmkin.data.samples import IK_LABELLED, IK_STATUSES, LABELS, ik_column
 from carmkin.errors import CarmkinError
 from carmkin.kinematics.analytic import AnalyticIk, Tolerance, search_table
@@ -224,7 +224,7 @@ def summarise(result: GenerationResult, settings: GenerationSettings) -> dict:
     n = len(frame)
     return {
         "dof": settings.dof,
-        "joints": list(DOF_CONFIGURATIONS[settings.dof]),
+        "joints": list(settings.joints),
         "seed": settings.seed,
         "target_free": settings.n_free,
         "n_drawn": n,

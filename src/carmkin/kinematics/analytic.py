@@ -1,7 +1,9 @@
 """Closed-form inverse kinematics of every DoF configuration, vectorised over a chunk of poses.
 
 In the table-top frame the C-arm's rotation is exactly ``R = Rx(CW) Ry(CT) Rz(CO)`` (no prismatic
-or table joint rotates it), so the revolute joints follow from the pose's rotation:
+or table joint rotates it), so the revolute joints follow from the pose's rotation. Every DoF configuration
+(``robot.configurations``) is checked for what this assumes, CW, CT and CO active and at least one prismatic
+joint, by :func:`carmkin.choices.configurations`:
 
 - ``CT = atan2(R02, s |(R00, R01)|)``, ``CW = atan2(-s R12, s R22)``, ``CO = atan2(-s R01, s R00)``
   with ``s = sign(cos CT)``; CW's +-10 deg range leaves one branch: the one whose CW is nearer its

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable, Sequence
 
-from carmkin.choices import check_dof
+from carmkin.choices import check_dof, dof_help
 from carmkin.config import load_params
 from carmkin.errors import ConfigError
 from carmkin.process import run_guarded
@@ -33,7 +33,7 @@ def stage_main(
     dof])``."""
     parser = argparse.ArgumentParser(description=doc)
     if per_dof:
-        parser.add_argument("--dof", required=True, help="DoF configuration: 5, 6, 7, 8 or 9")
+        parser.add_argument("--dof", required=True, help=dof_help())
     parser.add_argument("--params", default="params.yaml", help="composed params file (default: params.yaml)")
     args = parser.parse_args(argv)
 
