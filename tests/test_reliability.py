@@ -119,27 +119,34 @@ def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_proj
     assert before >= 6 and failed <= 1 and total == expected + failed
 
 
+#: The killed generation's target: millions of free samples, which it cannot reach before the signal whatever
+#: the machine's speed (it is stopped once it reports progress); then the reruns' own target.
+UNREACHED, RERUN = 5_000_000, 3_000
+
+
 def test_sigkill_mid_generation_leaves_no_partial_file_and_same_bytes_after_rerun(tmp_path):
-    project = make_sandbox(tmp_path / "kill", [*SMALL, "generate.n_free.dof5=40000"], root=ROOT)
+    project = make_sandbox(tmp_path / "kill", [*SMALL, f"generate.n_free.dof5={UNREACHED}"], root=ROOT)
     samples = project / "data/raw/dof5/samples.parquet"
     process = start(["pipelines/generate.py", "--dof", "5"], project)
     wait_for(
         lambda: running_stage_runs(project, "generate") == 1, 300, "the generate run to be RUNNING", process
     )
     wait_for(lambda: "generate 5-DoF:" in output(process), 300, "generation to report progress", process)
-    process.send_signal(signal.SIGSTOP)  # frozen at the point observed: generating, nothing written yet
+    process.send_signal(signal.SIGSTOP)  # frozen while it generates: nothing written yet
     assert process.poll() is None and not samples.exists(), "generation ended before it was stopped"
     process.kill()
     process.wait(timeout=60)
     assert not samples.exists() and not list(project.glob("data/raw/dof5/*.tmp"))
     assert [r.info.status for r in runs(project, "generate")] == ["RUNNING"]
+    overrides = [*SMALL, f"generate.n_free.dof5={RERUN}"]
+    run_tool(["carmkin", "params", "--output", "params.yaml", *overrides], cwd=project)
     run_tool([sys.executable, "pipelines/generate.py", "--dof", "5"], cwd=project)
     assert sorted(r.info.status for r in runs(project, "generate")) == ["FINISHED", "KILLED"]
     first = sha256_file(samples)
     samples.unlink()
     run_tool([sys.executable, "pipelines/generate.py", "--dof", "5"], cwd=project)
     assert sha256_file(samples) == first
-    assert (pd.read_parquet(samples)["label"] == "free").sum() == 40000
+    assert (pd.read_parquet(samples)["label"] == "free").sum() == RERUN
 
 
 def test_two_workers_share_one_study_without_losing_or_repeating_trials(small_project):

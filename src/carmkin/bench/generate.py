@@ -44,14 +44,14 @@ def step_rates(generation: settings.GenerationSettings, n: int, seed: int = 0) -
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--profile", default="paper", help="profile of conf/profile to time (default: paper)")
     parser.add_argument("--steps", type=int, default=20000, help="configurations for the per-step rates")
     parser.add_argument("--workers", type=int, default=None, help="processes (default: generate.workers)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     params = settings.Params(compose([f"profile={args.profile}"]))
     print(f"machine: {os.cpu_count()} CPUs; profile {args.profile}")
     for step, rate in step_rates(settings.generation(params, 9), args.steps).items():

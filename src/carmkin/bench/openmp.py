@@ -12,6 +12,7 @@ the same. Prints one JSON line per timing. Run it from a shell where OMP_WAIT_PO
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
@@ -37,10 +38,10 @@ while True:
 
 
 def cross_validation(
-    x: np.ndarray, y: np.ndarray, n_jobs: int, depth: int, max_bin: int
+    x: np.ndarray, y: np.ndarray, n_jobs: int, depth: int, max_bin: int, trees: int = 300
 ) -> tuple[float, np.ndarray]:
     """Seconds of one 5-fold cross-validation (fits only) and its out-of-fold predictions."""
-    hyper = {"n_estimators": 300, "learning_rate": 0.2, "max_depth": depth, "max_bin": max_bin}
+    hyper = {"n_estimators": trees, "learning_rate": 0.2, "max_depth": depth, "max_bin": max_bin}
     hyper["n_jobs"] = n_jobs
     start, predictions = time.perf_counter(), np.empty_like(y)
     for fit_rows, held_out in KFold(5, shuffle=True, random_state=0).split(x):
@@ -49,12 +50,14 @@ def cross_validation(
     return time.perf_counter() - start, predictions
 
 
-def main() -> None:
-    max_bin = compose(["model=[paper_gbm]"])["model"]["gbm"]["fixed"][
-        "max_bin"
-    ]  # the paper protocol's booster
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rows", type=int, default=3000, help="uniform 9-feature rows (default 3,000)")
+    parser.add_argument("--trees", type=int, default=300, help="trees per fit (default 300)")
+    args = parser.parse_args(argv)
+    max_bin = compose(["model=[paper_gbm]"])["model"]["gbm"]["fixed"]["max_bin"]  # the paper protocol's
     rng = np.random.default_rng(0)
-    x = rng.uniform(size=(3000, 9))
+    x = rng.uniform(size=(args.rows, 9))
     y = np.sin(x @ rng.normal(size=9))
     policy = os.environ.get("OMP_WAIT_POLICY", "(default)")
     for beside in ("quiet", "two torch trainers"):
@@ -63,7 +66,9 @@ def main() -> None:
         try:
             time.sleep(3 if trainers else 0)
             for depth in (3, 5):
-                (one_s, one), (two_s, two) = (cross_validation(x, y, n, depth, max_bin) for n in (1, 2))
+                (one_s, one), (two_s, two) = (
+                    cross_validation(x, y, n, depth, max_bin, args.trees) for n in (1, 2)
+                )
                 line = {"omp_wait_policy": policy, "beside": beside, "max_depth": depth}
                 line |= {"one_thread_s": round(one_s, 2), "two_threads_s": round(two_s, 2)}
                 line["same_predictions"] = bool(np.array_equal(one, two))
