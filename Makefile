@@ -14,14 +14,12 @@ TEST_ENV := OMP_WAIT_POLICY=PASSIVE
 
 .PHONY: setup browser repro dvc.yaml lint test test-fast smoke bench ui screenshot clean-smoke
 
-# Re-installs only when a lock file or the project metadata changed. --no-compile: Python compiles the modules a
-# command imports on first use (a few seconds once) instead of every file of every package (a minute, measured).
-PIP := $(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile
+# Re-installs only when a lock file or the project metadata changed.
 $(STAMP): requirements.lock requirements-nodeps.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(PIP) -r requirements.lock
-	$(PIP) --no-deps -r requirements-nodeps.lock
-	$(PIP) --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-nodeps.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
 setup: $(STAMP)
