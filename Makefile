@@ -45,7 +45,7 @@ lint: setup  ## ruff (line length 110, import order, unused names) and the impor
 
 # pytest-xdist, one module per worker at a time: a module's shared sandbox fixture is built once
 # (`--dist loadgroup` is not used: with pytest 9.2 it no longer groups anything).
-TEST_WORKERS ?= 3
+TEST_WORKERS ?= 2
 test: lint browser  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
 	$(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
