@@ -15,6 +15,7 @@ stages:
       - src/carmkin/data/carm_table.urdf
       - src/carmkin/data/generation.py
       - src/carmkin/data/samples.py
+      - src/carmkin/data/sampling.py
       - src/carmkin/errors.py
       - src/carmkin/files.py
       - src/carmkin/kinematics/__init__.py
@@ -649,13 +650,15 @@ stages:
     - src/carmkin/data/carm_table.urdf
     - src/carmkin/data/generation.py
     - src/carmkin/data/samples.py
+    - src/carmkin/data/sampling.py
     - src/carmkin/data/splits.py
     - src/carmkin/errors.py
     - src/carmkin/explain/__init__.py
     - src/carmkin/explain/boosters.py
+    - src/carmkin/explain/datasets.py
     - src/carmkin/explain/inputs.py
-    - src/carmkin/explain/lattice.py
     - src/carmkin/explain/pca.py
+    - src/carmkin/explain/repeats.py
     - src/carmkin/explain/trees.py
     - src/carmkin/explain/units.py
     - src/carmkin/files.py
@@ -669,7 +672,6 @@ stages:
     - src/carmkin/learning/boosters.py
     - src/carmkin/learning/encoding.py
     - src/carmkin/learning/families.py
-    - src/carmkin/learning/metrics.py
     - src/carmkin/learning/mlp.py
     - src/carmkin/learning/models.py
     - src/carmkin/learning/refit.py
@@ -723,12 +725,14 @@ stages:
     - reports/results.csv
     - reports/headline
     - reports/tuning/optima.csv
+    - reports/tuning/training.csv
     - reports/metrics/split/dof${headline.dof}.json
     - reports/explain
     - reports/interpret
     - reports/metrics/baseline
     - reports/metrics/generate
     - reports/metrics/assess
+    - reports/metrics/plan
     - conf/profile/paper.yaml
     - pipelines/compare.py
     - src/carmkin/__init__.py
@@ -746,8 +750,11 @@ stages:
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
     - src/carmkin/reporting/claims.py
+    - src/carmkin/reporting/claims_accuracy.py
+    - src/carmkin/reporting/claims_safety.py
     - src/carmkin/reporting/comparison.py
     - src/carmkin/reporting/deviations.py
+    - src/carmkin/reporting/evidence.py
     - src/carmkin/reporting/headline.py
     - src/carmkin/reporting/hypotheses.py
     - src/carmkin/reporting/markdown.py
@@ -866,8 +873,11 @@ stages:
     - src/carmkin/provenance.py
     - src/carmkin/reporting/__init__.py
     - src/carmkin/reporting/claims.py
+    - src/carmkin/reporting/claims_accuracy.py
+    - src/carmkin/reporting/claims_safety.py
     - src/carmkin/reporting/comparison.py
     - src/carmkin/reporting/deviations.py
+    - src/carmkin/reporting/evidence.py
     - src/carmkin/reporting/headline.py
     - src/carmkin/reporting/hypotheses.py
     - src/carmkin/reporting/markdown.py

@@ -140,10 +140,63 @@ explain:
   - tx
   - ty
   - tz
-  lattice_levels: 5
-  lattice_families:
+  families:
   - gbm
   - knn
+  datasets:
+    lattice:
+      sampling: lattice
+      lattice_levels: 5
+      centred: false
+      n_free: profile
+      directions:
+      - fk
+      - ik
+    lattice_centred:
+      sampling: lattice
+      lattice_levels: 6
+      centred: true
+      n_free: profile
+      directions:
+      - fk
+    clinical:
+      sampling: levels
+      values:
+        CT:
+        - -20
+        - 0
+        - 20
+        - 180
+        CO:
+        - -90
+        - -45
+        - 0
+        - 45
+        - 90
+      steps:
+        CW: 1
+        CL: 0.01
+        CV: 0.01
+        CH: 0.01
+        TV: 0.01
+        TL: 0.01
+        TT: 0.01
+      n_free: profile
+      directions:
+      - fk
+    narrow:
+      sampling: subranges
+      sd_mm: 10
+      n_free: 30000
+      directions:
+      - ik
+    trajectories:
+      sampling: trajectories
+      segment_samples: 600
+      n_free: 30000
+      directions:
+      - fk
+  lattice_levels: 5
   lattice_rows: 20000
   pca_variance: 0.99
   seed: 2026

@@ -119,10 +119,45 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   trees: [100, 200, 300, 500, 1000, 2000]   # test and train MAE of the first k trees of that one fit
   tree_components: [tx, ty, tz]  # of these FK components (the headline gap is in mm; all six: docs/benchmarks.md);
   #   the rotations' error against trees up to their tuned count: stage headline
-  lattice_levels: 5            # a regular lattice of this many values per joint (5^9 = 1,953,125 points at 9-DoF):
-  lattice_families: [gbm, knn] # a lattice dataset of the profile's size, same split, these families refit on it
-  #   (boosting against neighbours, the cheapest contrast; the forest's cost: docs/benchmarks.md)
-  lattice_rows: 20000          # and PCA's kept components on this many lattice configurations (all DoFs)
+  families: [gbm, knn]         # refit on each dataset below with their chosen hyperparameters (boosting against
+  #   neighbours, the cheapest contrast; the forest's cost: docs/benchmarks.md)
+  # Hypotheses 1-4 of results.md: datasets at explain.dof drawn otherwise, each collision-filtered, labelled and
+  # split as the pipeline's (n_free: profile, the profile's size; the trajectories also split by segment), the
+  # families refit in `directions`: those its hypothesis reads. Within the run's 150 minutes (docs/benchmarks.md):
+  # narrow and trajectories at 30,000 free samples, each direction refit only where its hypothesis needs it.
+  datasets:
+    lattice:                   # each point at most once of a regular lattice of 5 values per joint, the limits
+      sampling: lattice        #   included (5^9 = 1,953,125 points at 9-DoF; CT on -90, 0, 90, 180, 270)
+      lattice_levels: 5
+      centred: false
+      n_free: profile
+      directions: [fk, ik]
+    lattice_centred:           # the same without the gimbal lock: 6 cell centres per joint (CT -60, 0, 60, 120,
+      sampling: lattice        #   180, 240; no CT at +-90, where the xyz angles lock: the paper excluded
+      lattice_levels: 6        #   "singularity-prone configurations")
+      centred: true
+      n_free: profile
+      directions: [fk]         # its angles
+    clinical:                  # joints on clinical views. Source: the first author's public 9-DoF waypoints
+      sampling: levels         #   (modular-carm-trajectory-control: CT takes 4 values, CO 5, CW whole degrees,
+      values:                  #   the prismatic joints 1 cm steps); carmkin: the values are planning.views'
+        CT: [-20, 0, 20, 180]  #   angles (caudal20, AP, cranial20) and the C-arm turned over; CO AP, RAO/LAO45,
+        CO: [-90, -45, 0, 45, 90]  # both laterals
+      steps: {CW: 1, CL: 0.01, CV: 0.01, CH: 0.01, TV: 0.01, TL: 0.01, TT: 0.01}
+      n_free: profile          # the paper's size, as the hypothesis asks
+      directions: [fk]         # the paper's exact cells are its FK angles (IK as well: 2.6 more minutes)
+    narrow:                    # the prismatic joints uniform on sqrt(12) x 10 mm about robot.ik.preferred: a
+      sampling: subranges      #   target SD of 10 mm, within the 5.5-17.8 mm the paper's IK RMSE and R2 imply
+      sd_mm: 10
+      n_free: 30000
+      directions: [ik]         # its prismatic joints
+    trajectories:              # minimum-jerk joint motions between uniform waypoints, 600 samples per segment
+      sampling: trajectories   #   (the paper: "continuous trajectories", "sequentially indexed entries")
+      segment_samples: 600
+      n_free: 30000
+      directions: [fk]         # its translations, split at random and by segment
+  lattice_levels: 5            # PCA's kept components on lattice_rows configurations of this lattice (all DoFs)
+  lattice_rows: 20000
   pca_variance: 0.99           # the variance share PCA keeps (the paper protocol's mlp_pca)
   seed: 2026
   # the family's FK and IK models at explain.dof refit with the paper's exact-split GradientBoostingRegressor

@@ -309,12 +309,14 @@ stages:
     - reports/results.csv
     - reports/headline
     - reports/tuning/optima.csv
+    - reports/tuning/training.csv   # the networks' trainable parameters and best epochs (claims)
     - reports/metrics/split/dof${headline.dof}.json
     - reports/explain
     - reports/interpret
     - reports/metrics/baseline
     - reports/metrics/generate
     - reports/metrics/assess
+    - reports/metrics/plan          # the named-view tours (claims)
     - conf/profile/paper.yaml        # the paper's collision-free samples per DoF (Table 3)
     params:
     - headline.dof

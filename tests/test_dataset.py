@@ -15,7 +15,7 @@ from carmkin.files import sha256_file, write_parquet
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.redundancy import RedundancyResolver
 from carmkin.kinematics.robot import CarmTable
-from carmkin.settings import GenerationSettings
+from carmkin.settings import UNIFORM, GenerationSettings, Sampling
 from tests.conftest import IK_PREFERRED, IK_WEIGHTS, rule_from_configurations, solver_settings
 
 
@@ -37,8 +37,12 @@ def settings(dof=9, n_free=250, seed=1, workers=1, batch_size=128):
         tol_deg=conf.tol_deg,
         pose_convention="zyx",
         workers=workers,
-        lattice_levels=None,
+        sampling=UNIFORM,
     )
+
+
+def lattice(levels: int, centred: bool = False) -> Sampling:
+    return Sampling("lattice", levels, centred, {}, {}, 0.0, {}, 0)
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +154,7 @@ def test_a_lattice_dataset_draws_each_lattice_point_at_most_once_and_the_same_ev
     """The explain stage's lattice dataset: every joint on one of its ``levels`` values spanning the limits,
     no configuration twice, the same bytes from the same seed whatever the worker count; a lattice too small
     for the target is refused with its size."""
-    chosen = dataclasses.replace(settings(dof=5, n_free=120, batch_size=64), lattice_levels=5)
+    chosen = dataclasses.replace(settings(dof=5, n_free=120, batch_size=64), sampling=lattice(5))
     frame = generate(chosen, progress=False).frame
     codes = ["CV", "CW", "CH", "CT", "CO"]
     robot = CarmTable(5)
@@ -160,6 +164,62 @@ def test_a_lattice_dataset_draws_each_lattice_point_at_most_once_and_the_same_ev
     assert not frame.duplicated(codes).any() and (frame["label"] == "free").sum() == 120
     again = generate(dataclasses.replace(chosen, workers=2), progress=False).frame
     assert frame.equals(again)
-    tiny = dataclasses.replace(chosen, lattice_levels=2, n_free=40)  # 2^5 = 32 points
+    tiny = dataclasses.replace(chosen, sampling=lattice(2), n_free=40)  # 2^5 = 32 points
     with pytest.raises(CarmkinError, match="32 points"):
         generate(tiny, progress=False)
+
+
+def test_a_centred_lattice_keeps_the_tilt_off_the_gimbal_lock_and_the_limits():
+    """Six cell centres of CT's -90..270 deg: -60, 0, 60, 120, 180, 240 (none at +-90 or 270, where the xyz
+    angles lock); every joint strictly inside its limits."""
+    robot = CarmTable(9)
+    q = robot.from_si(robot.lattice_points(np.arange(6**9, step=997), 6, centred=True))
+    tilt = q[:, robot.codes.index("CT")]
+    assert sorted(set(np.round(tilt, 6))) == [-60.0, 0.0, 60.0, 120.0, 180.0, 240.0]
+    low, high = robot.from_si(np.array([robot.lower, robot.upper]))
+    assert (q > low).all() and (q < high).all()
+
+
+def test_clinical_levels_put_each_joint_on_its_values_or_steps_the_same_every_time():
+    """CT and CO on listed values, CW in whole degrees, the prismatic joints in 1 cm steps from their lower
+    limits (CH's 0-0.15 m: 16 values)."""
+    steps = {"CW": 1.0, "CV": 0.01, "CH": 0.01}
+    sampling = Sampling("levels", 0, False, {"CT": (0.0, 20.0), "CO": (-45.0, 0.0, 45.0)}, steps, 0.0, {}, 0)
+    chosen = dataclasses.replace(settings(dof=5, n_free=150, batch_size=64), sampling=sampling)
+    frame = generate(chosen, progress=False).frame
+    assert set(frame["CT"]) == {0.0, 20.0} and set(frame["CO"]) == {-45.0, 0.0, 45.0}
+    assert np.allclose(frame["CW"], np.round(frame["CW"]), atol=1e-9)
+    for code in ("CV", "CH"):
+        assert np.allclose(frame[code] * 100, np.round(frame[code] * 100), atol=1e-6)
+    assert frame["CH"].nunique() <= 16 and frame["CH"].max() <= 0.15 + 1e-12
+    assert frame.equals(generate(dataclasses.replace(chosen, workers=2), progress=False).frame)
+
+
+def test_subranges_give_the_prismatic_joints_the_asked_spread_about_their_centres():
+    """sd_mm 10: each prismatic joint uniform on 34.6 mm about its centre (moved inside the limits where the
+    centre sits at one: CH at 0.15 m), so its SD is 10 mm within sampling error; revolute joints untouched."""
+    centres = {"CV": 0.23, "CH": 0.15}
+    sampling = Sampling("subranges", 0, False, {}, {}, 10.0, centres, 0)
+    frame = generate(
+        dataclasses.replace(settings(dof=5, n_free=300), sampling=sampling), progress=False
+    ).frame
+    width = np.sqrt(12) * 0.010
+    assert frame["CV"].between(0.23 - width / 2, 0.23 + width / 2).all()
+    assert frame["CH"].between(0.15 - width, 0.15).all()
+    for code in centres:
+        assert abs(frame[code].std() * 1000 - 10.0) < 1.5, frame[code].std()
+    assert frame["CO"].max() - frame["CO"].min() > 150  # of -100..100 deg
+
+
+def test_trajectories_move_smoothly_between_waypoints_and_rest_at_each():
+    """Consecutive samples of a segment differ little; a segment starts where the one before ended (the
+    minimum-jerk profile starts and ends at rest); the same bytes in batches of any size."""
+    from carmkin.data.sampling import trajectory_points, waypoint
+
+    robot = CarmTable(9)
+    sampling = Sampling("trajectories", 0, False, {}, {}, 0.0, {}, 100)
+    q = trajectory_points(robot, sampling, 3, np.arange(400))
+    assert np.allclose(q[::100], np.array([waypoint(robot, 3, k) for k in range(4)]))
+    jumps = np.abs(np.diff(q, axis=0)).max(axis=0)
+    assert (jumps <= (robot.upper - robot.lower) * 1.875 / 100 + 1e-12).all()  # the profile's peak slope
+    assert np.array_equal(q[150:250], trajectory_points(robot, sampling, 3, np.arange(150, 250)))

@@ -343,25 +343,35 @@ def test_comparison_report_lists_every_paper_cell(smoke_project):
 
 def test_results_open_with_every_claim_checked_against_a_measurement(smoke_project):
     """results.md starts with the claims table: one row per claim the data can place, each with the paper's
-    number, carmkin's, one of three verdicts and its reason; the counts line adds up."""
-    from carmkin.reporting.claims import NOT, REPRODUCED, UNTESTABLE
+    number, carmkin's, one of the verdicts and its reason; the counts line adds up; the tolerances follow."""
+    from carmkin.reporting.evidence import TOLERANCES, VERDICTS
 
     text = (smoke_project / "reports/results.md").read_text()
     section = text.split("## The paper's claims, checked")[1].split("\n## ")[0]
-    rows = [line for line in section.splitlines() if line.startswith("| ") and not line.startswith("| claim")]
+    rows = [line for line in section.splitlines() if line.startswith("| ") and line.count("|") == 7]
+    rows = rows[1:]  # the header
     verdicts = [line.split("|")[5].strip().strip("*") for line in rows]
-    assert len(rows) >= 20 and set(verdicts) <= {REPRODUCED, NOT, UNTESTABLE}
-    counted = {v: verdicts.count(v) for v in (REPRODUCED, NOT, UNTESTABLE)}
+    assert len(rows) >= 60 and set(verdicts) <= set(VERDICTS)
+    counted = {v: verdicts.count(v) for v in VERDICTS}
     assert f"{len(rows)} claims: " + ", ".join(f"{n} {v}" for v, n in counted.items()) in section
     assert all(line.split("|")[6].strip() for line in rows)  # every verdict says why
     claims = [line.split("|")[1].strip() for line in rows]
-    for expected in ("FK, GBM, translations: test MAE", "GBM: impurity importance (MDI) of the joints"):
+    for expected in (
+        "FK, GBM, translations: test MAE",
+        "FK, GBM, translations: train MAE",
+        "GBM: impurity importance (MDI) of the joints",
+        "sub-millimetric positional accuracy and sub-degree angular precision",
+        "FK, GBM, rx: test R2 at noise sigma 0.05",
+    ):
         assert expected in claims
+    assert all(f"| {name} | {value} |" in section for name, (value, _) in TOLERANCES.items())
     assert "## The headline gap's hypotheses, measured" in text
     hypotheses = text.split("## The headline gap's hypotheses, measured")[1].split("\n## ")[0]
     table = hypotheses.strip().split("\n\n")[0].splitlines()[2:]  # the first table's rows
     outcomes = [line.split("|")[3].strip() for line in table]
-    assert len(outcomes) == 6 and all(o.startswith(("held", "failed", "cannot show here")) for o in outcomes)
+    assert len(outcomes) == 15 and all(o.startswith(("held", "failed", "cannot show here")) for o in outcomes)
+    numbers = [line.split("|")[1].strip().split(".")[0] for line in table]
+    assert numbers[:12] == ["1", "2", "2", "3", "3", "4", "5", "6", "6", "6", "6", "7"]
 
 
 def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project):
@@ -391,18 +401,33 @@ def test_explain_stage_measures_standardized_errors_pca_and_trees(smoke_project)
     pca = pd.read_csv(smoke_project / "reports/explain/pca.csv")
     assert ((pca["kept_uniform"] >= 1) & (pca["kept_uniform"] <= pca["inputs"])).all()
     assert len(pca) == len(DOFS) * 2
-    lattice = pd.read_csv(smoke_project / "reports/explain/lattice.csv")
+    drawn = pd.read_csv(smoke_project / "reports/explain/datasets.csv")
+    names = ["uniform", *explain["datasets"]]
+    directions = {"uniform": ["fk", "ik"], **{n: d["directions"] for n, d in explain["datasets"].items()}}
     expected = {
-        (sampling, direction, family)
-        for sampling in ("lattice", "uniform")
-        for direction in ("fk", "ik")
-        for family in explain["lattice_families"]
+        (name, split, direction, family)
+        for name in names
+        for split in (("stratified", "segments") if name == "trajectories" else ("stratified",))
+        for direction in directions[name]
+        for family in explain["families"]
     }
-    assert set(map(tuple, lattice[["sampling", "direction", "family"]].to_numpy())) == expected
-    assert len(lattice) == 2 * len(explain["lattice_families"]) * (6 + 9) and (lattice["mae"] > 0).all()
-    summary = json.loads((smoke_project / "reports/metrics/explain.json").read_text())["lattice"]
-    assert summary["lattice_free"] == smoke_params()["generate"]["n_free"]["dof9"]
-    assert summary["nearest_train_test"]["lattice"]["duplicates"] == 0  # each lattice point drawn once
+    assert set(map(tuple, drawn[["dataset", "split", "direction", "family"]].to_numpy())) == expected
+    components = {"fk": 6, "ik": 9}
+    assert len(drawn) == sum(components[direction] for _, _, direction, _ in expected)
+    summary = json.loads((smoke_project / "reports/metrics/explain.json").read_text())["datasets"]
+    n_free = smoke_params()["generate"]["n_free"]["dof9"]
+    assert {name: summary[name]["free"] for name in names} == dict.fromkeys(names, n_free)
+    assert summary["lattice"]["nearest_train_test_stratified"]["duplicates"] == 0  # each point drawn once
+    assert summary["lattice"]["gimbal_share"] > 0.5 and summary["lattice_centred"]["gimbal_share"] == 0.0
+    repeats = pd.read_csv(smoke_project / "reports/explain/repeats.csv").set_index(["dataset", "component"])
+    assert (repeats.loc["uniform", "test_repeats"] == 0).all()  # continuous joints never repeat
+    # the isocentre's tx moves with the two vertical joints alone; 5^3 lattice angles: most test angles recur
+    assert repeats.loc[("lattice", "tx"), "joints"] == "CV TV"
+    assert (repeats.loc["lattice"].loc[["rx", "ry", "rz"], "test_repeats"] > 0.5).all()
+    assert repeats.loc[("lattice", "all"), "test_repeats"] == 0
+    for component, convert in (("tx", lambda mm: mm / 1000.0), ("rz", np.deg2rad)):
+        cells = units[units["component"] == component]
+        assert np.allclose(cells["mae_si"], convert(cells["mae"]), rtol=1e-12)
     seeds = pd.read_csv(smoke_project / "reports/explain/booster_seeds.csv")
     assert len(seeds) == 2 * explain["booster_seeds"] * (6 + 9) and set(seeds["booster"]) == {
         "exact",
@@ -679,8 +704,12 @@ def test_study_report_links_every_figure(smoke_project):
     assert expected <= set(timed) and ("results", "-") in timed and not any(s == "report" for s, _ in timed)
     links = re.findall(r"!\[[^]]*\]\(([^)]+)\)", text)
     # five per DoF and direction, the three interpretability figures of 9-DoF (tree_rf, two importances), the
-    # planning figure and the assessment's DRR figure per DoF
-    assert len(links) == len(DOFS) * 2 * 5 + 3 + 2 * len(DOFS)
+    # planning figure and the assessment's DRR figure per DoF, the supplementary figure of each paper family
+    from carmkin.reporting.evidence import PAPER_FAMILIES
+
+    supplementary = [f"figures/report/supplementary_ik_{f}_dof{max(DOFS)}.png" for f in PAPER_FAMILIES]
+    assert len(links) == len(DOFS) * 2 * 5 + 3 + 2 * len(DOFS) + len(supplementary)
+    assert [link for link in links if "supplementary" in link] == supplementary
     for link in links:
         assert (smoke_project / "reports" / link).stat().st_size > 5_000, link
     assert len(list((smoke_project / "reports/figures/report").glob("heatmap_*.png"))) == len(DOFS) * 2 * 3

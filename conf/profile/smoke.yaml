@@ -37,7 +37,10 @@ interpret:
   repeats: 1
 explain:
   trees: [50, 100, 200]
-  lattice_families: [gbm]
+  families: [gbm]
+  datasets:
+    narrow: {n_free: profile}
+    trajectories: {segment_samples: 50, n_free: profile}
   lattice_rows: 500
   booster_rows: 200
   booster_seeds: 2

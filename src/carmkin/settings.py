@@ -15,6 +15,7 @@ built: :func:`carmkin.kinematics.redundancy.check_ik_rule`.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from collections.abc import Mapping
@@ -110,8 +111,12 @@ def configuration(params: Params, dof: int) -> tuple[str, ...]:
     key = f"{CONFIGURATIONS_KEY}.dof{dof}"
     codes = params.get(key)
     if dof not in DOF_CONFIGURATIONS or list(DOF_CONFIGURATIONS[dof]) != codes:
-        raise ConfigError(key, codes, f"the registered configuration {list(DOF_CONFIGURATIONS.get(dof, ()))} "
-                          "(load the params through carmkin.config, which registers them)")
+        raise ConfigError(
+            key,
+            codes,
+            f"the registered configuration {list(DOF_CONFIGURATIONS.get(dof, ()))} "
+            "(load the params through carmkin.config, which registers them)",
+        )
     return DOF_CONFIGURATIONS[dof]
 
 
@@ -164,6 +169,39 @@ class IkRule:
     weights: Mapping[str, float]
 
 
+SAMPLINGS = ("uniform", "lattice", "levels", "subranges", "trajectories")
+
+
+@dataclass(frozen=True)
+class Sampling:
+    """How a dataset draws its configurations (:mod:`carmkin.data.sampling`; the pipeline's datasets are
+    ``uniform``, the explain stage's ``explain.datasets`` the others):
+
+    - ``uniform``: within the joint limits;
+    - ``lattice``: each point at most once of the regular lattice of ``lattice_levels`` values per joint,
+      its corners (the limits included) or, ``centred``, its cells' centres;
+    - ``levels``: each joint uniformly on its ``values`` (file units), or on steps of ``steps`` from its
+      lower limit; a joint in neither, uniformly within its limits;
+    - ``subranges``: the prismatic joints uniformly on an interval of width sqrt(12) ``sd_mm`` (a target SD
+      of ``sd_mm``) about ``centres`` (m; kept within the limits), the revolute joints within their limits;
+    - ``trajectories``: minimum-jerk joint motions between consecutive uniform waypoints, ``segment_samples``
+      samples per segment (sample i lies on segment i // segment_samples).
+    """
+
+    kind: str
+    lattice_levels: int
+    centred: bool
+    values: Mapping[str, tuple[float, ...]]
+    steps: Mapping[str, float]
+    sd_mm: float
+    centres: Mapping[str, float]
+    segment_samples: int
+
+
+#: The pipeline's datasets' sampling.
+UNIFORM = Sampling("uniform", 0, False, {}, {}, 0.0, {}, 0)
+
+
 @dataclass(frozen=True)
 class GenerationSettings:
     """What determines a dataset's bytes, plus how many processes compute it."""
@@ -183,9 +221,47 @@ class GenerationSettings:
     tol_deg: float
     pose_convention: str  # of the pose columns rx ry rz
     workers: int
-    lattice_levels: (
-        int | None
-    )  # None: uniform sampling (the pipeline's); else a regular lattice (stage explain)
+    sampling: Sampling  # UNIFORM: the pipeline's datasets; the explain stage's draw otherwise
+
+
+def _joint_numbers(params: Params, key: str, many: bool) -> dict:
+    """A mapping from joint code to a number (``many``: to a non-empty list of numbers), at ``key``."""
+    table = params.mapping(key, "a mapping from joint code to " + ("a list of numbers" if many else "number"))
+    codes = DOF_CONFIGURATIONS[max(DOF_CONFIGURATIONS)]
+    out = {}
+    for code, value in table.items():
+        items = value if many and isinstance(value, list) and value else [value]
+        numbers = [v for v in items if isinstance(v, (int, float)) and not isinstance(v, bool)]
+        if code not in codes or len(numbers) != len(items) or (not many and numbers[0] <= 0):
+            allowed = f"joint codes of {list(codes)} to " + ("lists of numbers" if many else "numbers > 0")
+            raise ConfigError(f"{key}.{code}", value, allowed)
+        out[code] = tuple(float(v) for v in numbers) if many else float(numbers[0])
+    return out
+
+
+def sampling(params: Params, key: str) -> Sampling:
+    """A dataset's ``sampling`` at ``key`` and the keys its kind takes (:class:`Sampling`): ``lattice``:
+    ``lattice_levels``, ``centred``; ``levels``: ``values``, ``steps``; ``subranges``: ``sd_mm`` (about
+    ``robot.ik.preferred``); ``trajectories``: ``segment_samples``."""
+    kind = params.get(f"{key}.sampling")
+    if kind not in SAMPLINGS:
+        raise ConfigError(f"{key}.sampling", kind, f"one of {list(SAMPLINGS)}")
+    fields = {"kind": str(kind)}
+    if kind == "lattice":
+        fields["lattice_levels"] = params.integer(f"{key}.lattice_levels", minimum=2)
+        centred = params.get(f"{key}.centred")
+        if not isinstance(centred, bool):
+            raise ConfigError(f"{key}.centred", centred, "true or false")
+        fields["centred"] = centred
+    elif kind == "levels":
+        fields["values"] = _joint_numbers(params, f"{key}.values", many=True)
+        fields["steps"] = _joint_numbers(params, f"{key}.steps", many=False)
+    elif kind == "subranges":
+        fields["sd_mm"] = params.number(f"{key}.sd_mm")
+        fields["centres"] = dict(ik_rule(params).preferred)
+    elif kind == "trajectories":
+        fields["segment_samples"] = params.integer(f"{key}.segment_samples", minimum=2)
+    return dataclasses.replace(UNIFORM, **fields)
 
 
 def ik_rule(params: Params) -> IkRule:
@@ -250,7 +326,7 @@ def generation(params: Params, dof: int) -> GenerationSettings:
         tol_deg=params.number("ik_solver.tol_deg"),
         pose_convention=pose_convention(params),
         workers=params.integer("generate.workers"),
-        lattice_levels=None,  # the pipeline's datasets are uniform; the explain stage draws a lattice
+        sampling=UNIFORM,  # the pipeline's datasets are uniform; the explain stage's datasets draw otherwise
     )
 
 

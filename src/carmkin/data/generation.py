@@ -14,12 +14,10 @@ solution is not free, the search's (:mod:`carmkin.kinematics.search`, the same a
 free; ``ik_status`` ``searched``); the sample loses its IK label only when the search finds none
 (``collides`` / ``near``: counted in the summary).
 
-Batch ``b`` of DoF ``d`` draws from ``numpy.random.default_rng([seed, d, b])``, and batches
-are consumed in order until the target count of ``free`` samples is reached (the last
-batch is cut at that sample). With ``lattice_levels`` (the explain stage's lattice dataset) batch ``b`` is
-instead the ``b``-th slice of one seeded permutation of the regular lattice's points (each point at most
-once). The bytes therefore depend on the seed, the batch size and
-the target, never on the number of worker processes.
+Batch ``b`` of DoF ``d`` draws from ``numpy.random.default_rng([seed, d, b])`` (the explain stage's
+datasets under other samplings: :mod:`carmkin.data.sampling`), and batches are consumed in order until the
+target count of ``free`` samples is reached (the last batch is cut at that sample). The bytes therefore
+depend on the seed, the batch size and the target, never on the number of worker processes.
 """
 
 from __future__ import annotations
@@ -35,6 +33,7 @@ from tqdm import tqdm
 
 from carmkin.choices import POSE_COMPONENTS
 from carmkin.data.samples import IK_LABELLED, IK_STATUSES, LABELS, ik_column
+from carmkin.data.sampling import batch_configurations
 from carmkin.errors import CarmkinError
 from carmkin.kinematics.analytic import AnalyticIk, Tolerance, search_table
 from carmkin.kinematics.collision import CollisionChecker
@@ -49,7 +48,6 @@ class Labeller:
 
     def __init__(self, settings: GenerationSettings):
         self.settings = settings
-        self._lattice: np.ndarray | None = None  # the lattice's permuted point indices, once drawn
         self.robot = CarmTable(settings.dof, pose_convention=settings.pose_convention)
         self.checker = CollisionChecker(self.robot)
         self.ik = AnalyticIk(
@@ -105,20 +103,9 @@ class Labeller:
         return q_ik, status
 
     def configurations(self, index: int) -> np.ndarray:
-        """Batch ``index``'s configurations (SI): uniform draws, or a slice of the lattice's permutation."""
+        """Batch ``index``'s configurations (SI) under the settings' sampling."""
         s = self.settings
-        if s.lattice_levels is None:
-            return self.robot.sample_uniform(np.random.default_rng([s.seed, s.dof, index]), s.batch_size)
-        if self._lattice is None:
-            total = s.lattice_levels**self.robot.nq
-            self._lattice = np.random.default_rng([s.seed, s.dof, s.lattice_levels]).permutation(total)
-        points = self._lattice[index * s.batch_size : (index + 1) * s.batch_size]
-        if not len(points):
-            raise CarmkinError(
-                f"the {s.dof}-DoF lattice of {s.lattice_levels} values per joint ({len(self._lattice):,} "
-                f"points) holds fewer than {s.n_free:,} free samples: raise the lattice's levels"
-            )
-        return self.robot.lattice_points(points, s.lattice_levels)
+        return batch_configurations(self.robot, s.sampling, s.seed, index, s.batch_size, s.n_free)
 
     def batch(self, index: int) -> pd.DataFrame:
         self.checker.reset()  # a batch's results must not depend on the batch before it
@@ -144,6 +131,7 @@ class Labeller:
 
 
 _WORKER: Labeller | None = None
+NO_FREE_BATCHES = 20  # batches drawn without one free sample before generation gives up
 
 
 def _init_worker(settings: GenerationSettings) -> None:
@@ -163,14 +151,15 @@ class GenerationResult:
     duration_s: float
 
 
-def generate(settings: GenerationSettings, progress: bool = True) -> GenerationResult:
-    """Draw batches until ``settings.n_free`` free samples exist; return every drawn sample."""
+def generate(settings: GenerationSettings, progress: bool = True, label: str = "") -> GenerationResult:
+    """Draw batches until ``settings.n_free`` free samples exist; return every drawn sample (``label``: the
+    progress bar's name of the dataset)."""
     start = time.perf_counter()
     batches: list[pd.DataFrame] = []
     n_free, next_index = 0, 0
     bar = tqdm(
         total=settings.n_free,
-        desc=f"generate {settings.dof}-DoF",
+        desc=f"generate {settings.dof}-DoF {label}".rstrip(),
         unit="free",
         disable=not progress,
         leave=False,
@@ -198,6 +187,12 @@ def generate(settings: GenerationSettings, progress: bool = True) -> GenerationR
                 bar.update(free_here)
                 if n_free >= settings.n_free:
                     break
+                if n_free == 0 and next_index >= NO_FREE_BATCHES:
+                    raise CarmkinError(
+                        f"{settings.dof}-DoF, sampling {settings.sampling.kind}: not one free sample in the "
+                        f"first {next_index * settings.batch_size:,} drawn: every configuration it draws "
+                        "touches the table or lies within the near margin"
+                    )
     except BaseException:
         if pool is not None:  # interrupted (SIGTERM, Ctrl-C) or failed: stop the workers now
             pool.terminate()

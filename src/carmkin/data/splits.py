@@ -73,6 +73,14 @@ def resplit(free: pd.DataFrame, split: SplitSettings, seed: int) -> pd.DataFrame
     )
 
 
+def group_split(groups: np.ndarray, fractions: Mapping[str, float], seed: int) -> np.ndarray:
+    """Subset name per sample, whole groups (a trajectory's segments) dealt to the subsets in a seeded order
+    (:func:`deal` over the groups): no group is in two subsets."""
+    unique, inverse = np.unique(groups, return_inverse=True)
+    dealt = deal(np.zeros(len(unique), dtype=np.int64), fractions, np.random.default_rng([seed, 3]))
+    return dealt[inverse]
+
+
 def domain_split(
     translation: np.ndarray, n_clusters: int, test_fraction: float, val_fraction: float, seed: int
 ) -> tuple[np.ndarray, np.ndarray]:

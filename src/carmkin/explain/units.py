@@ -1,6 +1,7 @@
-"""Were the paper's errors standardized, or its targets narrower? Every test cell in standardized units (MAE /
-SD of the test target: the variance R2 divides by), and the target SD the paper's own RMSE and R2 of a cell
-imply, beside carmkin's."""
+"""Were the paper's errors in other units, or its targets narrower? Every test cell in standardized units
+(MAE / SD of the test target: the variance R2 divides by), scaled to [0, 1] (MAE / range of the test
+target) and in SI (m, rad: printed at two decimals, a GBM error of millimetres reads 0.00); the target SD
+the paper's own RMSE and R2 of a cell imply, beside carmkin's (hypothesis 6 of results.md)."""
 
 from __future__ import annotations
 
@@ -15,9 +16,9 @@ from carmkin.paths import PATHS
 from carmkin.reporting.paper import PAPER_SPREADS
 
 
-def target_sd(stage: ExplainStage) -> pd.DataFrame:
-    """Per DoF, direction and component: the SD of the evaluate stage's test targets, in its units (mm for
-    translations and prismatic joints, degrees)."""
+def target_spread(stage: ExplainStage) -> pd.DataFrame:
+    """Per DoF, direction and component: the SD and range (max - min) of the evaluate stage's test targets, in
+    its units (mm for translations and prismatic joints, degrees), and whether it is an angle."""
     rows = []
     for dof in stage.dofs:
         robot = CarmTable(dof, pose_convention=stage.train.pose_convention)
@@ -28,20 +29,23 @@ def target_sd(stage: ExplainStage) -> pd.DataFrame:
                 learning_frames(samples, index, direction, "test"), stage.max_rows, stage.train.seed
             )
             for c in task.components:
-                scale = 1.0 if c.is_angle else 1000.0
-                sd = float(np.std(outputs[c.name].to_numpy(dtype=float) * scale))
-                rows.append({"dof": dof, "direction": direction, "component": c.name, "sd": sd})
+                values = outputs[c.name].to_numpy(dtype=float) * (1.0 if c.is_angle else 1000.0)
+                spread = {"sd": float(np.std(values)), "range": float(np.ptp(values)), "angle": c.is_angle}
+                rows.append({"dof": dof, "direction": direction, "component": c.name, **spread})
     return pd.DataFrame(rows)
 
 
 def standardized(results: pd.DataFrame, sd: pd.DataFrame) -> pd.DataFrame:
-    """Per test cell of a component: MAE, RMSE, R2, the test target's SD and MAE / SD."""
+    """Per test cell of a component: MAE, RMSE, R2, the test target's SD, MAE / SD, MAE / range and MAE in SI
+    (m or rad)."""
     test = results[(results["split"] == "test") & results["metric"].isin(["mae", "rmse", "r2"])]
     keys = ["profile", "dof", "direction", "family", "component"]
     wide = test.pivot_table(index=keys, columns="metric", values="value").reset_index()
     wide = wide.merge(sd, on=["dof", "direction", "component"])  # the components only
     wide["mae_per_sd"] = wide["mae"] / wide["sd"]
-    return wide[[*keys, "mae", "rmse", "r2", "sd", "mae_per_sd"]]
+    wide["mae_per_range"] = wide["mae"] / wide["range"]
+    wide["mae_si"] = np.where(wide["angle"].astype(bool), np.deg2rad(wide["mae"]), wide["mae"] / 1000.0)
+    return wide[[*keys, "mae", "rmse", "r2", "sd", "mae_per_sd", "mae_per_range", "mae_si"]]
 
 
 def implied_sd(units: pd.DataFrame) -> pd.DataFrame:

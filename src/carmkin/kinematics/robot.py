@@ -203,12 +203,14 @@ class CarmTable:
         """(n, nq) configurations drawn uniformly within the joint limits (SI)."""
         return rng.uniform(self.lower, self.upper, size=(n, self.nq))
 
-    def lattice_points(self, indices: np.ndarray, levels: int) -> np.ndarray:
+    def lattice_points(self, indices: np.ndarray, levels: int, centred: bool = False) -> np.ndarray:
         """(n, nq) configurations (SI) of the regular lattice of ``levels`` values per joint spanning its
-        limits, for lattice indices in ``[0, levels ** nq)`` (joint k's step is digit k of the index in base
-        ``levels``)."""
+        limits (``centred``: the centres of ``levels`` equal cells of each range, the limits excluded), for
+        lattice indices in ``[0, levels ** nq)`` (joint k's step: digit k of the index in base ``levels``)."""
         indices = np.asarray(indices, dtype=np.int64)
         steps = np.stack([(indices // levels**k) % levels for k in range(self.nq)], axis=1)
+        if centred:
+            return self.lower + (self.upper - self.lower) * (steps + 0.5) / levels
         return self.lower + (self.upper - self.lower) * steps / (levels - 1)
 
     def within_limits(self, q: np.ndarray, tol: float = 1e-12) -> np.ndarray:

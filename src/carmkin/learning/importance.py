@@ -54,3 +54,32 @@ def impurity_importance(estimator) -> np.ndarray | None:
         return gain / gain.sum() if gain.sum() > 0 else gain
     importances = getattr(final, "feature_importances_", None)
     return None if importances is None else np.asarray(importances, dtype=float)
+
+
+def first_tree_splits(estimator, depth: int) -> np.ndarray | None:
+    """Per feature: how many splits of the ensemble's first tree within ``depth`` levels use it (a Random
+    Forest's first tree, LightGBM's first boosting stage, scikit-learn's; papers draw these); None for an
+    estimator without trees."""
+    final = estimator[-1] if hasattr(estimator, "steps") else estimator
+    n_features = getattr(final, "n_features_in_", None)
+    if hasattr(final, "booster_"):
+        counts = np.zeros(n_features, dtype=int)
+        nodes = [(final.booster_.dump_model()["tree_info"][0]["tree_structure"], 1)]
+        while nodes:
+            node, level = nodes.pop()
+            if "split_feature" in node and level <= depth:
+                counts[node["split_feature"]] += 1
+                nodes += [(node["left_child"], level + 1), (node["right_child"], level + 1)]
+        return counts
+    trees = getattr(final, "estimators_", None)
+    if trees is None or not hasattr(final, "feature_importances_"):
+        return None
+    first = trees[0][0] if isinstance(trees[0], np.ndarray) else trees[0]
+    tree, counts = first.tree_, np.zeros(n_features, dtype=int)
+    nodes = [(0, 1)]
+    while nodes:
+        node, level = nodes.pop()
+        if tree.children_left[node] != -1 and level <= depth:
+            counts[tree.feature[node]] += 1
+            nodes += [(tree.children_left[node], level + 1), (tree.children_right[node], level + 1)]
+    return counts

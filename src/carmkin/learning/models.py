@@ -123,13 +123,15 @@ class OutputSlice:
 @dataclass(frozen=True)
 class Fit:
     """One component's refit: its wall time in s (an ensemble's or a shared estimator's shared out) and, for
-    networks, the epochs run, the 1-based best epoch, the final learning rate and the ensemble's size."""
+    networks, the epochs run, the 1-based best epoch, the final learning rate, the ensemble's size and the
+    trainable parameters of one member."""
 
     fit_s: float
     epochs: int | None = None
     best_epoch: int | None = None
     final_lr: float | None = None
     ensemble: int | None = None
+    parameters: int | None = None
 
     def as_dict(self) -> dict:
         """fit_s, and the network fields where there are any."""

@@ -70,7 +70,8 @@ def first_fit_groups(items: Sequence, joins: Callable[[object, object], bool]) -
 
 
 def _network_fit(estimator, fit_s: float, ensemble: int) -> Fit:
-    return Fit(fit_s, estimator.epochs_, estimator.best_epoch_, estimator.final_lr_, ensemble)
+    parameters = sum(p.numel() for p in estimator.net_.parameters() if p.requires_grad)
+    return Fit(fit_s, estimator.epochs_, estimator.best_epoch_, estimator.final_lr_, ensemble, parameters)
 
 
 def refit(

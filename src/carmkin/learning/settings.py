@@ -20,7 +20,7 @@ from carmkin.choices import (
     ROTATION_ENCODINGS,
 )
 from carmkin.errors import ConfigError, UnknownChoiceError
-from carmkin.settings import Params, dofs
+from carmkin.settings import Params, Sampling, dofs, sampling
 
 PARAM_TYPES = ("float", "int", "categorical")
 SAMPLERS = ("tpe", "grid")
@@ -481,11 +481,23 @@ def tree_counts(params: Params, key: str) -> tuple[int, ...]:
 
 
 @dataclass(frozen=True)
+class ExplainDataset:
+    """One of ``explain.datasets``: a dataset of ``n_free`` free samples at ``explain.dof`` drawn by
+    ``sampling``, labelled and split as the pipeline's (``n_free: profile``: the profile's size), on which
+    ``explain.families`` are refit in ``directions``."""
+
+    name: str
+    sampling: Sampling
+    n_free: int
+    directions: tuple[str, ...]
+
+
+@dataclass(frozen=True)
 class ExplainSettings:
     """``explain``: the DoF and boosting family of the tree curve (test and train MAE of the first k trees
-    of one fit, for each k of ``trees``, of the FK components ``tree_components``); the regular lattice
-    (``lattice_levels`` values per joint) of the lattice dataset at that DoF (the profile's size, the same
-    split, ``lattice_families`` refit on it) and of the ``lattice_rows`` configurations on which PCA's kept
+    of one fit, for each k of ``trees``, of the FK components ``tree_components``); the datasets of
+    ``datasets`` at that DoF (``families`` refit on each with their chosen hyperparameters); the regular
+    lattice (``lattice_levels`` values per joint) of the ``lattice_rows`` configurations on which PCA's kept
     components are counted; the variance share PCA keeps, and the seed of the lattice draw and the refits;
     the boosting family's models against the paper's exact-split booster on ``booster_rows`` training rows
     with ``booster_seeds`` seeds."""
@@ -494,13 +506,31 @@ class ExplainSettings:
     family: str
     trees: tuple[int, ...]
     tree_components: tuple[str, ...]
+    datasets: tuple[ExplainDataset, ...]
+    families: tuple[str, ...]
     lattice_levels: int
     lattice_rows: int
-    lattice_families: tuple[str, ...]
     pca_variance: float
     seed: int
     booster_rows: int
     booster_seeds: int
+
+
+def explain_datasets(params: Params, dof: int) -> tuple[ExplainDataset, ...]:
+    """``explain.datasets``: name -> its sampling's keys and ``n_free`` (a count, or ``profile``)."""
+    table = params.mapping("explain.datasets", "a mapping from dataset name to its sampling and n_free")
+    datasets = []
+    for name in table:
+        key = f"explain.datasets.{name}"
+        size = params.get(f"{key}.n_free")
+        n_free = params.integer(f"generate.n_free.dof{dof}" if size == "profile" else f"{key}.n_free")
+        directions = params.get(f"{key}.directions")
+        if not isinstance(directions, list) or not directions or any(d not in DIRECTIONS for d in directions):
+            allowed = f"a non-empty list drawn from {list(DIRECTIONS)}"
+            raise ConfigError(f"{key}.directions", directions, allowed)
+        chosen = tuple(d for d in DIRECTIONS if d in directions)
+        datasets.append(ExplainDataset(str(name), sampling(params, key), n_free, chosen))
+    return tuple(datasets)
 
 
 def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSettings:
@@ -518,18 +548,19 @@ def explain(params: Params, trained: Mapping[str, FamilySettings]) -> ExplainSet
     if not isinstance(curved, list) or not curved or any(c not in POSE_COMPONENTS for c in curved):
         allowed = f"a non-empty list drawn from {list(POSE_COMPONENTS)}"
         raise ConfigError("explain.tree_components", curved, allowed)
-    on_lattice = params.get("explain.lattice_families")
-    if not isinstance(on_lattice, list) or not on_lattice or any(f not in trained for f in on_lattice):
+    refit = params.get("explain.families")
+    if not isinstance(refit, list) or not refit or any(f not in trained for f in refit):
         allowed = f"a non-empty list drawn from {list(trained)}"
-        raise ConfigError("explain.lattice_families", on_lattice, allowed)
+        raise ConfigError("explain.families", refit, allowed)
     return ExplainSettings(
         int(dof),
         str(family_),
         tuple(trees),
         tuple(c for c in POSE_COMPONENTS if c in curved),
+        explain_datasets(params, int(dof)),
+        tuple(refit),
         params.integer("explain.lattice_levels", minimum=2),
         params.integer("explain.lattice_rows"),
-        tuple(on_lattice),
         params.fraction("explain.pca_variance"),
         params.integer("explain.seed", minimum=0),
         params.integer("explain.booster_rows", minimum=10),

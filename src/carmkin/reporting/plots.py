@@ -224,6 +224,25 @@ def predicted_vs_true(
     return _save(fig, path)
 
 
+def predicted_and_true_lines(
+    true: pd.DataFrame, predicted: pd.DataFrame, units: dict[str, str], title: str, path: str | Path
+) -> Path:
+    """One panel per column: the true and predicted values of the rows in order (the paper's supplementary
+    "temporal comparison" of test samples)."""
+    columns = list(true.columns)
+    fig, axes = plt.subplots(len(columns), 1, figsize=(7.5, 1.3 * len(columns)), squeeze=False, sharex=True)
+    rows = np.arange(len(true))
+    for ax, column in zip(axes[:, 0], columns):
+        ax.plot(rows, true[column].to_numpy(dtype=float), color="black", lw=1.0, label="true")
+        ax.plot(rows, predicted[column].to_numpy(dtype=float), color="tab:orange", lw=0.9, label="predicted")
+        ax.set_ylabel(f"{column} ({units[column]})", fontsize=7)
+        ax.tick_params(labelsize=6)
+    axes[0, 0].legend(fontsize=6, loc="upper right")
+    axes[-1, 0].set_xlabel("test sample", fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    return _save(fig, path)
+
+
 METHOD_COLOURS = {"analytic": "tab:green", "numeric": "tab:blue", "hybrid": "tab:purple", "ml": "tab:orange"}
 
 

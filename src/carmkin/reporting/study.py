@@ -12,6 +12,7 @@ import pandas as pd
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
 from carmkin.reporting.comparison import paper_cell_lines, task_space_lines
+from carmkin.reporting.evidence import PAPER_FAMILIES
 from carmkin.reporting.markdown import image, table_rows
 
 REPORT_FIGURES = PATHS.stage_figures("report")
@@ -247,12 +248,16 @@ def study_markdown(
     commit: str,
     predicted_figure: PredictedFigure,
     times: Sequence[tuple[str, str, float]] = (),
+    supplementary_figure: PredictedFigure | None = None,
 ) -> str:
     """``reports/report.md``: every table and figure of the study (writes the report figures); ``times``: the
-    pipeline run's stage wall times, from its MLflow records."""
+    pipeline run's stage wall times, from its MLflow records; ``supplementary_figure``: the paper's
+    supplementary figures, drawn for the largest DoF's IK."""
     dofs = list(scope.dofs)
     lines = _intro_lines(scope, results, registered, commit)
     lines += _dof_lines(scope, results, registered, predicted_figure, dofs)
+    if supplementary_figure is not None:
+        lines += _supplementary_lines(results, max(dofs), supplementary_figure)
     lines += _robustness_to_assess_lines(scope, results, dofs)
     lines += _interpret_lines(scope)
     lines += _task_space_to_stage_time_lines(results, dofs, times)
@@ -306,6 +311,21 @@ def _dof_lines(scope, results, registered, predicted_figure, dofs) -> list[str]:
                 image(PATHS.stage_figure("robustness", dof, direction), "noise curves"),
                 "",
             ]
+    return lines
+
+
+def _supplementary_lines(results: pd.DataFrame, dof: int, draw: PredictedFigure) -> list[str]:
+    """The paper's supplementary figures S1-S7: every joint of 100 test samples, predicted and true in row
+    order, one figure per family of the paper's seven (IK at ``dof``)."""
+    trained = set(results[(results["dof"] == dof) & (results["direction"] == "ik")]["family"])
+    families = [f for f in PAPER_FAMILIES if f in trained]
+    lines = [
+        f"## {dof}-DoF IK, the paper's supplementary figures: predicted and true joints of test samples",
+        "",
+    ]
+    for family in families:
+        path = draw(dof, "ik", family, REPORT_FIGURES / f"supplementary_ik_{family}_dof{dof}.png")
+        lines += [image(path, f"{family}: predicted and true joints"), ""]
     return lines
 
 

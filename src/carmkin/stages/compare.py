@@ -59,7 +59,7 @@ def configure(params: settings.Params) -> CompareStage:
 #: results.md's figure of test MAE against DoF (reports/figures/).
 MAE_FIGURE = "results_mae_dof.png"
 #: The explain stage's tables results.md reports.
-EXPLAIN_TABLES = ("units", "implied_sd", "lattice", "pca", "trees", "boosters")
+EXPLAIN_TABLES = ("units", "implied_sd", "datasets", "repeats", "pca", "trees", "boosters")
 
 
 def evidence(stage: CompareStage, results: pd.DataFrame) -> Evidence:
@@ -71,8 +71,10 @@ def evidence(stage: CompareStage, results: pd.DataFrame) -> Evidence:
         trees=pd.read_csv(PATHS.explain("trees")),
         pca=pd.read_csv(PATHS.explain("pca")),
         interpret=pd.concat([pd.read_csv(PATHS.table("interpret", d)) for d in stage.interpret_dofs]),
+        training=pd.read_csv(PATHS.tuning_table("training")),
         baseline={d: json.loads(PATHS.metrics("baseline", d).read_text()) for d in stage.dofs},
         assess={d: json.loads(PATHS.metrics("assess", d).read_text()) for d in stage.dofs},
+        plan={d: json.loads(PATHS.metrics("plan", d).read_text()) for d in stage.dofs},
         sizes={d: int(m["counts"]["free"]) for d, m in metrics.items()},
         paper_sizes=stage.paper_sizes,
     )

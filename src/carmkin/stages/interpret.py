@@ -1,5 +1,6 @@
 """Stage ``interpret``: which joints each FK pose component depends on. Permutation importance for every
-family, impurity importance where the estimator publishes it, and the first tree of those ensembles drawn."""
+family, impurity importance where the estimator publishes it, and the first tree of those ensembles drawn
+and its splits counted per joint."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from carmkin.data.samples import learning_data, learning_frames, subsample
 from carmkin.errors import ConfigError
 from carmkin.files import write_csv
 from carmkin.learning import settings as learning
-from carmkin.learning.importance import impurity_importance, permutation_importances
+from carmkin.learning.importance import first_tree_splits, impurity_importance, permutation_importances
 from carmkin.learning.models import KinematicsModel, load_model, trained_families
 from carmkin.paths import PATHS
 from carmkin.reporting import plots
@@ -41,31 +42,26 @@ def configure(params: settings.Params, dof: int) -> InterpretStage:
 
 
 def importances(model: KinematicsModel, test_in, test_out, interpret: settings.InterpretSettings, seed: int):
-    """One FK model's permutation importances per joint and component, and its trees' impurity importances
-    summed per joint (where it has trees)."""
+    """One FK model's permutation importances per joint and component, its trees' impurity importances
+    summed per joint (where it has trees) and, of ``interpret.tree_component``, the splits per joint of its
+    first tree within ``interpret.tree_depth`` levels (kind ``first_tree``)."""
     task, family = model.task, model.family
     parts = [
         permutation_importances(model, test_in, test_out, interpret.repeats, seed).assign(
             family=family, kind="permutation"
         )
     ]
+    codes = list(task.robot.codes)
     for component in task.output_columns:
-        importance = impurity_importance(model.estimators[component])
-        if importance is not None:
-            per_joint = pd.Series(importance, index=task.feature_joints()).groupby(level=0).sum()
-            codes = list(task.robot.codes)
-            parts.append(
-                pd.DataFrame(
-                    {
-                        "family": family,
-                        "component": component,
-                        "joint": codes,
-                        "kind": "impurity",
-                        "value": per_joint[codes].to_numpy(),
-                        "std": 0.0,
-                    }
-                )
-            )
+        found = {"impurity": impurity_importance(model.estimators[component])}
+        if component == interpret.tree_component:
+            found["first_tree"] = first_tree_splits(model.estimators[component], interpret.tree_depth)
+        for kind, values in found.items():
+            if values is None:
+                continue
+            per_joint = pd.Series(values, index=task.feature_joints()).groupby(level=0).sum()
+            table = {"family": family, "component": component, "joint": codes, "kind": kind}
+            parts.append(pd.DataFrame({**table, "value": per_joint[codes].to_numpy(), "std": 0.0}))
     return parts
 
 
@@ -95,7 +91,7 @@ def run(stage: InterpretStage, dof: int) -> pd.DataFrame:
             draw_first_tree(model, interpret, dof)
         table = pd.concat(parts, ignore_index=True)[COLUMNS]
         write_csv(PATHS.table("interpret", dof), table)
-        for kind, part in table.groupby("kind"):
+        for kind, part in table[table["kind"] != "first_tree"].groupby("kind"):
             path = plots.importance_bars(
                 part,
                 f"{dof}-DoF FK: {kind} importance of each joint per pose component",

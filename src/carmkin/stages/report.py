@@ -47,21 +47,17 @@ def configure(params: settings.Params) -> ReportStage:
     return ReportStage(settings.tracking(params), scope, learning.seed(params))
 
 
-def predicted_figure(seed: int):
-    """The report's ``(dof, direction, family, path) -> path``: a registered model on test samples."""
+def predicted_figure(seed: int, plot=plots.predicted_vs_true):
+    """The report's ``(dof, direction, family, path) -> path``: a model's predictions on ``PREDICTED_ROWS``
+    seeded test samples against the truth, drawn by ``plot`` (scatter, or lines in row order)."""
 
     def draw(dof: int, direction: str, family: str, path: Path) -> Path:
         samples, index = learning_data(PATHS, dof)
         inputs, outputs = subsample(learning_frames(samples, index, direction, "test"), PREDICTED_ROWS, seed)
         model = load_model(PATHS.model(dof, direction, family))
         units = {c.name: ("deg" if c.is_angle else "m") for c in model.task.components}
-        return plots.predicted_vs_true(
-            outputs,
-            model.predict(inputs),
-            units,
-            f"{dof}-DoF {direction.upper()}, {family}: {PREDICTED_ROWS} test samples",
-            path,
-        )
+        title = f"{dof}-DoF {direction.upper()}, {family}: {PREDICTED_ROWS} test samples"
+        return plot(outputs, model.predict(inputs), units, title, path)
 
     return draw
 
@@ -72,7 +68,13 @@ def run(stage: ReportStage) -> str:
     shutil.rmtree(REPORT_FIGURES, ignore_errors=True)
     with stage_run(stage.tracking, "report") as run:
         text = study_markdown(
-            stage.scope, results, registered, git_commit(), predicted_figure(stage.seed), stage_times(run)
+            stage.scope,
+            results,
+            registered,
+            git_commit(),
+            predicted_figure(stage.seed),
+            stage_times(run),
+            predicted_figure(stage.seed, plots.predicted_and_true_lines),
         )
         write_atomic(PATHS.report_markdown, lambda tmp: tmp.write_text(text))
         mlflow.log_artifact(str(PATHS.report_markdown))

@@ -144,14 +144,14 @@ def train_direction(stage: TrainStage, dof: int, rows: TaskRows, storage, bar, r
 
 
 OPTIMA_COLUMNS = ("source", "trials_complete", "trials_pruned", "cv_mse", "sources", "hyperparameters")
-TRAINING_COLUMNS = ("n_train", "fit_s", "epochs", "best_epoch", "final_lr", "ensemble")
+TRAINING_COLUMNS = ("n_train", "fit_s", "epochs", "best_epoch", "final_lr", "ensemble", "parameters")
 
 
 def record_tables(profile: str, dof: int, studies: dict) -> dict[str, pd.DataFrame]:
     """``optima`` (per model: where its hyperparameters come from, its study's trials, the best CV MSE
     (empty without a study), what the paper gave and the chosen values, as JSON) and ``training`` (per
-    fitted model: rows, fit seconds and, for MLPs, epochs run, best epoch, final learning rate and
-    ensemble size) rows of one DoF."""
+    fitted model: rows, fit seconds and, for MLPs, epochs run, best epoch, final learning rate, ensemble
+    size and trainable parameters) rows of one DoF."""
     tables: dict[str, list[dict]] = {"optima": [], "training": []}
     for key, components in studies.items():
         direction, family = key.split("/")
