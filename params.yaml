@@ -143,6 +143,7 @@ explain:
   families:
   - gbm
   - knn
+  - ridge
   datasets:
     lattice:
       sampling: lattice

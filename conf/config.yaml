@@ -119,8 +119,8 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   trees: [100, 200, 300, 500, 1000, 2000]   # test and train MAE of the first k trees of that one fit
   tree_components: [tx, ty, tz]  # of these FK components (the headline gap is in mm; all six: docs/benchmarks.md);
   #   the rotations' error against trees up to their tuned count: stage headline
-  families: [gbm, knn]         # refit on each dataset below with their chosen hyperparameters (boosting against
-  #   neighbours, the cheapest contrast; the forest's cost: docs/benchmarks.md)
+  families: [gbm, knn, ridge]  # refit on each dataset below with their chosen hyperparameters: boosting against
+  #   the other refit families but the forest (its cost: docs/benchmarks.md)
   # Hypotheses 1-4 of results.md: datasets at explain.dof drawn otherwise, each collision-filtered, labelled and
   # split as the pipeline's (n_free: profile, the profile's size; the trajectories also split by segment), the
   # families refit in `directions`: those its hypothesis reads. Within the run's 150 minutes (docs/benchmarks.md):

@@ -61,10 +61,22 @@ def solver_settings() -> SolverSettings:
     return solver(configured())
 
 
+#: The modules that take longest (fresh-clone durations, longest first): scheduled first under
+#: `--dist loadfile`, so that no worker is left with a long one at the end while the other idles.
+LONGEST_MODULES = (
+    "test_pipeline.py",
+    "test_scaleout.py",
+    "test_reliability.py",
+    "test_readme.py",
+    "test_cli.py",
+)
+
+
 def pytest_collection_modifyitems(items):
-    """The smoke pipeline's module first: under `--dist loadfile` it is the longest unit of work, so the
-    other worker runs every other module beside it."""
-    items.sort(key=lambda item: item.path.name != "test_pipeline.py")
+    """The longest modules first (the smoke pipeline's above all): the other worker runs the rest beside
+    them."""
+    rank = {name: k for k, name in enumerate(LONGEST_MODULES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(LONGEST_MODULES)))
 
 
 @pytest.fixture(scope="session")

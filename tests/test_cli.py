@@ -11,7 +11,6 @@ import pandas as pd
 import pytest
 
 from carmkin.choices import POSE_COMPONENTS
-from carmkin.cli.csvfiles import FK_CHUNK_ROWS, IK_CHUNK_ROWS
 from carmkin.cli.main import main
 from carmkin.kinematics.collision import CollisionChecker
 from carmkin.kinematics.robot import CarmTable
@@ -285,32 +284,38 @@ def free_inputs(folder: Path, rows: int, dof: int = 9) -> tuple[Path, Path]:
     return joints, poses
 
 
-@pytest.mark.parametrize(
-    ("verb", "dof", "small", "large"),
-    [
-        ("fk", 9, FK_CHUNK_ROWS + 2_000, 3 * FK_CHUNK_ROWS),
-        ("ik", 5, IK_CHUNK_ROWS + 2_000, 3 * IK_CHUNK_ROWS),
-    ],
-)
-def test_fk_and_ik_stream_with_memory_that_does_not_grow_with_the_file(tmp_path, verb, dof, small, large):
-    """Files of two chunks and of three (so that both hold a full one): the longer one's peak memory stays
-    within 30 MiB of the shorter's (chunks, not the whole file; ik: the analytic solver, at 5 DoF where it
-    needs no redundancy QP per pose: the reading and writing streamed are the verb's, not the DoF's); every
-    row is written, every pose solved."""
+@pytest.mark.parametrize(("verb", "dof"), [("fk", 9), ("ik", 5)])
+def test_fk_and_ik_stream_in_chunks_whose_size_bounds_the_memory(tmp_path, verb, dof):
+    """One file of 12,000 rows read in chunks of 1,000 (``--chunk-rows``) and in one chunk: the same rows
+    written (but ik's measured times), and the memory the chunked run's rows took (its peak RSS above the
+    imported verbs') at least 10 MiB below the one-chunk run's (a verb that loaded the file whole would show
+    no difference). ik: the analytic solver, at
+    5 DoF where it needs no redundancy QP per pose: the reading and writing streamed are the verb's, not the
+    DoF's. The memory of a million rows at the default chunk: ``python -m carmkin.bench.stream``."""
     from carmkin.bench.stream import measure
 
-    peaks = {}
-    for rows in (small, large):
-        folder = tmp_path / str(rows)
-        folder.mkdir()
-        joints, poses = free_inputs(folder, rows, dof)
-        args = [verb, "--dof", str(dof), "--input", str(joints if verb == "fk" else poses)]
-        args += ["--output", str(folder / "out.csv")]
+    rows = 12_000
+    joints, poses = free_inputs(tmp_path, rows, dof)
+    peaks, written = {}, {}
+    for chunk in (1_000, rows):
+        out = tmp_path / f"out_{chunk}.csv"
+        args = [
+            verb,
+            "--dof",
+            str(dof),
+            "--input",
+            str(joints if verb == "fk" else poses),
+            "--output",
+            str(out),
+        ]
+        args += ["--chunk-rows", str(chunk)]
         args += ["--patient", "none", "--convention", "zyx"] if verb == "ik" else []
-        peaks[rows] = measure(args)
-        written = pd.read_csv(folder / "out.csv")
-        assert len(written) == rows and (verb == "fk" or (written["status"] == "ok").all())
-    assert peaks[large]["peak_rss_mib"] < peaks[small]["peak_rss_mib"] + 30, peaks
+        peaks[chunk] = measure(args)["growth_mib"]
+        written[chunk] = pd.read_csv(out).drop(columns=["time_us"], errors="ignore")  # ik's measured times
+    table = written[rows]
+    assert len(table) == rows and (verb == "fk" or (table["status"] == "ok").all())
+    pd.testing.assert_frame_equal(written[1_000], table, check_exact=True)
+    assert peaks[1_000] < peaks[rows] - 10, peaks
 
 
 def test_sigterm_exits_143_even_when_cleanup_fails_on_the_way_out(capsys):

@@ -164,6 +164,14 @@ def test_every_file_verb_refuses_bad_input_before_any_work(verb, case, tmp_path,
         (["sandbox", "EXISTING"], ["exists", "--force"]),
         (["sandbox", str(ROOT / "src" / "sandbox")], ["inside the project"]),
         (["sandbox", "OUT/new", "not_a_key=1"], ["not_a_key"]),
+        (
+            ["fk", "--dof", "5", "--input", "JOINTS", "--output", "OUT/p.csv", "--chunk-rows", "0"],
+            ["--chunk-rows"],
+        ),
+        (
+            ["ik", "--dof", "5", "--input", "JOINTS", "--output", "OUT/q.csv", "--chunk-rows", "-1"],
+            ["integer >= 1"],
+        ),
     ],
     ids=[
         "params: output a folder",
@@ -176,6 +184,8 @@ def test_every_file_verb_refuses_bad_input_before_any_work(verb, case, tmp_path,
         "sandbox: an existing folder without --force",
         "sandbox: inside the project",
         "sandbox: an unknown override",
+        "fk: chunk rows 0",
+        "ik: chunk rows -1",
     ],
 )
 def test_the_other_verbs_refuse_bad_input_before_any_work(argv, words, tmp_path, capsys):
@@ -185,7 +195,8 @@ def test_the_other_verbs_refuse_bad_input_before_any_work(argv, words, tmp_path,
     (tmp_path / "EXISTING" / "keep.txt").write_text("the user's file\n")
     (tmp_path / "NOT_UTF8").write_bytes(b"dofs: [5]\n\xff: 1\n")
     (tmp_path / "NOT_YAML").write_text("dofs: [5\n")
-    names = ("FOLDER", "OUT", "EXISTING", "NOT_UTF8", "NOT_YAML", "MISSING")
+    (tmp_path / "JOINTS").write_text("CV,CW,CH,CT,CO\n0.1,0,0.05,0,0\n")
+    names = ("FOLDER", "OUT", "EXISTING", "NOT_UTF8", "NOT_YAML", "MISSING", "JOINTS")
     argv = [str(tmp_path / a) if a.split("/")[0] in names else a for a in argv]
     before = listing(tmp_path)
     message = refused(argv, capsys)

@@ -43,20 +43,24 @@ def write_inputs(folder: Path, rows: int, seed: int = 0) -> tuple[Path, Path]:
     return joints, poses
 
 
+#: The child: the verbs' modules imported first, so that ``growth`` is the memory the rows took.
 CHILD = (
-    "import json, resource, sys\nfrom carmkin.cli.main import main\nmain(sys.argv[1:])\n"
-    "print(json.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss))"
+    "import json, resource, sys\nimport carmkin.cli.fk, carmkin.cli.ik\nfrom carmkin.cli.main import main\n"
+    "peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\nbase = peak()\n"
+    "main(sys.argv[1:])\nprint(json.dumps([base, peak()]))"
 )
 
 
 def measure(args: list[str]) -> dict[str, float]:
-    """Wall time and peak RSS (MiB, the child's own ``ru_maxrss``) of ``carmkin ARGS`` in a fresh process."""
+    """Wall time, peak RSS (MiB, the child's own ``ru_maxrss``) and its growth once the verbs' modules are
+    imported (what the rows took) of ``carmkin ARGS`` in a fresh process."""
     start = time.perf_counter()
     done = subprocess.run(
         [sys.executable, "-c", CHILD, *args, "--no-progress"], check=True, capture_output=True, text=True
     )
     wall = time.perf_counter() - start
-    return {"wall_s": wall, "peak_rss_mib": int(done.stdout.strip().splitlines()[-1]) / 1024}
+    base, peak = json.loads(done.stdout.strip().splitlines()[-1])
+    return {"wall_s": wall, "peak_rss_mib": peak / 1024, "growth_mib": (peak - base) / 1024}
 
 
 def main(argv: list[str] | None = None) -> dict:

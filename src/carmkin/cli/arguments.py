@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from carmkin.choices import dof_help
+from carmkin.errors import CarmkinError
 
 PATIENT_HELP = (
     "the CT on the table top: none, example (DiffDRR's chest CT), a NIfTI file or a DICOM series folder "
@@ -21,6 +22,23 @@ def file_arguments(verb: argparse.ArgumentParser, input_help: str) -> None:
         "--output", required=True, type=Path, help="CSV to write (only written if every row is valid)"
     )
     verb.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def chunk_argument(verb: argparse.ArgumentParser, default: int) -> None:
+    """--chunk-rows: rows read, solved and written at a time."""
+    verb.add_argument(
+        "--chunk-rows",
+        type=int,
+        default=default,
+        help=f"rows read, solved and written at a time (default {default:,}): the memory grows with it, not "
+        "with the file",
+    )
+
+
+def check_chunk_rows(chunk_rows: int) -> int:
+    if isinstance(chunk_rows, bool) or not isinstance(chunk_rows, int) or chunk_rows < 1:
+        raise CarmkinError(f"--chunk-rows must be an integer >= 1 (got {chunk_rows})")
+    return chunk_rows
 
 
 def params_argument(verb: argparse.ArgumentParser, what: str = "") -> None:

@@ -8,8 +8,9 @@ from pathlib import Path
 from tqdm import tqdm
 
 from carmkin.choices import CONVENTION_COLUMN, DOF_CONFIGURATIONS, POSE_COMPONENTS, check_dof
-from carmkin.cli.arguments import file_arguments, params_argument
+from carmkin.cli.arguments import check_chunk_rows, chunk_argument, file_arguments, params_argument
 from carmkin.cli.csvfiles import (
+    FK_CHUNK_ROWS,
     FK_EXTRAS,
     check_input,
     check_limits,
@@ -30,11 +31,13 @@ def fk_command(
     progress: bool = True,
     params_path: Path = Path("params.yaml"),
     convention: str | None = None,
+    chunk_rows: int = FK_CHUNK_ROWS,
 ) -> int:
     """``carmkin fk``: poses (rx ry rz in ``convention``, else ``robot.pose_convention`` of ``params_path``,
     zyx without one; recorded in a ``pose_convention`` column), collision status and clearance for the joint
-    rows of a CSV file."""
+    rows of a CSV file, ``chunk_rows`` at a time."""
     dof = check_dof(dof)
+    check_chunk_rows(chunk_rows)
     check_input(input_path)
     check_output("--output", output_path, [input_path])
     source = str(input_path)
@@ -46,7 +49,7 @@ def fk_command(
     what = f"a {dof}-DoF joint file"
     with atomic_path(output_path) as tmp, tqdm(desc="carmkin fk", unit="rows", disable=not progress) as bar:
         for first_row, chunk, values in read_checked(
-            input_path, expected, what, "prismatic joints in m, revolute in deg"
+            input_path, expected, what, "prismatic joints in m, revolute in deg", chunk_rows=chunk_rows
         ):
             check_limits(robot, values, first_row, source)
             q = robot.to_si(values)
@@ -76,6 +79,7 @@ DESCRIPTION = (
 def arguments(verb: argparse.ArgumentParser) -> None:
     file_arguments(verb, "CSV with exactly the DoF's joint columns")
     params_argument(verb, " for robot.pose_convention (zyx without one)")
+    chunk_argument(verb, FK_CHUNK_ROWS)
     verb.add_argument(
         "--convention",
         default=None,
@@ -92,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         params_path=args.params,
         convention=args.convention,
+        chunk_rows=args.chunk_rows,
     )
     print(f"wrote {rows} rows to {args.output}")
     return 0

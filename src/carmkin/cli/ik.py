@@ -14,7 +14,13 @@ import pandas as pd
 from tqdm import tqdm
 
 from carmkin.choices import CONVENTION_COLUMN, JOINT_CODES, POSE_COMPONENTS, check_dof
-from carmkin.cli.arguments import PATIENT_HELP, file_arguments, params_argument
+from carmkin.cli.arguments import (
+    PATIENT_HELP,
+    check_chunk_rows,
+    chunk_argument,
+    file_arguments,
+    params_argument,
+)
 from carmkin.cli.csvfiles import (
     FK_EXTRAS,
     IK_CHUNK_ROWS,
@@ -137,8 +143,10 @@ def ik_command(
     tol_deg: float | None = None,
     convention: str | None = None,
     patient: str | None = None,
+    chunk_rows: int = IK_CHUNK_ROWS,
 ) -> int:
-    """Solve every pose of ``input_path`` and write the joints and flags to ``output_path``; return the rows.
+    """Solve every pose of ``input_path``, ``chunk_rows`` at a time, and write the joints and flags to
+    ``output_path``; return the rows.
     ``continuity`` (analytic only): the rows are a path, each solution the one closest to the previous row's
     (see :meth:`AnalyticSolver.solve`); ``tol_mm``, ``tol_deg`` (analytic only): the tolerance instead of
     ``ik_solver.tol_mm`` and ``tol_deg``; ``convention``: the poses' convention instead of
@@ -150,6 +158,7 @@ def ik_command(
     ``target`` in the patient, optional table positions; analytic only): :func:`solve_views`."""
     dof, method = check_dof(dof), check_method(method)
     check_flags(method, continuity, tol_mm, tol_deg)
+    check_chunk_rows(chunk_rows)
     check_input(input_path)
     check_output("--output", output_path, [input_path])
     convention, why = chosen_convention(convention, params_path)
@@ -176,9 +185,7 @@ def ik_command(
         atomic_path(output_path) as tmp,
         tqdm(total=n_rows, desc=f"carmkin ik ({method})", unit="poses", disable=not progress) as bar,
     ):
-        for _, chunk, poses in read_checked(
-            input_path, *POSE_FILE, chunk_rows=IK_CHUNK_ROWS, optional=optional
-        ):
+        for _, chunk, poses in read_checked(input_path, *POSE_FILE, chunk_rows=chunk_rows, optional=optional):
             solve(poses).to_csv(tmp, mode="a", header=rows == 0, index=False, float_format="%.10g")
             rows += len(chunk)
             bar.update(len(chunk))
@@ -298,6 +305,7 @@ def arguments(verb: argparse.ArgumentParser) -> None:
     )
     params_argument(verb, " for the MLflow store, ik_solver settings and robot.pose_convention")
     verb.add_argument("--patient", default=None, help=PATIENT_HELP)
+    chunk_argument(verb, IK_CHUNK_ROWS)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -314,6 +322,7 @@ def run(args: argparse.Namespace) -> int:
         tol_deg=args.tol_deg,
         convention=args.convention,
         patient=args.patient,
+        chunk_rows=args.chunk_rows,
     )
     print(f"wrote {rows} rows to {args.output}")
     return 0

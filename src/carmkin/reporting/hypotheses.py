@@ -141,11 +141,13 @@ def clinical_row(datasets: pd.DataFrame) -> list[str] | None:
         return None
     held = bool((angles["mae"] < 0.005).all() and (translations["mae"] <= 0.07).all())
     parts = []
+    directions = set(datasets[datasets["dataset"] == "clinical"]["direction"])
     for family in dict.fromkeys(datasets["family"]):
         for dataset in ("clinical", "uniform"):
             cells = {
                 d: _cells(datasets, dataset, d, family, TRANSLATIONS + ROTATIONS + JOINTS_9DOF)
                 for d in ("fk", "ik")
+                if d in directions
             }
             listed = [f"{d.upper()} {_listing(c)}" for d, c in cells.items() if len(c)]
             parts.append(f"{family} {dataset}: " + "; ".join(listed))
