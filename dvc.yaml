@@ -460,6 +460,7 @@ stages:
       params:
       - assess
       - train.directions
+      - evaluate.threads
       - imaging
       - planning.views
       - robot.ik

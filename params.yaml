@@ -157,7 +157,7 @@ explain:
       sampling: lattice
       lattice_levels: 6
       centred: true
-      n_free: profile
+      n_free: 30000
       directions:
       - fk
     clinical:

@@ -124,7 +124,8 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   # Hypotheses 1-4 of results.md: datasets at explain.dof drawn otherwise, each collision-filtered, labelled and
   # split as the pipeline's (n_free: profile, the profile's size; the trajectories also split by segment), the
   # families refit in `directions`: those its hypothesis reads. Within the run's 150 minutes (docs/benchmarks.md):
-  # narrow and trajectories at 30,000 free samples, each direction refit only where its hypothesis needs it.
+  # the centred lattice, narrow and trajectories at 30,000 free samples, each direction refit only where its
+  # hypothesis needs it.
   datasets:
     lattice:                   # each point at most once of a regular lattice of 5 values per joint, the limits
       sampling: lattice        #   included (5^9 = 1,953,125 points at 9-DoF; CT on -90, 0, 90, 180, 270)
@@ -136,8 +137,8 @@ explain:                       # stage explain: the headline gap's hypotheses, m
       sampling: lattice        #   180, 240; no CT at +-90, where the xyz angles lock: the paper excluded
       lattice_levels: 6        #   "singularity-prone configurations")
       centred: true
-      n_free: profile
-      directions: [fk]         # its angles
+      n_free: 30000            # its angles against the lattice's (at the profile's size: 1.8 min more)
+      directions: [fk]
     clinical:                  # joints on clinical views. Source: the first author's public 9-DoF waypoints
       sampling: levels         #   (modular-carm-trajectory-control: CT takes 4 values, CO 5, CW whole degrees,
       values:                  #   the prismatic joints 1 cm steps); carmkin: the values are planning.views'

@@ -176,6 +176,7 @@ stages:
       params:
       - assess
       - train.directions
+      - evaluate.threads
       - imaging
       - planning.views
       - robot.ik

@@ -43,24 +43,35 @@ def write_inputs(folder: Path, rows: int, seed: int = 0) -> tuple[Path, Path]:
     return joints, poses
 
 
-#: The child: the verbs' modules imported first, so that ``growth`` is the memory the rows took.
-CHILD = (
-    "import json, resource, sys\nimport carmkin.cli.fk, carmkin.cli.ik\nfrom carmkin.cli.main import main\n"
-    "peak = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\nbase = peak()\n"
-    "main(sys.argv[1:])\nprint(json.dumps([base, peak()]))"
-)
+#: The child: the verbs' modules imported first, then the kernel's peak-RSS mark reset to the current RSS
+#: (Linux: /proc/self/clear_refs), so that ``growth`` is what the rows took, whatever importing cost.
+CHILD = """
+import json, resource, sys
+import carmkin.cli.fk, carmkin.cli.ik
+from carmkin.cli.main import main
+
+def status(key):
+    return next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith(key))
+
+imported = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+base = status("VmRSS:")
+with open("/proc/self/clear_refs", "w") as marks:
+    marks.write("5")
+main(sys.argv[1:])
+print(json.dumps([max(imported, status("VmHWM:")), status("VmHWM:") - base]))
+"""
 
 
 def measure(args: list[str]) -> dict[str, float]:
-    """Wall time, peak RSS (MiB, the child's own ``ru_maxrss``) and its growth once the verbs' modules are
-    imported (what the rows took) of ``carmkin ARGS`` in a fresh process."""
+    """Wall time, peak RSS (MiB, the child's own) and the peak's growth over the RSS once the verbs' modules
+    are imported (what the rows took) of ``carmkin ARGS`` in a fresh process."""
     start = time.perf_counter()
     done = subprocess.run(
         [sys.executable, "-c", CHILD, *args, "--no-progress"], check=True, capture_output=True, text=True
     )
     wall = time.perf_counter() - start
-    base, peak = json.loads(done.stdout.strip().splitlines()[-1])
-    return {"wall_s": wall, "peak_rss_mib": peak / 1024, "growth_mib": (peak - base) / 1024}
+    peak, growth = json.loads(done.stdout.strip().splitlines()[-1])
+    return {"wall_s": wall, "peak_rss_mib": peak / 1024, "growth_mib": growth / 1024}
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -63,6 +63,7 @@ class AssessStage:
     rule: settings.IkRule
     solver: settings.SolverSettings
     convention: str
+    threads: int  # evaluate.threads: the models predict the test rows with them (the same answers)
 
 
 def configure(params: settings.Params, dof: int) -> AssessStage:
@@ -80,6 +81,7 @@ def configure(params: settings.Params, dof: int) -> AssessStage:
         settings.ik_rule(params),
         settings.solver(params),
         settings.pose_convention(params),
+        params.integer("evaluate.threads"),
     )
 
 
@@ -134,7 +136,7 @@ class IkAnswers:
     exact IK give for poses."""
 
     def __init__(self, stage: AssessStage, dof: int, robot: CarmTable):
-        self.robot = robot
+        self.robot, self.threads = robot, stage.threads
         families = trained_families(PATHS.training_summary(dof)) if "ik" in stage.directions else ()
         self.models = {f: load_model(PATHS.model(dof, "ik", f)) for f in families}
         self.exact = AnalyticSolver(robot, stage.rule, None, stage.solver)
@@ -144,7 +146,7 @@ class IkAnswers:
         none)."""
         robot, answers = self.robot, {}
         for family, model in self.models.items():
-            predicted = model.predict(poses)[list(robot.codes)].to_numpy(dtype=float)
+            predicted = model.predict(poses, threads=self.threads)[list(robot.codes)].to_numpy(dtype=float)
             answers[family] = np.clip(robot.to_si(predicted), robot.lower, robot.upper)
         answers[EXACT] = self.exact.solve(poses[list(POSE_COMPONENTS)].to_numpy(dtype=float)).q
         return answers
@@ -171,7 +173,9 @@ def image_rows(stage: AssessStage, dof: int, robot: CarmTable, answers: IkAnswer
         points = landmarks(true_ee[:, :3, 3], stage.assess.cube_mm)
         for family in trained_families(PATHS.training_summary(dof)):
             model = load_model(PATHS.model(dof, "fk", family))
-            predicted = pose_placements(model.predict(joints), model.task.robot.pose_convention)
+            predicted = pose_placements(
+                model.predict(joints, threads=stage.threads), model.task.robot.pose_convention
+            )
             numbers = summarise(*landmark_errors(true_ee, predicted, points, detector))
             rows += [
                 {"direction": "fk", "family": family, "metric": k, "value": v} for k, v in numbers.items()
