@@ -152,7 +152,6 @@ explain:
       n_free: profile
       directions:
       - fk
-      - ik
     lattice_centred:
       sampling: lattice
       lattice_levels: 6

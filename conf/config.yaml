@@ -132,7 +132,7 @@ explain:                       # stage explain: the headline gap's hypotheses, m
       lattice_levels: 5
       centred: false
       n_free: profile
-      directions: [fk, ik]
+      directions: [fk]         # its FK cells (IK as well: 2.6 more minutes)
     lattice_centred:           # the same without the gimbal lock: 6 cell centres per joint (CT -60, 0, 60, 120,
       sampling: lattice        #   180, 240; no CT at +-90, where the xyz angles lock: the paper excluded
       lattice_levels: 6        #   "singularity-prone configurations")
