@@ -482,7 +482,7 @@ def test_the_parameter_count_and_the_epoch_120_claims(parameters, best, verdicts
             {
                 "dof": 9,
                 "direction": "fk",
-                "family": "mlp_pca",
+                "family": "mlp_pca_multi",
                 "component": c,
                 "parameters": parameters,
                 "best_epoch": best,
@@ -491,8 +491,12 @@ def test_the_parameter_count_and_the_epoch_120_claims(parameters, best, verdicts
             for c in ("tx", "rz")
         ]
     )
-    rows = claims.network_rows(Evidence(EMPTY, training=training))
-    assert tuple(r.verdict for r in rows) == verdicts
+    # the capped per-component networks are shown apart, never judged: give them the opposite numbers
+    capped = training.assign(
+        family="mlp_pca", parameters=150_000 - parameters, best_epoch=241 - best, epochs=40
+    )
+    rows = claims.network_rows(Evidence(EMPTY, training=pd.concat([training, capped])))
+    assert tuple(r.verdict for r in rows) == verdicts and "the per-component mlp_pca" in rows[0].carmkin
 
 
 @pytest.mark.parametrize(

@@ -264,24 +264,35 @@ def domain_rows(e: Evidence) -> list[Row]:
     return rows
 
 
+#: The paper's DNN with PCA as one network of six outputs (section 3.5.5), its recipe uncapped; the
+#: per-component networks run under carmkin's epoch cap (tuning.mlp_max_epochs) and are shown apart.
+DNN_FAMILY, CAPPED_FAMILY = "mlp_pca_multi", "mlp_pca"
+
+
 def network_rows(e: Evidence) -> list[Row]:
     """Sections 4.7 and 3.6: 'over 100,000 trainable parameters'; 'the consistent decline in validation
     error beyond epoch 120'."""
-    if e.training.empty:
+    if e.training.empty or "parameters" not in e.training:
         return []
-    nets = e.training[
-        (e.training["dof"] == 9) & (e.training["family"] == "mlp_pca") & (e.training["direction"] == "fk")
-    ]
-    if nets.empty or "parameters" not in nets:
+    at9 = e.training[(e.training["dof"] == 9) & (e.training["direction"] == "fk")]
+    nets, capped = (at9[at9["family"] == f] for f in (DNN_FAMILY, CAPPED_FAMILY))
+    if nets.empty:
         return []
     parameters, best = nets["parameters"].astype(float), nets["best_epoch"].astype(float)
+    run = nets["epochs"].astype(float)
+    apart = ""
+    if len(capped):
+        apart = (
+            f"; the per-component {CAPPED_FAMILY}: {value_range(capped['parameters'].astype(float), 6)} "
+            f"parameters, best epoch {value_range(capped['best_epoch'].astype(float), 4)} under the cap of "
+            f"{value_range(capped['epochs'].astype(float), 4)}"
+        )
     return [
         Row(
             "the DNN with PCA has over 100,000 trainable parameters",
             "section 4.7",
             "> 100,000",
-            f"9-DoF FK mlp_pca (256/128/64, the paper's architecture): {value_range(parameters, 6)} per "
-            "network",
+            f"9-DoF FK {DNN_FAMILY} (256/128/64, six outputs): {value_range(parameters, 6)}{apart}",
             REPRODUCED if (parameters > 100_000).all() else NOT,
             "rule: as stated (tolerance bound); the paper's own architecture with 5-9 inputs and 6 outputs "
             "has "
@@ -291,12 +302,11 @@ def network_rows(e: Evidence) -> list[Row]:
             "the validation error still declines beyond epoch 120",
             "section 3.6",
             "best epoch beyond 120",
-            f"9-DoF FK mlp_pca best validation epoch: {value_range(best, 4)} (of "
-            f"{value_range(nets['epochs'].astype(float), 4)} run)",
+            f"9-DoF FK {DNN_FAMILY} (uncapped): best validation epoch {value_range(best, 4)} of "
+            f"{value_range(run, 4)} run",
             REPRODUCED if (best > 120).all() else NOT,
-            "rule: every network's best validation epoch after epoch 120 (carmkin's per-component networks "
-            "at "
-            "9 DoF run under an epoch cap: conf tuning.mlp_max_epochs)",
+            "rule: the network's best validation epoch after epoch 120, early stopping with the paper's "
+            "patience of 30",
         ),
     ]
 
