@@ -354,7 +354,8 @@ def repeats_table(shares: dict) -> pd.DataFrame:
 )
 def test_the_repeats_hypothesis_matches_exact_cells_to_repeated_joints(tx_share, ry_share, outcome):
     datasets = pd.DataFrame(cells("clinical", "fk", "gbm", {"tx": 0.001, "ry": 0.3}))
-    table = repeats_table({("clinical", "tx"): tx_share, ("clinical", "ry"): ry_share})
+    # narrow has no FK refit: its (repeated) tx is listed, never judged
+    table = repeats_table({("clinical", "tx"): tx_share, ("clinical", "ry"): ry_share, ("narrow", "tx"): 1.0})
     assert hypotheses.repeats_row(table, datasets)[2].startswith(outcome)
 
 

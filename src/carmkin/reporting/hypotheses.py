@@ -248,7 +248,9 @@ def repeats_row(repeats: pd.DataFrame, datasets: pd.DataFrame) -> list[str] | No
         shares = rows.set_index("component")["test_repeats"]
         listed.append(f"{name}: " + ", ".join(f"{c} {100 * v:.0f}%" for c, v in shares.items()))
         for component, share in shares.items():
-            exact = bool(fk.get(component, float("nan")) <= 0.01)
+            if component not in fk:  # no FK refit on this dataset: its shares are listed, not judged
+                continue
+            exact = bool(fk[component] <= 0.01)
             if (share >= 0.9) != exact and (share >= 0.9 or share < 0.1):
                 exceptions.append(f"{name} {component}")
     whole = repeats[(repeats["split"] == "stratified") & (repeats["component"] == "all")]
