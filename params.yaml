@@ -109,8 +109,7 @@ headline:
   families:
   - gbm
   - mlp_pca
-  seeds:
-  - 2027
+  seeds: []
   own_encoding:
     revolute: sincos
     rotation: matrix

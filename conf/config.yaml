@@ -107,8 +107,8 @@ ik_solver:                     # carmkin ik and the baseline stage
 headline:                      # stage headline: the headline cells beyond one run (results.md)
   dof: 9
   families: [gbm, mlp_pca]
-  seeds: [2027]                # more split and model seeds besides train.seed (one: the run's budget,
-                               #   docs/benchmarks.md)
+  seeds: []                    # more split and model seeds besides train.seed (none: the run's 150 minutes;
+                               #   each costs about 7 at 9 DoF, docs/benchmarks.md)
   own_encoding: {revolute: sincos, rotation: matrix}   # carmkin's encodings, same data, split, hyperparameters
   epoch_cap_dof: 5             # its MLPs refit with the epoch cap of `dof`, beside the uncapped ones
   trees: [10, 25, 50, 100, 150, 200, 250, 300, 400, 500]   # the trained boosters' test MAE of their first k trees

@@ -35,6 +35,8 @@ domain:
 interpret:
   max_rows: 100
   repeats: 1
+headline:
+  seeds: [2027]          # a second split and model seed: the headline's spread over seeds is tested here
 explain:
   trees: [50, 100, 200]
   families: [gbm]

@@ -28,11 +28,15 @@ def headline_lines(cells: pd.DataFrame) -> list[str]:
     """The paper's cells of the headline families beside carmkin's (paper protocol over seeds; own
     encodings on the same data, split and hyperparameters)."""
     seeds = sorted(cells.loc[cells["variant"] == "seed", "seed"].unique())
+    over = (
+        f"over {len(seeds)} split and model seeds ({', '.join(map(str, seeds))}): the mean +- std over seeds "
+        "of each seed's lowest and of its highest component"
+        if len(seeds) > 1
+        else f"with one split and model seed ({seeds[0]}): its lowest and its highest component"
+    )
     lines = [
-        f"Test split; carmkin with the paper's protocol over {len(seeds)} split and model seeds "
-        f"({', '.join(map(str, seeds))}): the mean +- std over seeds of each seed's lowest and of its "
-        "highest component; carmkin's own encodings (sin/cos joints, rotation matrices) on the first seed's "
-        "data, split and hyperparameters.",
+        f"Test split; carmkin with the paper's protocol {over}; carmkin's own encodings (sin/cos joints, "
+        "rotation matrices) on the first seed's data, split and hyperparameters.",
         "",
         "| cell | metric | paper | carmkin, paper protocol | carmkin, own encodings |",
         "|---|---|---|---|---|",
