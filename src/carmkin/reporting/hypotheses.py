@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import pandas as pd
 
+from carmkin.reporting.evidence import within
 from carmkin.reporting.markdown import value_range
 from carmkin.reporting.paper import (
     PAPER_CELLS,
@@ -23,11 +24,6 @@ from carmkin.reporting.paper import (
 
 HELD, FAILED, CANNOT = "held", "failed", "cannot show here"
 JOINTS_9DOF = REVOLUTE_9DOF + PRISMATIC_9DOF
-
-
-def _inside(values: pd.Series, low: float, high: float, slack: float) -> bool:
-    """Every value within [low - slack, high + slack] (and at least one value)."""
-    return bool(len(values)) and bool(((values >= low - slack) & (values <= high + slack)).all())
 
 
 def _units(units: pd.DataFrame, direction: str, components) -> pd.Series:
@@ -189,10 +185,10 @@ def narrow_row(datasets: pd.DataFrame) -> list[str] | None:
     narrow, uniform = (_cells(datasets, d, "ik", "gbm", PAPER_IK_PRISMATIC) for d in ("narrow", "uniform"))
     if narrow.empty:
         return None
-    mae_ok = _inside(
+    mae_ok = within(
         narrow["mae"], *PAPER_IK_PRISMATIC_MAE, 0.25 * (PAPER_IK_PRISMATIC_MAE[1] - PAPER_IK_PRISMATIC_MAE[0])
     )
-    r2_ok = _inside(narrow["r2"], *PAPER_IK_R2, 0.005)
+    r2_ok = within(narrow["r2"], *PAPER_IK_R2, 0.005)
     measured = (
         f"gbm IK, {' '.join(PAPER_IK_PRISMATIC)}: narrow MAE {value_range(narrow['mae'])} mm, R2 "
         f"{value_range(narrow['r2'], 2)}, target SD {value_range(narrow['sd'])} mm; uniform MAE "
@@ -286,7 +282,7 @@ def printed_row(units: pd.DataFrame, column: str) -> list[str] | None:
         ][column].round(2)
         if ours.empty:
             continue
-        (fits if _inside(ours, cell.low, cell.high, 0.005) else misses).append(
+        (fits if within(ours, cell.low, cell.high, 0.005) else misses).append(
             f"{cell.what} ({value_range(ours, 2)})"
         )
     what = {"mae_si": "in SI (m, rad)", "mae_per_range": "scaled to [0, 1] (MAE / range of the test target)"}
@@ -306,8 +302,8 @@ def signed_row(datasets: pd.DataFrame) -> list[str] | None:
         return None
     paper = pd.Series(paper_mae_rmse_ratios())
     absolute, signed = uniform["mae"] / uniform["rmse"], uniform["bias"].abs() / uniform["rmse"]
-    is_absolute = _inside(paper, absolute.min(), absolute.max(), 0.0)
-    is_signed = _inside(paper, signed.min(), signed.max(), 0.0)
+    is_absolute = within(paper, absolute.min(), absolute.max(), 0.0)
+    is_signed = within(paper, signed.min(), signed.max(), 0.0)
     outcome = HELD if is_signed and not is_absolute else FAILED if is_absolute and not is_signed else CANNOT
     return [
         "6. the paper's MAE is a mean signed residual",
