@@ -7,6 +7,7 @@ import pytest
 import yaml
 
 from carmkin.bench.projection import main
+from carmkin.reporting.study import stage_time_table
 
 EPOCH = 1.8e9  # s: MLflow takes a start time of 0 as "now"
 DVC_YAML = {"stages": {"train": {"foreach": "${dofs}", "do": {"cmd": "t"}}, "report": {"cmd": "r"}}}
@@ -90,3 +91,51 @@ def test_a_stage_without_an_mlflow_run_can_be_priced_by_hand(tmp_path, capsys):
     assert "stage runs" not in capsys.readouterr().out  # refused before any work
     with pytest.raises(SystemExit, match="expected STAGE=MINUTES"):
         main([*project_args(tmp_path, uri, budget=150), "--assume", "report"])
+
+
+def stage_times_report(tmp_path, times: list[tuple[str, str, float]]) -> str:
+    """A report.md whose "Stage times" section is the report stage's own table of ``times``."""
+    lines = ["# carmkin study report", "", "## Stage times (this pipeline run's MLflow records)", ""]
+    lines += [*stage_time_table(times), "", "## After it", "| train | 5 | 999.0 |"]
+    path = tmp_path / "report.md"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return str(path)
+
+
+def test_a_reports_stage_times_price_what_no_store_measured(tmp_path, capsys):
+    # train@9 comes from the store (120 s), train@5 and report from the report: report tags its DoF there
+    uri = project(tmp_path, [("train", "9", 0, 120)])
+    times = [("train", "5", 60.0), ("train", "9", 600.0), ("report", "9", 30.0)]
+    report = stage_times_report(tmp_path, times)
+    with pytest.raises(SystemExit) as priced:
+        main([*project_args(tmp_path, uri, budget=150), "--report", report])
+    out = capsys.readouterr().out
+    assert priced.value.code == 0
+    assert f"{'train@5':<16} {1.0:8.1f}  report" in out and f"{'report':<16} {0.5:8.1f}  report" in out
+    assert "stage runs 3.5 min" in out  # 60 + 120 + 30 s: the store's train@9, not the report's 600 s
+    without = tmp_path / "empty.md"
+    without.write_text("# carmkin study report\n", encoding="utf-8")
+    with pytest.raises(SystemExit, match="has no 'Stage times' table"):
+        main([*project_args(tmp_path, uri, budget=150), "--report", str(without)])
+    with pytest.raises(SystemExit, match="nothing prices the stages"):
+        main(["--params", str(tmp_path / "params.yaml"), "--dvc-yaml", str(tmp_path / "dvc.yaml")])
+
+
+def test_a_running_store_gives_this_machines_pace_and_the_runs_end(tmp_path, capsys):
+    # priced: train@5 100 s, train@9 600 s, report 50 s (12.5 min + 3 start-ups x 8.7 s); the running
+    # machine took 200 s for train@5: pace 2.00, the end at 200 s + 2 x 650 s + 2 start-ups of its own (a
+    # store of one run measured none: 0 s)
+    times = [("train", "5", 100.0), ("train", "9", 600.0), ("report", "", 50.0)]
+    report = stage_times_report(tmp_path, times)
+    running = project(tmp_path, [("train", "5", 0, 200)])  # with the dvc.yaml and params it is run on
+    args = ["--params", str(tmp_path / "params.yaml"), "--dvc-yaml", str(tmp_path / "dvc.yaml")]
+    with pytest.raises(SystemExit) as over:
+        main([*args, "--report", report, "--running", running, "--budget", "25"])
+    out = capsys.readouterr().out
+    assert "1 finished stages took 3.3 min against 1.7 priced: this machine's pace is 2.00x" in out
+    assert "ends after about 25.0 min (3.3 to the last finished stage + 2 stages 21.7)" in out
+    assert "projected 12.9 min: within" in out  # the priced total is within 24.9 below: the pace is not
+    assert over.value.code == 0  # 25.0 <= 25
+    with pytest.raises(SystemExit) as late:
+        main([*args, "--report", report, "--running", running, "--budget", "24.9"])
+    assert late.value.code == 1 and "OVER the 24.9-minute budget" in capsys.readouterr().out

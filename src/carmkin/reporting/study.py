@@ -234,7 +234,9 @@ class StudyScope:
 PredictedFigure = Callable[[int, str, str, Path], Path]
 
 
-def _stage_time_lines(times: Sequence[tuple[str, str, float]]) -> list[str]:
+def stage_time_table(times: Sequence[tuple[str, str, float]]) -> list[str]:
+    """report.md's "Stage times" rows: (stage, DoF or "", seconds) each, then their sum (``python -m
+    carmkin.bench.projection --report`` reads them back)."""
     lines = ["| stage | DoF | wall time (s) |", "|---|---|---|"]
     lines += [f"| {stage} | {dof or '-'} | {seconds:.1f} |" for stage, dof, seconds in times]
     total = sum(seconds for _, _, seconds in times)
@@ -432,7 +434,7 @@ def _task_space_to_stage_time_lines(results: pd.DataFrame, dofs: list[int], time
         "latest run per stage and DoF, in the order they ran), as MLflow recorded them; a stage's process "
         "start-up (imports, opening the store) is outside its run. This report's own run is not included.",
         "",
-        *_stage_time_lines(times),
+        *stage_time_table(times),
         "",
     ]
     return lines
