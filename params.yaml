@@ -148,7 +148,7 @@ explain:
       sampling: lattice
       lattice_levels: 5
       centred: false
-      n_free: profile
+      n_free: 30000
       directions:
       - fk
     lattice_centred:
@@ -199,7 +199,7 @@ explain:
   lattice_rows: 20000
   pca_variance: 0.99
   seed: 2026
-  booster_rows: 5000
+  booster_rows: 2500
   booster_seeds: 3
 baseline:
   max_poses: 2000

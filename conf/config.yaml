@@ -124,20 +124,20 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   # Hypotheses 1-4 of results.md: datasets at explain.dof drawn otherwise, each collision-filtered, labelled and
   # split as the pipeline's (n_free: profile, the profile's size; the trajectories also split by segment), the
   # families refit in `directions`: those its hypothesis reads. Within the run's 150 minutes (docs/benchmarks.md):
-  # the centred lattice, narrow and trajectories at 30,000 free samples, each direction refit only where its
-  # hypothesis needs it.
+  # the two lattices, narrow and trajectories at 30,000 free samples, each direction refit only where its
+  # hypothesis needs it; the clinical views at the paper's size.
   datasets:
     lattice:                   # each point at most once of a regular lattice of 5 values per joint, the limits
       sampling: lattice        #   included (5^9 = 1,953,125 points at 9-DoF; CT on -90, 0, 90, 180, 270)
       lattice_levels: 5
       centred: false
-      n_free: profile
-      directions: [fk]         # its FK cells (IK as well: 2.6 more minutes)
+      n_free: 30000            # the centred lattice's size: the two compared like for like (at the profile's
+      directions: [fk]         #   size: 1.8 min more); its FK cells (IK as well: 2.6 more minutes)
     lattice_centred:           # the same without the gimbal lock: 6 cell centres per joint (CT -60, 0, 60, 120,
       sampling: lattice        #   180, 240; no CT at +-90, where the xyz angles lock: the paper excluded
       lattice_levels: 6        #   "singularity-prone configurations")
       centred: true
-      n_free: 30000            # its angles against the lattice's (at the profile's size: 1.8 min more)
+      n_free: 30000            # its angles against the lattice's, at the same size
       directions: [fk]
     clinical:                  # joints on clinical views. Source: the first author's public 9-DoF waypoints
       sampling: levels         #   (modular-carm-trajectory-control: CT takes 4 values, CO 5, CW whole degrees,
@@ -164,7 +164,7 @@ explain:                       # stage explain: the headline gap's hypotheses, m
   # the family's FK and IK models at explain.dof refit with the paper's exact-split GradientBoostingRegressor
   # and with its own booster (its chosen hyperparameters), each on this many training rows drawn with each
   # seed: the same model within the seed spread? (every row is beyond the run's budget: docs/benchmarks.md)
-  booster_rows: 5000
+  booster_rows: 2500           # (5,000 in the 03ce430 run: 3.6 min of fits, 2.8 of them the exact booster's)
   booster_seeds: 3
 
 baseline:

@@ -61,14 +61,21 @@ def solver_settings() -> SolverSettings:
     return solver(configured())
 
 
-#: The modules that take longest (fresh-clone durations, longest first): scheduled first under
-#: `--dist loadfile`, so that no worker is left with a long one at the end while the other idles.
+#: The modules that take longest (seconds of module on 2 cores), in the order `make test` hands them out
+#: (`--dist loadfile --no-loadscope-reorder`: a worker takes the next module when its own is almost done): the
+#: smoke pipeline (about 420 s) on one worker, the scale-out (230) and reliability (130) modules on the other,
+#: the short modules last, so that neither worker is left with a long module while the other idles.
 LONGEST_MODULES = (
     "test_pipeline.py",
     "test_scaleout.py",
     "test_reliability.py",
-    "test_readme.py",
     "test_cli.py",
+    "test_planning.py",
+    "test_readme.py",
+    "test_ik.py",
+    "test_show.py",
+    "test_models.py",
+    "test_architecture.py",
 )
 
 
@@ -226,15 +233,16 @@ def output(process) -> str:
     return process.log.read_text()
 
 
-def wait_for(condition, timeout: float, what: str, process=None) -> None:
-    """Poll ``condition``; fail on timeout, or at once with its output if ``process`` exited."""
+def wait_for(condition, timeout: float, what: str, process=None, interval: float = 0.2) -> None:
+    """Poll ``condition`` every ``interval`` s; fail on timeout, or at once with its output if ``process``
+    exited. A condition that starts a process (a CLI) takes a longer interval: each poll costs CPU."""
     deadline = time.monotonic() + timeout
     while not condition():
         if process is not None and process.poll() is not None:
             pytest.fail(f"the process exited {process.returncode} before {what}:\n{output(process)[-4000:]}")
         if time.monotonic() > deadline:
             pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.2)
+        time.sleep(interval)
 
 
 #: The smoke pipeline of the tests: the smoke profile at 9 DoF alone (the redundant configuration, and the

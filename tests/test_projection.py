@@ -122,7 +122,7 @@ def test_a_reports_stage_times_price_what_no_store_measured(tmp_path, capsys):
 
 
 def test_a_running_store_gives_this_machines_pace_and_the_runs_end(tmp_path, capsys):
-    # priced: train@5 100 s, train@9 600 s, report 50 s (12.5 min + 3 start-ups x 8.7 s); the running
+    # priced: train@5 100 s, train@9 600 s, report 50 s (12.5 min + 3 start-ups x 13.8 s); the running
     # machine took 200 s for train@5: pace 2.00, the end at 200 s + 2 x 650 s + 2 start-ups of its own (a
     # store of one run measured none: 0 s)
     times = [("train", "5", 100.0), ("train", "9", 600.0), ("report", "", 50.0)]
@@ -134,7 +134,7 @@ def test_a_running_store_gives_this_machines_pace_and_the_runs_end(tmp_path, cap
     out = capsys.readouterr().out
     assert "1 finished stages took 3.3 min against 1.7 priced: this machine's pace is 2.00x" in out
     assert "ends after about 25.0 min (3.3 to the last finished stage + 2 stages 21.7)" in out
-    assert "projected 12.9 min: within" in out  # the priced total is within 24.9 below: the pace is not
+    assert "projected 13.2 min: within" in out  # the priced total is within 24.9 below: the pace is not
     assert over.value.code == 0  # 25.0 <= 25
     with pytest.raises(SystemExit) as late:
         main([*args, "--report", report, "--running", running, "--budget", "24.9"])

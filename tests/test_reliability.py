@@ -245,6 +245,7 @@ def test_the_same_grid_through_the_dvc_queue(small_project):
         ),
         900,
         "the queue to drain",
+        interval=5,  # each poll is a `dvc queue status` process: about 1.5 s of a core
     )
     shown = json.loads(run_tool(["dvc", "exp", "show", "--json"], cwd=project).stdout)
     experiments = {e["name"]: e for rev in shown for e in (rev.get("experiments") or [])}

@@ -41,6 +41,7 @@ explain:
   trees: [50, 100, 200]
   families: [gbm]
   datasets:
+    lattice: {n_free: profile}
     lattice_centred: {n_free: profile}
     narrow: {n_free: profile}
     trajectories: {segment_samples: 50, n_free: profile}

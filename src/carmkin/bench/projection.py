@@ -33,9 +33,12 @@ import yaml
 
 #: Longest gap between two stage runs counted as one process start-up (longer: another session).
 MAX_GAP_S = 120.0
-#: A stage process's start-up where no store measured one (priced from a report): the median gap of the
-#: paper-profile sandboxes on the machine that ran the committed run (docs/pipeline.md).
-START_UP_S = 8.7
+#: A stage process's start-up where no store measured one (priced from a report): the committed run's
+#: (03ce430, 150 min 34 s wall, 137.7 min of stage runs with compare and report assumed at 0.1 and 0.3:
+#: 13.8 s for each of its 56 stages). The sandboxes' median gap, 8.7 s, is too low for a run of the project
+#: itself: a sandbox starts without the committed dvc.lock, which DVC re-reads and rewrites after every stage
+#: (16,700 lines).
+START_UP_S = 13.8
 
 
 def planned_stages(dvc_yaml: Path, params: dict) -> list[tuple[str, str]]:
@@ -100,6 +103,16 @@ def report_stage_times(report: Path) -> dict[tuple[str, str], float]:
     return times
 
 
+def run_once(planned: list[tuple[str, str]]) -> set[str]:
+    """The planned stages that run once (no ``foreach``): a DoF they tag is not part of their key."""
+    return {stage for stage, dof in planned if not dof}
+
+
+def stage_key(stage: str, dof: str, once: set[str]) -> tuple[str, str]:
+    """The (stage, DoF) key of a measured stage: DoF "" for a stage of ``once``."""
+    return (stage, "" if stage in once else dof)
+
+
 def latest_runs(uris: list[str], experiment: str, once: set[str]) -> tuple[dict, float]:
     """(stage, DoF or "") -> (start s, seconds, commit, store) of the latest FINISHED run over the stores,
     and the median of the stores' start-ups (0 without stores). ``once``: stages run once (a DoF tag on
@@ -110,7 +123,7 @@ def latest_runs(uris: list[str], experiment: str, once: set[str]) -> tuple[dict,
         runs = measured_runs(uri, experiment)
         gaps.append(start_up_s(runs))
         for stage, dof, start, end, commit in runs:
-            key = (stage, "" if stage in once else dof)
+            key = stage_key(stage, dof, once)
             if key not in latest or start > latest[key][0]:
                 latest[key] = (start, end - start, commit, uri)
     return latest, statistics.median(gaps) if gaps else 0.0
@@ -120,8 +133,7 @@ def pace_verdict(planned, prices: dict, uri: str, experiment: str, budget: float
     """Print the running store's pace against ``prices`` ((stage, DoF) -> seconds) and the run's projected
     end (the unfinished stages' prices at that pace, each with the running store's own start-up); True
     when that end is within ``budget`` minutes."""
-    once = {stage for stage, dof in planned if not dof}
-    running, gap = latest_runs([uri], experiment, once)
+    running, gap = latest_runs([uri], experiment, run_once(planned))
     done = [key for key in planned if key in running and key in prices]
     if not done:
         print(f"running store {uri}: no finished stage with a price yet; rerun after the first stages")
@@ -191,10 +203,10 @@ def main(argv: list[str] | None = None) -> None:
     if not (args.store or args.report or assumed):
         raise SystemExit("error: nothing prices the stages: give --store, --report or --assume")
     experiment = params["tracking"]["experiment"]
-    once = {stage for stage, dof in planned if not dof}  # a stage run once may still tag its DoF
+    once = run_once(planned)
     latest, gap = latest_runs(args.store, experiment, once)
     reported = report_stage_times(args.report) if args.report else {}
-    reported = {(stage, "" if stage in once else dof): s for (stage, dof), s in reported.items()}
+    reported = {stage_key(stage, dof, once): s for (stage, dof), s in reported.items()}
     gap = gap if args.store else START_UP_S
     print(f"{'stage':<16} {'minutes':>8}  {'commit':<8} store")
     prices, missing = {}, []
