@@ -132,7 +132,7 @@ explain:                       # stage explain: the headline gap's hypotheses, m
       lattice_levels: 5
       centred: false
       n_free: 30000            # the centred lattice's size: the two compared like for like (at the profile's
-      directions: [fk]         #   size: 1.8 min more); its FK cells (IK as well: 2.6 more minutes)
+      directions: [fk]         #   size about 1.8 min more, as the centred one); its FK cells (IK: 2.6 more min)
     lattice_centred:           # the same without the gimbal lock: 6 cell centres per joint (CT -60, 0, 60, 120,
       sampling: lattice        #   180, 240; no CT at +-90, where the xyz angles lock: the paper excluded
       lattice_levels: 6        #   "singularity-prone configurations")
