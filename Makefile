@@ -12,7 +12,7 @@ export MPLBACKEND := Agg
 # (conf/model/paper_gbm.yaml). Scheduling only, never a result.
 TEST_ENV := OMP_WAIT_POLICY=PASSIVE
 
-.PHONY: setup browser repro dvc.yaml lint test test-fast smoke bench ui screenshot clean-smoke
+.PHONY: setup browser repro dvc.yaml lint checked test test-fast smoke bench ui screenshot clean-smoke
 
 # Re-installs only when a lock file or the project metadata changed. pip installs without compiling, then
 # compileall compiles every installed module on all cores (pip compiles one file at a time: 133 s of install
@@ -56,12 +56,13 @@ lint: setup  ## ruff (line length 110, import order, unused names) and the impor
 # The browser installs beside `make setup` (-j2): apt and pip do not wait for each other.
 TEST_WORKERS ?= 2
 PYTEST := $(TEST_ENV) python -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
-test:  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
+checked:  # lint and the browser, side by side
 	$(MAKE) --no-print-directory -j2 lint browser
+
+test: checked  ## lint, then the whole test suite (includes smoke-profile pipelines in temporary copies)
 	$(PYTEST)
 
-test-fast:  ## lint, then every test but the end-to-end pipelines (marked e2e)
-	$(MAKE) --no-print-directory -j2 lint browser
+test-fast: checked  ## lint, then every test but the end-to-end pipelines (marked e2e)
 	$(PYTEST) -m "not e2e"
 
 smoke: setup  ## the whole pipeline on the smoke profile in build/smoke (working copy untouched)
