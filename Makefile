@@ -16,16 +16,17 @@ TEST_ENV := OMP_WAIT_POLICY=PASSIVE
 
 # Re-installs only when a lock file or the project metadata changed. pip installs without compiling, then
 # compileall compiles every installed module on all cores (pip compiles one file at a time: 133 s of install
-# against 73 s plus 35 s on 2 cores). The files are compiled here, not at first import: where
-# PYTHONDONTWRITEBYTECODE is set, an import never writes them, and every process would compile its modules
-# again. A file it cannot compile is left as pip leaves it (another Python's syntax: torch's py312 test files).
+# against 73 s plus 35 s on 2 cores), except the packages' own test suites (3,700 of 17,900 files, never
+# imported here). The files are compiled here, not at first import: where PYTHONDONTWRITEBYTECODE is set, an
+# import never writes them, and every process would compile its modules again. A file it cannot compile is
+# left as pip leaves it (another Python's syntax).
 PIP := $(BIN)/python -m pip install --quiet --disable-pip-version-check --no-compile
 $(STAMP): requirements.lock requirements-nodeps.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(PIP) -r requirements.lock
 	$(PIP) --no-deps -r requirements-nodeps.lock
 	$(PIP) --no-deps --no-build-isolation -e .
-	$(BIN)/python -m compileall -q -j 0 "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" \
+	$(BIN)/python -m compileall -q -j 0 -x '/tests?/' "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" \
 	  > /dev/null || true
 	touch $(STAMP)
 
