@@ -10,7 +10,14 @@ export MPLBACKEND := Agg
 # keeps OpenMP's default: passive waiting made 5-fold LightGBM cross-validation with two threads 6.7x slower on a
 # quiet machine (15.0 s against 2.25 s) and torch with two threads 7x; the stages' boosters run one thread
 # (conf/model/paper_gbm.yaml). Scheduling only, never a result.
-TEST_ENV := OMP_WAIT_POLICY=PASSIVE
+# The tests' temporary folders (sandbox copies of the project with their SQLite stores, DVC caches and git
+# repositories, the PostgreSQL cluster) go to /dev/shm where it is a writable tmpfs with 4 GB free (the suite
+# writes about 0.5 GB; a container's 64 MB /dev/shm is passed over): their thousands of synced commits cost
+# this virtual disk's ext4 about a fifth of the suite's time (pytest 10 min 24 s on tmpfs against 13 min 2-21 s
+# in /tmp, same machine and commit). `make test TEST_TMPDIR=/tmp` keeps them on disk.
+TEST_TMPDIR ?= $(shell [ -d /dev/shm ] && [ -w /dev/shm ] && \
+  [ "$$(df -Pk /dev/shm 2>/dev/null | awk 'NR == 2 {print $$4}')" -gt 4000000 ] 2>/dev/null && echo /dev/shm)
+TEST_ENV := OMP_WAIT_POLICY=PASSIVE $(if $(TEST_TMPDIR),TMPDIR=$(TEST_TMPDIR))
 
 .PHONY: setup browser repro dvc.yaml lint checked test test-fast smoke bench ui screenshot clean-smoke
 
