@@ -83,6 +83,18 @@ def running_stage_runs(project, stage: str) -> int:
         return 0
 
 
+def experiment_running(project) -> bool:
+    """Whether a queued experiment of ``project`` is running: a ``dvc exp exec-run`` process in its folder
+    (the queue's workers run each experiment in a temporary copy under .dvc/tmp)."""
+    import psutil
+
+    for process in psutil.process_iter(["cmdline", "cwd"]):
+        cmdline, cwd = process.info["cmdline"] or [], process.info["cwd"] or ""
+        if "exec-run" in cmdline and cwd.startswith(str(project)):
+            return True
+    return False
+
+
 def test_sigterm_mid_training_ends_the_run_killed_and_a_rerun_resumes(small_project):
     process = start(["pipelines/train.py", "--dof", "5"], small_project)
     wait_for(lambda: finished_trials(small_project) >= 6, 300, "six finished trials", process)
@@ -240,12 +252,13 @@ def test_the_same_grid_through_the_dvc_queue(small_project):
     run_tool(["dvc", "queue", "start", "-j", "2"], cwd=project)
     wait_for(
         lambda: (
-            "Running" not in (q := run_tool(["dvc", "queue", "status"], cwd=project).stdout)
+            not experiment_running(project)  # a `dvc queue status` process costs 1.5 s of a core: asked only
+            and "Running" not in (q := run_tool(["dvc", "queue", "status"], cwd=project).stdout)  # then
             and "Queued" not in q
         ),
         900,
         "the queue to drain",
-        interval=5,  # each poll is a `dvc queue status` process: about 1.5 s of a core
+        interval=5,
     )
     shown = json.loads(run_tool(["dvc", "exp", "show", "--json"], cwd=project).stdout)
     experiments = {e["name"]: e for rev in shown for e in (rev.get("experiments") or [])}

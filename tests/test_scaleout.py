@@ -1,5 +1,5 @@
 """Scale-out on real engines: Optuna workers and MLflow on a throw-away PostgreSQL cluster
-(tests/postgres.py), a worker killed mid-trial, eight workers on one study, a Hydra sweep through the
+(tests/postgres.py), a worker killed mid-trial, four workers racing on one study, a Hydra sweep through the
 submitit launcher, and bad storage URLs. The README's "Scaling out" section runs the same commands."""
 
 from __future__ import annotations
@@ -195,26 +195,30 @@ def test_three_workers_one_killed_mid_trial_the_study_still_reaches_its_budget(
 
 
 @pytest.mark.e2e
-def test_eight_workers_five_trials_each_none_lost_or_repeated(cluster_project, postgres, mlflow_server):
+def test_four_workers_ten_trials_each_none_lost_or_repeated(cluster_project, postgres, mlflow_server):
+    """Four workers racing for 40 trials of one study on two cores (each start-up is seconds of imports:
+    more processes would add start-ups, not racing)."""
     storage = postgres.url(postgres.createdb("optuna_load"), dialect="postgresql+psycopg")  # psycopg 3
     name = create_study(cluster_project, storage, "ridge", "tx", mlflow_server)
     env = {"MLFLOW_TRACKING_URI": mlflow_server.url}
-    workers = [
+    workers, per_worker = 4, 10
+    started = [
         start(
-            ["carmkin", "tune", "--study", name, "--n-trials", "5", "--storage", storage],
+            ["carmkin", "tune", "--study", name, "--n-trials", str(per_worker), "--storage", storage],
             cluster_project,
             env,
             cluster_project / f"load{i}.log",
         )
-        for i in range(8)
+        for i in range(workers)
     ]
-    finish(workers)
+    finish(started)
+    total = workers * per_worker
     trials = optuna.load_study(study_name=name, storage=optuna_storage(storage)).trials
-    assert sorted(t.number for t in trials) == list(range(40))
+    assert sorted(t.number for t in trials) == list(range(total))
     assert all(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
-    assert len({t.user_attrs["worker"] for t in trials}) == 8
+    assert len({t.user_attrs["worker"] for t in trials}) == workers
     logged = trial_runs(mlflow_server, name)
-    assert sorted(int(r.data.tags["optuna_trial"]) for r in logged) == list(range(40))
+    assert sorted(int(r.data.tags["optuna_trial"]) for r in logged) == list(range(total))
 
 
 @pytest.mark.e2e

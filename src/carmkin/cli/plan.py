@@ -186,9 +186,10 @@ def target_point(patient: Patient, text: str) -> np.ndarray:
     return patient.structure_centroid(text)
 
 
-def parse_start(robot: CarmTable, text: str | None, checker) -> np.ndarray | None:
+def parse_start(robot: CarmTable, text: str | None) -> np.ndarray | None:
     """``--start`` 'v1,v2,...' (the DoF's joints in column order, m and deg) as (nq,) SI, refused where it is
-    malformed, outside the limits or touching the table."""
+    malformed or outside the limits (before the patient is loaded: :func:`refuse_touching_start` checks its
+    clearance)."""
     if text is None:
         return None
     codes = list(robot.codes)
@@ -204,12 +205,16 @@ def parse_start(robot: CarmTable, text: str | None, checker) -> np.ndarray | Non
         lo, hi = joint.limits_in_file_units
         if not lo - 1e-9 <= values[i] <= hi + 1e-9:
             raise CarmkinError(f"--start: {joint.code} = {values[i]:g} is outside {joint.describe_range()}")
-    q = robot.to_si(values[None])[0]
-    if checker.collides(q):
+    return robot.to_si(values[None])[0]
+
+
+def refuse_touching_start(q: np.ndarray | None, text: str | None, checker: CollisionChecker) -> None:
+    """CarmkinError where the ``--start`` configuration ``q`` (from ``text``) touches the table or the
+    patient of ``checker``."""
+    if q is not None and checker.collides(q):
         raise CarmkinError(
             f"--start {text!r}: the configuration touches the table ({checker.check(q[None]).pair[0]})"
         )
-    return q
 
 
 def trajectory_frame(robot: CarmTable, trajectory: Trajectory, clearance_m: np.ndarray) -> pd.DataFrame:
@@ -303,10 +308,11 @@ def plan_command(
     robot = CarmTable(dof, pose_convention=convention)
     rule = ik_rule(params)
     check_numbers(input_path, [*JOINT_CODES, *POSE_COMPONENTS])
+    initial = parse_start(robot, start)
     body, _ = chosen_patient(patient, params)
     solver_ = AnalyticSolver(robot, rule, checker_for(robot, body), solver(params))
+    refuse_touching_start(initial, start, solver_.checker)
     waypoints = read_waypoints(robot, input_path, settings, rule, convention, why, solver_.checker, body)
-    initial = parse_start(robot, start, solver_.checker)
     if initial is None and len(waypoints) < 2:
         raise InputDataError(
             str(input_path), "one waypoint and no --start: nothing to plan (give two waypoints, or --start)"
