@@ -4,6 +4,8 @@ params below the stages, entry points that do not import the CLI. (Layers and li
 from __future__ import annotations
 
 import ast
+import copy
+import functools
 import importlib
 
 import pytest
@@ -53,10 +55,16 @@ def leaves(raw: dict, key: str) -> set[str]:
     return set().union(*(leaves(raw, f"{key}.{k}") for k in node))
 
 
+@functools.cache
+def profile_params(profile: str) -> dict:
+    """conf/ composed on ``profile`` (once per profile: a Hydra composition is a fraction of a second)."""
+    return compose([f"profile={profile}"], conf_dir=ROOT / "conf")
+
+
 @pytest.mark.parametrize("profile", ["paper", "smoke"])
 @pytest.mark.parametrize("name", list(dvc_stages()))
 def test_stage_params_are_exactly_the_keys_its_settings_read(name, profile):
-    raw = compose([f"profile={profile}"], conf_dir=ROOT / "conf")
+    raw = copy.deepcopy(profile_params(profile))  # each stage's settings read a fresh copy
     stage = dvc_stages()[name]
     module = importlib.import_module(f"carmkin.stages.{name}")
     per_dof = "--dof" in stage["cmd"]
