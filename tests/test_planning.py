@@ -165,26 +165,30 @@ def test_plan_reports_an_unreachable_waypoint_as_a_failed_segment(tmp_path, cli_
     assert segments.loc[1, "from"] == "row 1"  # the next segment starts where the arm is
 
 
+#: Bad waypoint files and options, each refused with exit 2 and its message, nothing written; the flag says
+#: whether the refusal comes after the patient is loaded (a bad option or --start: before).
 @pytest.mark.parametrize(
-    "content, extra, message",
+    "content, extra, message, after_patient",
     [
-        ("view\nAP\nsideways\n", [], "row 2, column 'view': unknown view 'sideways'"),
-        ("view,CV\nAP,0.9\nRAO30,0\n", [], "row 1: view 'AP' at"),
-        ("view,TL\nAP,0\n", [], "unknown columns ['TL']"),
-        ("view\nAP\n", [], "one waypoint and no --start"),
-        ("view\nAP\nRAO30\n", ["--start", "0,0,0"], "expected 5 numbers"),
-        ("view\nAP\nRAO30\n", ["--start", "0.9,0,0,0,0"], "CV = 0.9 is outside"),
-        ("view\nAP\nRAO30\n", ["--start", "0.23,0,0.075,0,30"], "touches the table"),
-        ("view\nAP\nRAO30\n", ["--profile", "fast"], "unknown time profile"),
-        ("a,b\n1,2\n", [], "a waypoint file has a 'view' column"),
+        ("view\nAP\nsideways\n", [], "row 2, column 'view': unknown view 'sideways'", True),
+        ("view,CV\nAP,0.9\nRAO30,0\n", [], "row 1: view 'AP' at", True),
+        ("view,TL\nAP,0\n", [], "unknown columns ['TL']", True),
+        ("view\nAP\n", [], "one waypoint and no --start", True),
+        ("view\nAP\nRAO30\n", ["--start", "0,0,0"], "expected 5 numbers", False),
+        ("view\nAP\nRAO30\n", ["--start", "0.9,0,0,0,0"], "CV = 0.9 is outside", False),
+        ("view\nAP\nRAO30\n", ["--start", "0.23,0,0.075,0,30"], "touches the table", True),
+        ("view\nAP\nRAO30\n", ["--profile", "fast"], "unknown time profile", False),
+        ("a,b\n1,2\n", [], "a waypoint file has a 'view' column", True),
     ],
 )
-def test_plan_refuses_bad_input_before_any_work(tmp_path, capsys, content, extra, message):
+def test_plan_refuses_bad_input_before_any_work(tmp_path, capsys, content, extra, message, after_patient):
     source, out = tmp_path / "waypoints.csv", tmp_path / "out.csv"
     source.write_text(content)
     args = ["plan", "--dof", "5", "--input", str(source), "--output", str(out), "--no-progress", *extra]
     with pytest.raises(SystemExit) as exit_info:
         main(args)
     assert exit_info.value.code == 2
-    assert message in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert message in err
+    assert ("carmkin: patient " in err) == after_patient, err
     assert not out.exists() and not out.with_suffix(".segments.csv").exists()
