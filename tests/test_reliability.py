@@ -250,10 +250,11 @@ def test_the_same_grid_through_the_dvc_queue(small_project):
             cwd=project,
         )
     run_tool(["dvc", "queue", "start", "-j", "2"], cwd=project)
+    # `dvc queue status` (a process: 1.5 s of a core) is asked only while no experiment runs
     wait_for(
         lambda: (
-            not experiment_running(project)  # a `dvc queue status` process costs 1.5 s of a core: asked only
-            and "Running" not in (q := run_tool(["dvc", "queue", "status"], cwd=project).stdout)  # then
+            not experiment_running(project)
+            and "Running" not in (q := run_tool(["dvc", "queue", "status"], cwd=project).stdout)
             and "Queued" not in q
         ),
         900,
