@@ -23,8 +23,9 @@ TEST_ENV := OMP_WAIT_POLICY=PASSIVE $(if $(TEST_TMPDIR),TMPDIR=$(TEST_TMPDIR))
 
 # Re-installs only when a lock file or the project metadata changed. pip installs one package at a time, on one
 # core, between waits on the indexes: PIP_JOBS pips install disjoint shares of the lock side by side, without
-# resolving (the lock pins every package; `pip check` then proves their requirements met, but those of the
-# packages requirements-nodeps.lock installs without theirs): 35 s with four against 65-73 s with one on 2 cores.
+# resolving (the lock pins every package): 35 s with four against 65-73 s with one on 2 cores. Once carmkin is
+# installed, `pip check` proves every requirement met, carmkin's own included, but those of the packages
+# requirements-nodeps.lock installs without theirs.
 # pip installs without compiling, then compileall compiles every installed module on all cores (pip compiles one
 # file at a time: 133 s of install against 73 s plus 35 s on 2 cores), except the packages' own test suites
 # (3,700 of 17,900 files, never imported here). The files are compiled here, not at first import: where
@@ -39,9 +40,9 @@ $(STAMP): requirements.lock requirements-nodeps.lock pyproject.toml
 	  grep -v '^#' requirements.lock | awk -v k=$$k -v n=$(PIP_JOBS) 'NR % n == k' > $(VENV)/requirements.$$k; \
 	  $(PIP) --no-deps -r $(VENV)/requirements.$$k & pids="$$pids $$!"; done; \
 	  failed=0; for p in $$pids; do wait $$p || failed=1; done; exit $$failed
-	$(BIN)/python -m pip check | grep -v -e '^No broken requirements' $(foreach p,$(NODEPS),-e '^$(p) ') | (! grep .)
 	$(PIP) --no-deps -r requirements-nodeps.lock
 	$(PIP) --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip check | grep -v -e '^No broken requirements' $(foreach p,$(NODEPS),-e '^$(p) ') | (! grep .)
 	$(BIN)/python -m compileall -q -j 0 -x '/tests?/' "$$($(BIN)/python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" \
 	  > /dev/null || true
 	touch $(STAMP)
