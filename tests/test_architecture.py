@@ -12,9 +12,8 @@ import pytest
 import yaml
 from pipelines.dvc_yaml import closure, entry_script, generated, interpolated
 
-from carmkin.config import compose
 from carmkin.settings import OUTPUT_NEUTRAL_KEYS, Params
-from tests.conftest import ROOT
+from tests.conftest import ROOT, configured
 
 SRC = ROOT / "src"
 #: Layers below the stages: none of them may take the raw params dict.
@@ -58,7 +57,7 @@ def leaves(raw: dict, key: str) -> set[str]:
 @functools.cache
 def profile_params(profile: str) -> dict:
     """conf/ composed on ``profile`` (once per profile: a Hydra composition is a fraction of a second)."""
-    return compose([f"profile={profile}"], conf_dir=ROOT / "conf")
+    return configured(f"profile={profile}").raw
 
 
 @pytest.mark.parametrize("profile", ["paper", "smoke"])
